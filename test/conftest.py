@@ -1,0 +1,27 @@
+"""Shared helpers for the model tests: runs are cached per (config, overrides, duration)."""
+
+from __future__ import annotations
+
+import functools
+from pathlib import Path
+
+from trum_ros.model.params import ModelParams, load_params
+from trum_ros.model.resolved import ResolvedRun, simulate_resolved
+from trum_ros.model.system import MotorSystem
+
+CONFIG_DIR = Path(__file__).resolve().parent.parent / "config"
+
+
+def config(name: str) -> Path:
+    return CONFIG_DIR / f"{name}.yaml"
+
+
+def params(name: str = "hdd_pull_spring", *overrides: str) -> ModelParams:
+    return load_params(config(name), list(overrides))
+
+
+@functools.lru_cache(maxsize=None)
+def run(name: str, overrides: tuple[str, ...], duration_s: float) -> tuple[MotorSystem, ResolvedRun]:
+    """Integrate a config (cached: several tests read the same run)."""
+    system = MotorSystem.from_params(params(name, *overrides))
+    return system, simulate_resolved(system, duration_s)

@@ -1,0 +1,4 @@
+"""ROS-free physics core: parameters, stator, teeth, rotor, spring, contact, integrators.
+
+Nothing here imports rclpy.
+"""

@@ -1,0 +1,210 @@
+"""One motor assembled from its parameters: packed arrays for the kernels, initial state,
+stored energy and the conversion of raw samples to a :class:`Trajectory`."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from trum_ros.model import layout as L
+from trum_ros.model.params import ModelParams
+from trum_ros.model.reference import rotation_matrix
+from trum_ros.model.spring import SpringModel, build_spring
+from trum_ros.model.stator import StatorModel, build_stator
+from trum_ros.model.teeth import ContactNodes, build_nodes
+from trum_ros.model.trajectory import Trajectory
+
+#: The run stops when the state leaves these bounds: |ξ|, lateral or axial offset, tilt.
+DIVERGENCE_LIMITS = np.array([1e-4, 1e-3, 0.05])
+
+
+@dataclass
+class MotorSystem:
+    """Parameters, derived models and packed arrays of one motor."""
+
+    params: ModelParams
+    stator: StatorModel
+    spring: SpringModel
+    nodes: ContactNodes
+    packed: np.ndarray
+
+    @classmethod
+    def from_params(cls, params: ModelParams) -> "MotorSystem":
+        stator = build_stator(params.stator)
+        spring = build_spring(params.spring, params.rotor)
+        nodes = build_nodes(stator, params.teeth, params.contact)
+        return cls(params, stator, spring, nodes, pack(params, stator, spring))
+
+    @property
+    def time_step_s(self) -> float:
+        return 1.0 / (self.params.drive.frequency_Hz * self.params.solver.steps_per_period)
+
+    def set_drive(self, amplitude_A_V: float, amplitude_B_V: float, phase_rad: float, frequency_Hz: float) -> None:
+        """Change the drive command (takes effect at the next step; the phase stays continuous)."""
+        self.packed[[L.P_VA, L.P_VB, L.P_PHI, L.P_OMEGA]] = (amplitude_A_V, amplitude_B_V, phase_rad,
+                                                              2 * math.pi * frequency_Hz)
+
+    def set_load(self, torque_z_Nm: float, bias_x_Nm: float = 0.0, bias_y_Nm: float = 0.0,
+                 force_x_N: float = 0.0, force_y_N: float = 0.0) -> None:
+        """Change the external wrench on the rotor."""
+        self.packed[[L.P_LOAD_TZ, L.P_BIAS_X, L.P_BIAS_Y, L.P_FORCE_X, L.P_FORCE_Y]] = (
+            torque_z_Nm, bias_x_Nm, bias_y_Nm, force_x_N, force_y_N)
+
+    def initial_state(self) -> np.ndarray:
+        """Rotor at rest, pressed into the friction layer of the still stator until the
+        contact carries the preload; initial tilt and spin from the parameters."""
+        p = self.params
+        y = np.zeros(L.N_STATE)
+        full_contact_area = float(self.nodes.row("area").sum())
+        sink = self.spring.preload_N / (p.contact.stiffness_N_m3 * full_contact_area)
+        y[L.S_POS + 0] = p.imperfection.radial_misalignment_m
+        y[L.S_POS + 2] = p.rotor.com_height_m - sink
+        y[L.S_ANG + 0] = p.imperfection.initial_tilt_x_rad
+        y[L.S_ANG + 1] = p.imperfection.initial_tilt_y_rad
+        spin = p.solver.prescribed_spin_rad_s if math.isfinite(p.solver.prescribed_spin_rad_s) else p.solver.initial_spin_rad_s
+        y[L.S_OMB + 2] = spin
+        return y
+
+    def stored_energy_J(self, y: np.ndarray, elastic_contact_J: float) -> float:
+        """Kinetic and potential energy of stator modes, rotor, spring, contact layer and
+        the electrode capacitance."""
+        P = self.packed
+        xi, xid = y[L.S_XI:L.S_XI + 2], y[L.S_XID:L.S_XID + 2]
+        stator = 0.5 * P[L.P_MODAL_M] * xid @ xid + 0.5 * P[L.P_MODAL_K] * xi @ xi
+        V = y[L.S_VEL:L.S_VEL + 3]
+        wb = y[L.S_OMB:L.S_OMB + 3]
+        J = np.array([P[L.P_I_TILT], P[L.P_I_TILT], P[L.P_I_AXIAL]])
+        rotor = 0.5 * P[L.P_MASS] * V @ V + 0.5 * wb @ (J * wb)
+        X = y[L.S_POS:L.S_POS + 3]
+        a, b = y[L.S_ANG], y[L.S_ANG + 1]
+        dz = X[2] - P[L.P_H_COM]
+        dz_eff = math.copysign(max(abs(dz) - 0.5 * P[L.P_CLEARANCE], 0.0), dz)
+        spring = (0.5 * P[L.P_KR] * ((X[0] - P[L.P_MISALIGN]) ** 2 + X[1] ** 2) + 0.5 * P[L.P_KZ] * dz_eff ** 2
+                  + P[L.P_PRELOAD] * dz + 0.5 * P[L.P_KA] * (a * a + b * b))
+        psi = y[L.S_PHASE]
+        v = np.array([P[L.P_VA] * math.cos(psi), P[L.P_VB] * math.cos(psi + P[L.P_PHI])])
+        capacitor = 0.5 * P[L.P_CAP] * v @ v
+        return float(stator + rotor + spring + elastic_contact_J + capacitor)
+
+    def trajectory(self, t_s: np.ndarray, states: np.ndarray, aux: np.ndarray) -> Trajectory:
+        """Convert raw state and auxiliary samples to output quantities."""
+        P = self.packed
+        n = states.shape[0]
+        rot = np.array([rotation_matrix(*s[L.S_ANG:L.S_ANG + 3]) for s in states])
+        omega = np.einsum("nij,nj->ni", rot, states[:, L.S_OMB:L.S_OMB + 3])
+        pos = states[:, L.S_POS:L.S_POS + 3]
+        psi = states[:, L.S_PHASE]
+        w_drive = P[L.P_OMEGA]
+        voltage = np.stack([P[L.P_VA] * np.cos(psi), P[L.P_VB] * np.cos(psi + P[L.P_PHI])], axis=1)
+        dvoltage = -w_drive * np.stack([P[L.P_VA] * np.sin(psi), P[L.P_VB] * np.sin(psi + P[L.P_PHI])], axis=1)
+        xid = states[:, L.S_XID:L.S_XID + 2]
+        current = P[L.P_COUPLING] * xid + P[L.P_CAP] * dvoltage
+        theta = states[:, L.S_ANG + 2]
+        arm = np.array([self.params.rotor.arm_length_m, 0.0, 0.0])
+        tip = pos + rot @ arm
+        along = np.stack([np.cos(theta), np.sin(theta), np.zeros(n)], axis=1)
+        across = np.stack([-np.sin(theta), np.cos(theta), np.zeros(n)], axis=1)
+        ideal = self.params.rotor.arm_length_m * along + np.array([0.0, 0.0, P[L.P_H_COM]])
+        d = tip - ideal
+        vibration = np.stack([np.sum(d * across, axis=1), np.sum(d * along, axis=1), d[:, 2]], axis=1)
+        moment_ext = np.array([P[L.P_BIAS_X], P[L.P_BIAS_Y], P[L.P_LOAD_TZ]])
+        force_ext = np.array([P[L.P_FORCE_X], P[L.P_FORCE_Y], 0.0])
+        output_power = -(states[:, L.S_VEL:L.S_VEL + 3] @ force_ext + omega @ moment_ext
+                         + aux[:, L.A_HOLD_TORQUE] * states[:, L.S_OMB + 2])
+        return Trajectory(
+            t_s=t_s,
+            modal_m=states[:, L.S_XI:L.S_XI + 2].copy(),
+            modal_velocity_m_s=xid.copy(),
+            position_m=pos.copy(),
+            velocity_m_s=states[:, L.S_VEL:L.S_VEL + 3].copy(),
+            quaternion_xyzw=quaternions_xyzw(rot),
+            tilt_rad=states[:, L.S_ANG:L.S_ANG + 2].copy(),
+            theta_z_rad=theta.copy(),
+            angular_velocity_rad_s=omega,
+            arm_tip_position_m=tip,
+            arm_tip_vibration_m=vibration,
+            voltage_V=voltage,
+            current_A=current,
+            input_power_W=np.sum(voltage * current, axis=1),
+            output_power_W=output_power,
+            contact_fraction=aux[:, L.A_CONTACTS] / self.nodes.count,
+            motor_torque_Nm=aux[:, L.A_MOMENT + 2].copy(),
+            contact_force_N=aux[:, L.A_FORCE:L.A_FORCE + 3].copy(),
+            contact_moment_Nm=aux[:, L.A_MOMENT:L.A_MOMENT + 3].copy(),
+            drive_frequency_Hz=np.full(n, w_drive / (2 * math.pi)),
+        )
+
+
+def pack(p: ModelParams, stator: StatorModel, spring: SpringModel) -> np.ndarray:
+    """Pack everything the kernels read into one float vector (indices in ``layout``)."""
+    P = np.zeros(L.N_PARAMS)
+    P[L.P_N] = stator.n
+    P[L.P_MODAL_M] = stator.modal_mass_kg
+    P[L.P_MODAL_K] = stator.modal_stiffness_N_m
+    P[L.P_MODAL_C] = stator.modal_damping_N_s_m
+    P[L.P_COUPLING] = stator.coupling_N_V
+    P[L.P_CAP] = stator.capacitance_F
+    P[L.P_VA], P[L.P_VB], P[L.P_PHI] = p.drive.amplitude_A_V, p.drive.amplitude_B_V, p.drive.phase_rad
+    P[L.P_OMEGA] = 2 * math.pi * p.drive.frequency_Hz
+    P[L.P_MASS] = p.rotor.mass_kg
+    P[L.P_I_TILT] = p.rotor.inertia_tilt_kg_m2
+    P[L.P_I_AXIAL] = p.rotor.inertia_axial_kg_m2
+    P[L.P_H_COM] = p.rotor.com_height_m
+    P[L.P_CONE] = math.tan(p.rotor.face_cone_angle_rad)
+    P[L.P_RHO_REF] = p.rotor.face_reference_radius_m
+    P[L.P_CURV] = p.rotor.face_curvature_1_m
+    P[L.P_KZ], P[L.P_KR], P[L.P_KA] = spring.axial_stiffness_N_m, spring.radial_stiffness_N_m, spring.angular_stiffness_Nm_rad
+    P[L.P_CZ], P[L.P_CR], P[L.P_CA] = spring.axial_damping_N_s_m, spring.radial_damping_N_s_m, spring.angular_damping_Nm_s_rad
+    P[L.P_PRELOAD] = spring.preload_N
+    P[L.P_MISALIGN] = p.imperfection.radial_misalignment_m
+    P[L.P_CLEARANCE] = p.imperfection.axial_clearance_m
+    P[L.P_K_CONTACT] = p.contact.stiffness_N_m3
+    P[L.P_C_CONTACT] = p.contact.damping_Pa_s_m
+    P[L.P_MU] = p.contact.friction_coefficient
+    P[L.P_SLIP_REG] = p.contact.slip_regularization_m_s
+    P[L.P_LOAD_TZ] = p.load.torque_z_Nm
+    P[L.P_BIAS_X], P[L.P_BIAS_Y] = p.load.bias_torque_x_Nm, p.load.bias_torque_y_Nm
+    P[L.P_FORCE_X], P[L.P_FORCE_Y] = p.load.force_x_N, p.load.force_y_N
+    P[L.P_HOLD_SPIN] = 1.0 if math.isfinite(p.solver.prescribed_spin_rad_s) else 0.0
+    P[L.P_FACE_FLOOR] = face_floor_m(p)
+    return P
+
+
+def face_floor_m(p: ModelParams) -> float:
+    """Lowest height of the rotor face (body frame) over the radii a node can reach.
+
+    Nodes lie on [teeth.inner_radius_m, teeth.outer_radius_m]; the rotor may move laterally
+    up to the divergence limit, so the band is widened by that much. A node below this
+    floor cannot touch the face, which is the kernel's cheap first test.
+    """
+    margin = DIVERGENCE_LIMITS[1]
+    cone, curv, ref = math.tan(p.rotor.face_cone_angle_rad), p.rotor.face_curvature_1_m, p.rotor.face_reference_radius_m
+    lo, hi = max(p.teeth.inner_radius_m - margin, 0.0), p.teeth.outer_radius_m + margin
+    candidates = [lo, hi]
+    if curv != 0.0 and lo <= ref - cone / (2 * curv) <= hi:
+        candidates.append(ref - cone / (2 * curv))  # vertex of the parabola
+    profile = np.array([-p.rotor.com_height_m + cone * (r - ref) + curv * (r - ref) ** 2 for r in candidates])
+    return float(profile.min()) - 1e-12
+
+
+def quaternions_xyzw(rot: np.ndarray) -> np.ndarray:
+    """Unit quaternions (x, y, z, w) of a stack of rotation matrices (small-tilt safe)."""
+    w = 0.5 * np.sqrt(np.maximum(1.0 + rot[:, 0, 0] + rot[:, 1, 1] + rot[:, 2, 2], 0.0))
+    # near a half turn about z, w → 0: use the z-dominant branch there
+    z_branch = w < 0.1
+    q = np.empty((rot.shape[0], 4))
+    safe_w = np.where(z_branch, 1.0, w)
+    q[:, 0] = (rot[:, 2, 1] - rot[:, 1, 2]) / (4 * safe_w)
+    q[:, 1] = (rot[:, 0, 2] - rot[:, 2, 0]) / (4 * safe_w)
+    q[:, 2] = (rot[:, 1, 0] - rot[:, 0, 1]) / (4 * safe_w)
+    q[:, 3] = w
+    if np.any(z_branch):
+        r = rot[z_branch]
+        zq = 0.5 * np.sqrt(np.maximum(1.0 + r[:, 2, 2] - r[:, 0, 0] - r[:, 1, 1], 1e-300))
+        q[z_branch, 0] = (r[:, 0, 2] + r[:, 2, 0]) / (4 * zq)
+        q[z_branch, 1] = (r[:, 1, 2] + r[:, 2, 1]) / (4 * zq)
+        q[z_branch, 2] = zq
+        q[z_branch, 3] = (r[:, 1, 0] - r[:, 0, 1]) / (4 * zq)
+    return q / np.linalg.norm(q, axis=1, keepdims=True)
