@@ -1,0 +1,1 @@
+"""Spectra, peak tables, steady-state summaries and studies of trajectories and logs."""

@@ -1,0 +1,53 @@
+"""The `trum` command: one entry point, one subcommand per job."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from importlib import import_module
+
+from trum_ros import __version__
+from trum_ros.model.params import ParameterError
+
+#: subcommand name -> module in trum_ros.commands
+COMMANDS = {"simulate": "simulate", "bench": "bench"}
+
+EPILOG = """examples:
+  trum simulate --duration 0.05 --out runs/default.mcap --json
+  trum bench resolved
+Run `trum COMMAND --help` for each command's options."""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="trum", description="Virtual travelling-wave ultrasonic motor (TRUM) HDD actuator.",
+        epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--version", action="version", version=f"trum_ros {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name, module_name in COMMANDS.items():
+        module = import_module(f"trum_ros.commands.{module_name}")
+        cmd = sub.add_parser(name, help=module.HELP, description=module.HELP, epilog=module.EPILOG,
+                             formatter_class=argparse.RawDescriptionHelpFormatter)
+        module.add_arguments(cmd)
+        cmd.set_defaults(handler=module.run)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command is None:
+        parser.print_help()
+        return 2
+    try:
+        return int(args.handler(args) or 0)
+    except ParameterError as exc:
+        print(f"trum {args.command}: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"trum {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

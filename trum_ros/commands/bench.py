@@ -1,0 +1,96 @@
+"""`trum bench`: speed of the integrators, as ratios against a baseline run in the same process."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import numpy as np
+
+from trum_ros.model.kernel import rhs
+from trum_ros.model.layout import N_AUX, N_STATE
+from trum_ros.model.params import load_params
+from trum_ros.model.reference import rhs_reference
+from trum_ros.model.resolved import simulate_resolved
+from trum_ros.model.system import MotorSystem
+
+HELP = "benchmark the resolved integrator against scipy.integrate.solve_ivp on the NumPy reference"
+EPILOG = """example:
+  trum bench resolved                 # 40,000 contact nodes, as in the thesis
+  trum bench resolved --nodes-per-tooth 8 --nodes-radial 3 --scipy-ms 0.1 --json
+"""
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("model", choices=("resolved",), help="integrator to benchmark")
+    parser.add_argument("--config", default=None, help="parameter YAML (default: packaged default)")
+    parser.add_argument("--nodes-radial", type=int, default=10, help="radial nodes per tooth (default 10)")
+    parser.add_argument("--nodes-per-tooth", type=int, default=111,
+                        help="circumferential nodes per tooth (default 111: 36·10·111 = 39,960 nodes)")
+    parser.add_argument("--numba-ms", type=float, default=0.5, help="simulated ms for the numba run (default 0.5)")
+    parser.add_argument("--scipy-ms", type=float, default=0.02,
+                        help="simulated ms for both solvers in the head-to-head (default 0.02)")
+    parser.add_argument("--method", default="LSODA", choices=("LSODA", "BDF", "RK45"),
+                        help="solve_ivp method of the baseline (default LSODA)")
+    parser.add_argument("--json", action="store_true", help="print the figures as JSON")
+
+
+def _steady_state(config) -> np.ndarray:
+    """A state with the wave built up and the rotor spinning (node count does not enter it)."""
+    params = load_params(config, ["solver.initial_spin_rad_s=-100"])
+    return simulate_resolved(MotorSystem.from_params(params), 1.5e-3).states[-1].copy()
+
+
+def ns_per_node_evaluation(system: MotorSystem, y: np.ndarray, repeats: int) -> float:
+    """Mean wall time of one right-hand-side evaluation per contact node."""
+    dy, aux = np.empty(N_STATE), np.empty(N_AUX)
+    rhs(y, system.packed, system.nodes.table, dy, aux)
+    start = time.perf_counter()
+    for _ in range(repeats):
+        rhs(y, system.packed, system.nodes.table, dy, aux)
+    return (time.perf_counter() - start) / repeats / system.nodes.count * 1e9
+
+
+def scipy_wall_s(system: MotorSystem, y0: np.ndarray, duration_s: float, method: str) -> tuple[float, int]:
+    """Wall time and RHS evaluations of solve_ivp on the NumPy reference."""
+    from scipy.integrate import solve_ivp
+
+    def f(_t, y):
+        return rhs_reference(y, system.packed, system.nodes.table)[0]
+
+    start = time.perf_counter()
+    sol = solve_ivp(f, (0.0, duration_s), y0, method=method, rtol=1e-6, atol=1e-12)
+    return time.perf_counter() - start, int(sol.nfev)
+
+
+def run(args: argparse.Namespace) -> int:
+    y0 = _steady_state(args.config)
+    params = load_params(args.config, [f"contact.nodes_radial={args.nodes_radial}",
+                                       f"contact.nodes_per_tooth={args.nodes_per_tooth}"])
+    system = MotorSystem.from_params(params)
+    ns_node = ns_per_node_evaluation(system, y0, repeats=max(3, int(2e7 / system.nodes.count)))
+    numba_run = simulate_resolved(system, args.numba_ms * 1e-3, state=y0.copy(), chunk_s=1.0)
+    head_to_head = simulate_resolved(system, args.scipy_ms * 1e-3, state=y0.copy(), chunk_s=1.0)
+    scipy_s, nfev = scipy_wall_s(system, y0.copy(), args.scipy_ms * 1e-3, args.method)
+    figures = {
+        "contact_nodes": system.nodes.count,
+        "steps_per_period": params.solver.steps_per_period,
+        "ns_per_node_evaluation": ns_node,
+        "numba_wall_s_per_simulated_ms": numba_run.wall_s / args.numba_ms,
+        "head_to_head_simulated_ms": args.scipy_ms,
+        "numba_wall_s": head_to_head.wall_s,
+        f"scipy_{args.method}_wall_s": scipy_s,
+        f"scipy_{args.method}_rhs_evaluations": nfev,
+        "speedup_over_scipy": scipy_s / head_to_head.wall_s,
+    }
+    if args.json:
+        print(json.dumps(figures, indent=2))
+    else:
+        print(f"contact nodes                      {system.nodes.count}")
+        print(f"ns per contact-node evaluation     {ns_node:.2f}")
+        print(f"wall s per simulated ms (numba)    {figures['numba_wall_s_per_simulated_ms']:.3f}")
+        print(f"head-to-head over {args.scipy_ms} ms: numba {head_to_head.wall_s:.3f} s, "
+              f"solve_ivp {args.method} {scipy_s:.3f} s ({nfev} RHS evaluations)")
+        print(f"speed-up over solve_ivp            {figures['speedup_over_scipy']:.1f}x")
+    return 0

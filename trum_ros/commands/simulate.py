@@ -1,0 +1,103 @@
+"""`trum simulate`: integrate the motor offline and write an MCAP log."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+from trum_ros.analysis.summary import steady_summary
+from trum_ros.model.params import ModelParams, load_params, params_to_dict
+from trum_ros.model.resolved import DivergenceError, simulate_resolved
+from trum_ros.model.system import MotorSystem
+from trum_ros.progress import ProgressLine
+
+HELP = "integrate the motor model offline and write an MCAP log"
+EPILOG = """example:
+  trum simulate --duration 0.05 --out runs/default.mcap --json
+  trum simulate --config config/thesis_case1.yaml --set solver.initial_spin_rad_s=-100 \\
+      --duration 0.03 --out runs/case1.mcap
+"""
+
+#: Models this command can run; the averaged one comes with its own issue.
+MODELS = ("resolved",)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--config", type=Path, default=None,
+                        help="parameter YAML (default: the packaged hdd_pull_spring.yaml)")
+    parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                        help="override one parameter, e.g. --set spring.preload_N=1.5 (repeatable)")
+    parser.add_argument("--model", choices=MODELS, default="resolved", help="integrator (default: resolved)")
+    parser.add_argument("--duration", type=float, required=True, metavar="SECONDS", help="simulated time")
+    parser.add_argument("--out", type=Path, required=True, metavar="FILE.mcap", help="MCAP log to write")
+    parser.add_argument("--rate", type=float, default=0.0, metavar="HZ",
+                        help="sample rate of the logged topics (default 0: every model sample, "
+                             "about 600 kHz with the default solver settings)")
+    parser.add_argument("--waveform-batch", type=int, default=1000, metavar="N",
+                        help="samples per /trum/arm_tip/waveform message at the full model rate "
+                             "(0: no waveform topic; default 1000)")
+    parser.add_argument("--json", action="store_true", help="print one JSON object with the run's summary")
+    parser.add_argument("--quiet", action="store_true", help="no progress line")
+
+
+def _decimation(rate_Hz: float, sample_rate_Hz: float) -> int:
+    if rate_Hz <= 0:
+        return 1
+    return max(1, int(round(sample_rate_Hz / rate_Hz)))
+
+
+def simulate(params: ModelParams, duration_s: float, progress=None):
+    """Run the resolved model; returns (system, run)."""
+    system = MotorSystem.from_params(params)
+    return system, simulate_resolved(system, duration_s, progress=progress)
+
+
+def run(args: argparse.Namespace) -> int:
+    from trum_ros.io.trajectory_log import write_trajectory
+
+    if not (math.isfinite(args.duration) and args.duration > 0):
+        raise SystemExit(f"trum simulate: --duration = {args.duration} must be a positive number of seconds")
+    params = load_params(args.config, args.overrides)
+    progress = None if args.quiet else ProgressLine("simulate")
+    started = time.perf_counter()
+    try:
+        system, result = simulate(params, args.duration, progress)
+    except DivergenceError as exc:
+        print(f"trum simulate: {exc}; no log written", file=sys.stderr)
+        return 3
+    traj = result.trajectory
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    decimate = _decimation(args.rate, traj.sample_rate_Hz)
+    metadata = {"config": str(args.config or "hdd_pull_spring.yaml (packaged)"), "model": args.model,
+                "name": params.name, "parameters": json.dumps(params_to_dict(params)),
+                "overrides": json.dumps(args.overrides)}
+    write_trajectory(args.out, traj, decimate=decimate, waveform_batch=args.waveform_batch, metadata=metadata)
+    summary = {
+        "model": args.model,
+        "config": params.name,
+        "simulated_s": float(traj.t_s[-1]),
+        "integration_wall_s": result.wall_s,
+        "total_wall_s": time.perf_counter() - started,
+        "log": str(args.out),
+        "log_sample_rate_Hz": traj.sample_rate_Hz / decimate,
+        "contact_nodes": system.nodes.count,
+        "stator_frequency_Hz": system.stator.frequency_Hz,
+        "steady_window_fraction": params.solver.steady_window_fraction,
+        "steady": steady_summary(traj, params.solver.steady_window_fraction, params.rotor.com_height_m),
+    }
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        s = summary["steady"]
+        print(f"wrote {args.out}: {traj.t_s[-1] * 1e3:.2f} ms simulated in {result.wall_s:.1f} s wall "
+              f"({system.nodes.count} contact nodes)")
+        print(f"steady ({100 * params.solver.steady_window_fraction:.0f} % tail): "
+              f"omega_z {s['omega_z_rad_s']:.2f} rad/s ({s['speed_rpm']:.0f} rpm), "
+              f"P_in {s['input_power_W']:.3f} W, P_out {s['output_power_W']:.4f} W, "
+              f"tip RMS x/y/z {s['arm_tip_rms_m']['x'] * 1e9:.2f}/{s['arm_tip_rms_m']['y'] * 1e9:.2f}/"
+              f"{s['arm_tip_rms_m']['z'] * 1e9:.2f} nm")
+    return 0
