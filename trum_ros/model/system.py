@@ -39,7 +39,8 @@ class MotorSystem:
 
     @property
     def time_step_s(self) -> float:
-        return 1.0 / (self.params.drive.frequency_Hz * self.params.solver.steps_per_period)
+        """RK4 step: ``solver.steps_per_period`` steps per period of the drive now in force."""
+        return 2 * math.pi / (self.packed[L.P_OMEGA] * self.params.solver.steps_per_period)
 
     def set_drive(self, amplitude_A_V: float, amplitude_B_V: float, phase_rad: float, frequency_Hz: float) -> None:
         """Change the drive command (takes effect at the next step; the phase stays continuous)."""
