@@ -33,154 +33,41 @@ from trum_ros.model.layout import (
 _NEWTON_ITERATIONS = 4
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
-def rhs(y, P, nodes, dy, aux):
-    """Evaluate dy/dt into ``dy`` and the contact resultants into ``aux``."""
-    xa, xb = y[S_XI], y[S_XI + 1]
-    xad, xbd = y[S_XID], y[S_XID + 1]
-    X0, X1, X2 = y[S_POS], y[S_POS + 1], y[S_POS + 2]
-    V0, V1, V2 = y[S_VEL], y[S_VEL + 1], y[S_VEL + 2]
+@njit(cache=True, nogil=True)
+def rotor_pose(y):
+    """Rotation R = Rx(a)·Ry(b)·Rz(c) (row-major 9-tuple) and the stator-frame angular velocity."""
     a, b, c = y[S_ANG], y[S_ANG + 1], y[S_ANG + 2]
-    wb0, wb1, wb2 = y[S_OMB], y[S_OMB + 1], y[S_OMB + 2]
-    psi = y[S_PHASE]
-
     ca, sa = math.cos(a), math.sin(a)
     cb, sb = math.cos(b), math.sin(b)
     cc, sc = math.cos(c), math.sin(c)
-    # R = Rx(a) Ry(b) Rz(c)
     R00, R01, R02 = cb * cc, -cb * sc, sb
     R10, R11, R12 = ca * sc + sa * sb * cc, ca * cc - sa * sb * sc, -sa * cb
     R20, R21, R22 = sa * sc - ca * sb * cc, sa * cc + ca * sb * sc, ca * cb
+    wb0, wb1, wb2 = y[S_OMB], y[S_OMB + 1], y[S_OMB + 2]
     w0 = R00 * wb0 + R01 * wb1 + R02 * wb2
     w1 = R10 * wb0 + R11 * wb1 + R12 * wb2
     w2 = R20 * wb0 + R21 * wb1 + R22 * wb2
+    return (R00, R01, R02, R10, R11, R12, R20, R21, R22), w0, w1, w2
 
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def rotor_rates(y, P, F0, F1, F2, M0, M1, M2, dy):
+    """Rotor and spring: Newton (5.103–5.106), Euler (5.114–5.116), spring (5.131–5.133).
+
+    Takes the contact force and moment on the rotor (stator frame, about the centre of
+    mass), writes the rotor's state rates, spring dissipation and load power into ``dy``
+    and returns the body-z torque that holds a prescribed spin (0 for a free rotor).
+    """
+    Rm, w0, w1, w2 = rotor_pose(y)
+    R00, R01, R02, R10, R11, R12, R20, R21, R22 = Rm
+    X0, X1, X2 = y[S_POS], y[S_POS + 1], y[S_POS + 2]
+    V0, V1, V2 = y[S_VEL], y[S_VEL + 1], y[S_VEL + 2]
+    a, b = y[S_ANG], y[S_ANG + 1]
+    ca, sa = math.cos(a), math.sin(a)
+    cb, sb = math.cos(b), math.sin(b)
+    wb0, wb1, wb2 = y[S_OMB], y[S_OMB + 1], y[S_OMB + 2]
     h = P[P_H_COM]
-    cone, rho_ref, curv = P[P_CONE], P[P_RHO_REF], P[P_CURV]
-    kc, cv, mu, eps2 = P[P_K_CONTACT], P[P_C_CONTACT], P[P_MU], P[P_SLIP_REG] ** 2
-    curved = cone != 0.0 or curv != 0.0
-
-    F0 = F1 = F2 = 0.0
-    M0 = M1 = M2 = 0.0
-    QA = QB = 0.0
-    d_fric = d_visc = elastic = 0.0
-    contacts = 0.0
-    radius, cos_t, sin_t = nodes[0], nodes[1], nodes[2]
-    sin_n, cos_n, shape, lever_r, lever_t, area, rise = (nodes[3], nodes[4], nodes[5], nodes[6], nodes[7],
-                                                         nodes[8], nodes[9])
-    count = nodes.shape[1]
-    # Pass 1, branch-free so it vectorises: every node's height in the rotor body frame.
-    height = np.empty(count)
-    for j in range(count):
-        W = xa * sin_n[j] + xb * cos_n[j]
-        rad = radius[j] + lever_r[j] * W
-        ut = lever_t[j] * (xa * cos_n[j] - xb * sin_n[j])
-        height[j] = (R02 * (rad * cos_t[j] - ut * sin_t[j] - X0) + R12 * (rad * sin_t[j] + ut * cos_t[j] - X1)
-                     + R22 * (rise[j] + shape[j] * W - X2))
-    # Pass 2: nodes that may touch (the vertical pre-check), then the normal gap and forces.
-    lowest_face = P[P_FACE_FLOOR]
-    for j in range(count):
-        qz = height[j]
-        if qz <= lowest_face:
-            continue
-        ct, st = cos_t[j], sin_t[j]
-        sn, cn = sin_n[j], cos_n[j]
-        Rr, lr, lt = shape[j], lever_r[j], lever_t[j]
-        W = xa * sn + xb * cn
-        rad = radius[j] + lr * W
-        ut = lt * (xa * cn - xb * sn)
-        px = rad * ct - ut * st - X0
-        py = rad * st + ut * ct - X1
-        pz = rise[j] + Rr * W - X2
-        qx = R00 * px + R10 * py + R20 * pz
-        qy = R01 * px + R11 * py + R21 * pz
-        if curved:
-            rho = math.sqrt(qx * qx + qy * qy)
-            s = rho - rho_ref
-            if qz <= -h + cone * s + curv * s * s:
-                continue  # below the face along the vertical: out of contact
-            # closest point on the meridian profile z = f(ρ): Newton on the distance
-            rs = rho
-            for _ in range(_NEWTON_ITERATIONS):
-                s = rs - rho_ref
-                fs = -h + cone * s + curv * s * s
-                fp = cone + 2.0 * curv * s
-                rs -= ((rs - rho) + (fs - qz) * fp) / (1.0 + fp * fp + (fs - qz) * 2.0 * curv)
-            s = rs - rho_ref
-            fs = -h + cone * s + curv * s * s
-            fp = cone + 2.0 * curv * s
-            if rho > 0.0:
-                erx, ery = qx / rho, qy / rho
-            else:
-                erx, ery = 1.0, 0.0
-            inv = 1.0 / math.sqrt(1.0 + fp * fp)
-            xs0, xs1, xs2 = rs * erx, rs * ery, fs
-            nb0, nb1, nb2 = fp * erx * inv, fp * ery * inv, -inv
-            delta = -((qx - xs0) * nb0 + (qy - xs1) * nb1 + (qz - xs2) * nb2)
-        else:
-            # flat face: the closest point lies straight above the node
-            xs0, xs1, xs2 = qx, qy, -h
-            nb0, nb1, nb2 = 0.0, 0.0, -1.0
-            delta = qz + h
-        if delta <= 0.0:
-            continue
-        # to the stator frame: contact normal and lever arm from the centre of mass
-        n0 = R00 * nb0 + R01 * nb1 + R02 * nb2
-        n1 = R10 * nb0 + R11 * nb1 + R12 * nb2
-        n2 = R20 * nb0 + R21 * nb1 + R22 * nb2
-        l0 = R00 * xs0 + R01 * xs1 + R02 * xs2
-        l1 = R10 * xs0 + R11 * xs1 + R12 * xs2
-        l2 = R20 * xs0 + R21 * xs1 + R22 * xs2
-        dA = area[j]
-        Wd = xad * sn + xbd * cn
-        vr = lr * Wd
-        vt = lt * (xad * cn - xbd * sn)
-        vx = V0 + w1 * l2 - w2 * l1 - (vr * ct - vt * st)
-        vy = V1 + w2 * l0 - w0 * l2 - (vr * st + vt * ct)
-        vz = V2 + w0 * l1 - w1 * l0 - Rr * Wd
-        ddot = vx * n0 + vy * n1 + vz * n2
-        p = kc * delta + cv * ddot
-        contacts += 1.0
-        elastic += 0.5 * kc * delta * delta * dA
-        if p <= 0.0:
-            d_visc += -kc * delta * ddot * dA
-            continue
-        d_visc += (p - kc * delta) * ddot * dA
-        tx, ty, tz = vx - ddot * n0, vy - ddot * n1, vz - ddot * n2
-        slip2 = tx * tx + ty * ty + tz * tz
-        fn = p * dA
-        ff = mu * fn / math.sqrt(slip2 + eps2)
-        d_fric += ff * slip2
-        # force on the stator node; the rotor gets the opposite
-        fx = fn * n0 + ff * tx
-        fy = fn * n1 + ff * ty
-        fz = fn * n2 + ff * tz
-        F0 -= fx
-        F1 -= fy
-        F2 -= fz
-        M0 -= l1 * fz - l2 * fy
-        M1 -= l2 * fx - l0 * fz
-        M2 -= l0 * fy - l1 * fx
-        f_r = fx * ct + fy * st
-        f_t = -fx * st + fy * ct
-        QA += f_r * lr * sn + f_t * lt * cn + fz * Rr * sn
-        QB += f_r * lr * cn - f_t * lt * sn + fz * Rr * cn
-
-    # stator modes (5.83) driven by v_A = V_A cos ψ, v_B = V_B cos(ψ + φ)
-    vA = P[P_VA] * math.cos(psi)
-    vB = P[P_VB] * math.cos(psi + P[P_PHI])
-    m, k, cm, Y = P[P_MODAL_M], P[P_MODAL_K], P[P_MODAL_C], P[P_COUPLING]
-    dy[S_XI] = xad
-    dy[S_XI + 1] = xbd
-    dy[S_XID] = (Y * vA + QA - k * xa - cm * xad) / m
-    dy[S_XID + 1] = (Y * vB + QB - k * xb - cm * xbd) / m
-    dy[S_PHASE] = P[P_OMEGA]
-    dy[S_E_DRIVE] = Y * (vA * xad + vB * xbd)
-    dy[S_D_MODAL] = cm * (xad * xad + xbd * xbd)
-    dy[S_D_FRICTION] = d_fric
-    dy[S_D_CONTACT] = d_visc
-
-    # spring (5.131–5.133): preload, axial free play, radial and tilt stiffness
+    # spring: preload, axial free play, radial and tilt stiffness
     dz = X2 - h
     half_play = 0.5 * P[P_CLEARANCE]
     dz_eff = dz - half_play if dz > half_play else (dz + half_play if dz < -half_play else 0.0)
@@ -229,6 +116,164 @@ def rhs(y, P, nodes, dy, aux):
                       + P[P_CA] * (adot * adot + bdot * bdot))
     dy[S_W_LOAD] = (P[P_FORCE_X] * V0 + P[P_FORCE_Y] * V1 + Me0 * w0 + Me1 * w1 + Me2 * w2
                     + hold * wb2)
+
+    return hold
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def node_contact(qx, qy, qz, vs0, vs1, vs2, dA, Rm, V0, V1, V2, w0, w1, w2, P, curved):
+    """Contact of one stator node with the rotor face.
+
+    Parameters are the node in the rotor body frame (q), its velocity in the stator frame
+    (vs), its area weight, the rotor's rotation matrix ``Rm`` (row-major 9-tuple),
+    centre-of-mass velocity and angular velocity (stator frame). Returns ``(touching,
+    fx, fy, fz, l0, l1, l2, elastic, d_visc, d_fric)``: the force on the stator node, the
+    lever arm from the rotor's centre of mass to the contact point, the elastic energy of
+    the layer there, and the viscous and friction dissipation rates.
+    """
+    R00, R01, R02, R10, R11, R12, R20, R21, R22 = Rm
+    h = P[P_H_COM]
+    if curved:
+        cone, rho_ref, curv = P[P_CONE], P[P_RHO_REF], P[P_CURV]
+        rho = math.sqrt(qx * qx + qy * qy)
+        s = rho - rho_ref
+        if qz <= -h + cone * s + curv * s * s:
+            return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0  # below the face along the vertical
+        # closest point on the meridian profile z = f(ρ): Newton on the distance
+        rs = rho
+        for _ in range(_NEWTON_ITERATIONS):
+            s = rs - rho_ref
+            fs = -h + cone * s + curv * s * s
+            fp = cone + 2.0 * curv * s
+            rs -= ((rs - rho) + (fs - qz) * fp) / (1.0 + fp * fp + (fs - qz) * 2.0 * curv)
+        s = rs - rho_ref
+        fs = -h + cone * s + curv * s * s
+        fp = cone + 2.0 * curv * s
+        if rho > 0.0:
+            erx, ery = qx / rho, qy / rho
+        else:
+            erx, ery = 1.0, 0.0
+        inv = 1.0 / math.sqrt(1.0 + fp * fp)
+        xs0, xs1, xs2 = rs * erx, rs * ery, fs
+        nb0, nb1, nb2 = fp * erx * inv, fp * ery * inv, -inv
+        delta = -((qx - xs0) * nb0 + (qy - xs1) * nb1 + (qz - xs2) * nb2)
+    else:
+        # flat face: the closest point lies straight above the node
+        xs0, xs1, xs2 = qx, qy, -h
+        nb0, nb1, nb2 = 0.0, 0.0, -1.0
+        delta = qz + h
+    if delta <= 0.0:
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    # to the stator frame: contact normal and lever arm from the centre of mass
+    n0 = R00 * nb0 + R01 * nb1 + R02 * nb2
+    n1 = R10 * nb0 + R11 * nb1 + R12 * nb2
+    n2 = R20 * nb0 + R21 * nb1 + R22 * nb2
+    l0 = R00 * xs0 + R01 * xs1 + R02 * xs2
+    l1 = R10 * xs0 + R11 * xs1 + R12 * xs2
+    l2 = R20 * xs0 + R21 * xs1 + R22 * xs2
+    vx = V0 + w1 * l2 - w2 * l1 - vs0
+    vy = V1 + w2 * l0 - w0 * l2 - vs1
+    vz = V2 + w0 * l1 - w1 * l0 - vs2
+    ddot = vx * n0 + vy * n1 + vz * n2
+    kc = P[P_K_CONTACT]
+    p = kc * delta + P[P_C_CONTACT] * ddot
+    elastic = 0.5 * kc * delta * delta * dA
+    if p <= 0.0:
+        return 1.0, 0.0, 0.0, 0.0, l0, l1, l2, elastic, -kc * delta * ddot * dA, 0.0
+    tx, ty, tz = vx - ddot * n0, vy - ddot * n1, vz - ddot * n2
+    slip2 = tx * tx + ty * ty + tz * tz
+    fn = p * dA
+    ff = P[P_MU] * fn / math.sqrt(slip2 + P[P_SLIP_REG] ** 2)
+    return (1.0, fn * n0 + ff * tx, fn * n1 + ff * ty, fn * n2 + ff * tz, l0, l1, l2, elastic,
+            (p - kc * delta) * ddot * dA, ff * slip2)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def rhs(y, P, nodes, dy, aux):
+    """Evaluate dy/dt into ``dy`` and the contact resultants into ``aux``."""
+    xa, xb = y[S_XI], y[S_XI + 1]
+    xad, xbd = y[S_XID], y[S_XID + 1]
+    X0, X1, X2 = y[S_POS], y[S_POS + 1], y[S_POS + 2]
+    V0, V1, V2 = y[S_VEL], y[S_VEL + 1], y[S_VEL + 2]
+    psi = y[S_PHASE]
+    Rm, w0, w1, w2 = rotor_pose(y)
+    R00, R01, R02, R10, R11, R12, R20, R21, R22 = Rm
+
+    h = P[P_H_COM]
+    curved = P[P_CONE] != 0.0 or P[P_CURV] != 0.0
+
+    F0 = F1 = F2 = 0.0
+    M0 = M1 = M2 = 0.0
+    QA = QB = 0.0
+    d_fric = d_visc = elastic = 0.0
+    contacts = 0.0
+    radius, cos_t, sin_t = nodes[0], nodes[1], nodes[2]
+    sin_n, cos_n, shape, lever_r, lever_t, area, rise = (nodes[3], nodes[4], nodes[5], nodes[6], nodes[7],
+                                                         nodes[8], nodes[9])
+    count = nodes.shape[1]
+    # Pass 1, branch-free so it vectorises: every node's height in the rotor body frame.
+    height = np.empty(count)
+    for j in range(count):
+        W = xa * sin_n[j] + xb * cos_n[j]
+        rad = radius[j] + lever_r[j] * W
+        ut = lever_t[j] * (xa * cos_n[j] - xb * sin_n[j])
+        height[j] = (R02 * (rad * cos_t[j] - ut * sin_t[j] - X0) + R12 * (rad * sin_t[j] + ut * cos_t[j] - X1)
+                     + R22 * (rise[j] + shape[j] * W - X2))
+    # Pass 2: nodes that may touch (the vertical pre-check), then the normal gap and forces.
+    lowest_face = P[P_FACE_FLOOR]
+    for j in range(count):
+        qz = height[j]
+        if qz <= lowest_face:
+            continue
+        ct, st = cos_t[j], sin_t[j]
+        sn, cn = sin_n[j], cos_n[j]
+        Rr, lr, lt = shape[j], lever_r[j], lever_t[j]
+        W = xa * sn + xb * cn
+        rad = radius[j] + lr * W
+        ut = lt * (xa * cn - xb * sn)
+        px = rad * ct - ut * st - X0
+        py = rad * st + ut * ct - X1
+        pz = rise[j] + Rr * W - X2
+        qx = R00 * px + R10 * py + R20 * pz
+        qy = R01 * px + R11 * py + R21 * pz
+        Wd = xad * sn + xbd * cn
+        vr = lr * Wd
+        vt = lt * (xad * cn - xbd * sn)
+        touch, fx, fy, fz, l0, l1, l2, e, dv, dfr = node_contact(
+            qx, qy, qz, vr * ct - vt * st, vr * st + vt * ct, Rr * Wd, area[j], Rm, V0, V1, V2, w0, w1, w2, P, curved)
+        if touch == 0.0:
+            continue
+        contacts += 1.0
+        elastic += e
+        d_visc += dv
+        d_fric += dfr
+        # the rotor gets the opposite of the force on the stator node
+        F0 -= fx
+        F1 -= fy
+        F2 -= fz
+        M0 -= l1 * fz - l2 * fy
+        M1 -= l2 * fx - l0 * fz
+        M2 -= l0 * fy - l1 * fx
+        f_r = fx * ct + fy * st
+        f_t = -fx * st + fy * ct
+        QA += f_r * lr * sn + f_t * lt * cn + fz * Rr * sn
+        QB += f_r * lr * cn - f_t * lt * sn + fz * Rr * cn
+
+    # stator modes (5.83) driven by v_A = V_A cos ψ, v_B = V_B cos(ψ + φ)
+    vA = P[P_VA] * math.cos(psi)
+    vB = P[P_VB] * math.cos(psi + P[P_PHI])
+    m, k, cm, Y = P[P_MODAL_M], P[P_MODAL_K], P[P_MODAL_C], P[P_COUPLING]
+    dy[S_XI] = xad
+    dy[S_XI + 1] = xbd
+    dy[S_XID] = (Y * vA + QA - k * xa - cm * xad) / m
+    dy[S_XID + 1] = (Y * vB + QB - k * xb - cm * xbd) / m
+    dy[S_PHASE] = P[P_OMEGA]
+    dy[S_E_DRIVE] = Y * (vA * xad + vB * xbd)
+    dy[S_D_MODAL] = cm * (xad * xad + xbd * xbd)
+    dy[S_D_FRICTION] = d_fric
+    dy[S_D_CONTACT] = d_visc
+
+    hold = rotor_rates(y, P, F0, F1, F2, M0, M1, M2, dy)
 
     aux[A_FORCE] = F0
     aux[A_FORCE + 1] = F1
