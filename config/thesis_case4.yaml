@@ -87,3 +87,8 @@ solver:
   initial_spin_rad_s: 0.0  # rotor spin at t = 0
   prescribed_spin_rad_s: .nan  # NaN = free rotor; a number holds the spin at that speed (speed–torque points)
   steady_window_fraction: 0.5  # share of the run at its end used for steady-state means
+averaged:
+  time_step_s: 1e-05  # assumed: RK4 step on the slow scale; resolves the ≈7 kHz axial contact mode (ω·dt ≈ 0.4)
+  nodes_per_tooth: 1  # measured: the period averages of 1 and 8 circumferential nodes per tooth agree to 1e-5 (the wave-phase quadrature samples what the fine grid samples); radial nodes as contact.nodes_radial
+  arc_points: 6  # measured: 6 and 16 Gauss points over each contact arc agree to 0.1 % in torque
+  output_rate_Hz: 500000.0  # assumed: output samples per second; > 2× the drive frequency keeps the rebuilt drive line

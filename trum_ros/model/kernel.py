@@ -120,7 +120,7 @@ def rotor_rates(y, P, F0, F1, F2, M0, M1, M2, dy):
     return hold
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def node_contact(qx, qy, qz, vs0, vs1, vs2, dA, Rm, V0, V1, V2, w0, w1, w2, P, curved):
     """Contact of one stator node with the rotor face.
 

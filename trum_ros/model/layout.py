@@ -73,3 +73,16 @@ A_CONTACTS = 8     # number of nodes in contact
 A_ELASTIC = 9      # elastic energy stored in the contact layer
 A_HOLD_TORQUE = 10  # body-z torque that holds a prescribed spin
 N_AUX = 11
+
+# --- auxiliary outputs of the averaged model (period means and first harmonics) --------
+# The state layout is shared, with S_XI holding Re(X_A), Re(X_B) and S_XID Im(X_A), Im(X_B)
+# of the complex envelopes: ξ = Re(X·e^{iψ}).
+AA_FORCE = 0        # period-mean contact force on the rotor (3)
+AA_MOMENT = 3       # period-mean contact moment about the centre of mass (3)
+AA_QMODAL = 6       # first harmonic of the modal contact forces: Re A, Re B, Im A, Im B
+AA_CONTACTS = 10    # time-mean share of nodes in contact (count)
+AA_ELASTIC = 11     # period-mean elastic energy of the contact layer
+AA_HOLD_TORQUE = 12
+AA_FORCE_H1 = 13    # first harmonic of the contact force on the rotor: Re (3), Im (3)
+AA_MOMENT_H1 = 19   # first harmonic of the contact moment: Re (3), Im (3)
+N_AUX_AVERAGED = 25

@@ -157,6 +157,16 @@ class SolverParams:
 
 
 @dataclass
+class AveragedParams:
+    """Numerics of the averaged (real-time) integrator."""
+
+    time_step_s: float = _p(10e-6, 1e-7, 1e-3, "assumed: RK4 step on the slow scale; resolves the ≈7 kHz axial contact mode (ω·dt ≈ 0.4)")
+    nodes_per_tooth: int = _p(1, 1, 4000, "measured: the period averages of 1 and 8 circumferential nodes per tooth agree to 1e-5 (the wave-phase quadrature samples what the fine grid samples); radial nodes as contact.nodes_radial")
+    arc_points: int = _p(6, 2, 64, "measured: 6 and 16 Gauss points over each contact arc agree to 0.1 % in torque")
+    output_rate_Hz: float = _p(500e3, 1e3, 1e7, "assumed: output samples per second; > 2× the drive frequency keeps the rebuilt drive line")
+
+
+@dataclass
 class ModelParams:
     """All parameters of one motor and one run."""
 
@@ -170,12 +180,14 @@ class ModelParams:
     load: LoadParams = field(default_factory=LoadParams)
     imperfection: ImperfectionParams = field(default_factory=ImperfectionParams)
     solver: SolverParams = field(default_factory=SolverParams)
+    averaged: AveragedParams = field(default_factory=AveragedParams)
 
 
 _SECTION_TYPES = {name: cls for name, cls in (
     ("stator", StatorParams), ("teeth", TeethParams), ("rotor", RotorParams),
     ("spring", SpringParams), ("contact", ContactParams), ("drive", DriveParams),
-    ("load", LoadParams), ("imperfection", ImperfectionParams), ("solver", SolverParams))}
+    ("load", LoadParams), ("imperfection", ImperfectionParams), ("solver", SolverParams),
+    ("averaged", AveragedParams))}
 
 
 def _coerce(key: str, value: Any, default: Any) -> Any:

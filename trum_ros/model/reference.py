@@ -13,12 +13,14 @@ from trum_ros.model import layout as L
 from trum_ros.model.kernel import _NEWTON_ITERATIONS
 
 
-def rotation_matrix(a: float, b: float, c: float) -> np.ndarray:
-    """R = Rx(a)·Ry(b)·Rz(c)."""
+def rotation_matrix(a, b, c) -> np.ndarray:
+    """R = Rx(a)·Ry(b)·Rz(c); with array angles, a stack of shape (..., 3, 3)."""
+    a, b, c = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (a, b, c)))
     ca, sa, cb, sb, cc, sc = np.cos(a), np.sin(a), np.cos(b), np.sin(b), np.cos(c), np.sin(c)
-    Rx = np.array([[1, 0, 0], [0, ca, -sa], [0, sa, ca]])
-    Ry = np.array([[cb, 0, sb], [0, 1, 0], [-sb, 0, cb]])
-    Rz = np.array([[cc, -sc, 0], [sc, cc, 0], [0, 0, 1]])
+    one, zero = np.ones_like(a), np.zeros_like(a)
+    Rx = np.stack([np.stack([one, zero, zero], -1), np.stack([zero, ca, -sa], -1), np.stack([zero, sa, ca], -1)], -2)
+    Ry = np.stack([np.stack([cb, zero, sb], -1), np.stack([zero, one, zero], -1), np.stack([-sb, zero, cb], -1)], -2)
+    Rz = np.stack([np.stack([cc, -sc, zero], -1), np.stack([sc, cc, zero], -1), np.stack([zero, zero, one], -1)], -2)
     return Rx @ Ry @ Rz
 
 

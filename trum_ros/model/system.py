@@ -93,7 +93,7 @@ class MotorSystem:
         """Convert raw state and auxiliary samples to output quantities."""
         P = self.packed
         n = states.shape[0]
-        rot = np.array([rotation_matrix(*s[L.S_ANG:L.S_ANG + 3]) for s in states])
+        rot = rotation_matrix(states[:, L.S_ANG], states[:, L.S_ANG + 1], states[:, L.S_ANG + 2])
         omega = np.einsum("nij,nj->ni", rot, states[:, L.S_OMB:L.S_OMB + 3])
         pos = states[:, L.S_POS:L.S_POS + 3]
         psi = states[:, L.S_PHASE]

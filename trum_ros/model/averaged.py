@@ -1,0 +1,172 @@
+"""The averaged integrator: the resolved model's physics averaged over one wave period.
+
+Same parameters, same outputs (a :class:`Trajectory` with the same fields) and the same
+streaming methods as :class:`trum_ros.model.stepper.ResolvedStepper`. The equations are in
+:mod:`trum_ros.model.averaged_kernel`. Output samples are rebuilt at
+``averaged.output_rate_Hz``: the slow state is interpolated linearly between RK4 steps,
+the stator coordinates are Re(X·e^{iψ}), and the rotor's drive-frequency motion is the
+response of the rotor on its spring to the first harmonic of the contact force and moment
+(at ~120 kHz the rotor is mass-dominated: the contact layer's stiffness, ~10⁷ N/m, is
+negligible beside m·ω² ≈ 10⁹ N/m), so the arm-tip vibration keeps its drive line.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+
+import numpy as np
+
+from trum_ros.model import layout as L
+from trum_ros.model.averaged_kernel import integrate_averaged
+from trum_ros.model.params import ModelParams
+from trum_ros.model.resolved import DivergenceError
+from trum_ros.model.system import DIVERGENCE_LIMITS, MotorSystem
+from trum_ros.model.trajectory import Trajectory
+
+
+def averaged_system(params: ModelParams) -> MotorSystem:
+    """The motor with the averaged model's (coarser) contact-node grid."""
+    a = params.averaged
+    coarse = dataclasses.replace(params, contact=dataclasses.replace(params.contact, nodes_per_tooth=a.nodes_per_tooth))
+    return MotorSystem.from_params(coarse)
+
+
+def _lerp(t_out: np.ndarray, t: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """Linear interpolation of each column of ``values`` (rows at times ``t``)."""
+    idx = np.clip(np.searchsorted(t, t_out) - 1, 0, t.size - 2)
+    w = ((t_out - t[idx]) / (t[idx + 1] - t[idx]))[:, None]
+    return values[idx] * (1 - w) + values[idx + 1] * w
+
+
+class AveragedStepper:
+    """The averaged model, advanced chunk by chunk from a persistent state.
+
+    Parameters
+    ----------
+    params : the motor; its drive and load are the initial commands.
+    """
+
+    model = "averaged"
+
+    def __init__(self, params: ModelParams) -> None:
+        self.params = params
+        self.system = averaged_system(params)
+        x, w = np.polynomial.legendre.leggauss(params.averaged.arc_points)
+        self.gauss_x, self.gauss_w = np.ascontiguousarray(x), np.ascontiguousarray(w)
+        self.reset()
+
+    def reset(self) -> None:
+        """Back to the initial state at t = 0 (commands keep their current values)."""
+        self.state = self.system.initial_state()
+        self.t_s = 0.0
+        self._last = None  # (t, state, aux) of the last step, the left end for interpolation
+
+    def set_drive(self, amplitude_A_V: float, amplitude_B_V: float, phase_rad: float, frequency_Hz: float) -> None:
+        """Phase voltages v_A = V_A cos ψ, v_B = V_B cos(ψ + φ), ψ̇ = 2π f; takes effect at the next chunk.
+
+        The envelopes are referred to the drive phase ψ, which stays continuous, so a
+        frequency or phase change is a smooth transient of X, as in the resolved model."""
+        self.system.set_drive(amplitude_A_V, amplitude_B_V, phase_rad, frequency_Hz)
+
+    def set_load(self, torque_z_Nm: float, bias_x_Nm: float = 0.0, bias_y_Nm: float = 0.0,
+                 force_x_N: float = 0.0, force_y_N: float = 0.0) -> None:
+        """External wrench on the rotor in the stator frame; takes effect at the next chunk."""
+        self.system.set_load(torque_z_Nm, bias_x_Nm, bias_y_Nm, force_x_N, force_y_N)
+
+    @property
+    def time_step_s(self) -> float:
+        return self.params.averaged.time_step_s
+
+    @property
+    def sample_period_s(self) -> float:
+        return 1.0 / self.params.averaged.output_rate_Hz
+
+    def integrate(self, duration_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+        """Raw RK4 steps: (times, states, period averages, wall seconds); advances the state."""
+        steps = max(1, int(round(duration_s / self.time_step_s)))
+        states = np.empty((steps, L.N_STATE))
+        aux = np.empty((steps, L.N_AUX_AVERAGED))
+        start = time.perf_counter()
+        y = self.state.copy()
+        written = integrate_averaged(y, self.system.packed, self.system.nodes.table, self.gauss_x, self.gauss_w,
+                                     self.time_step_s, states, aux, DIVERGENCE_LIMITS[1], DIVERGENCE_LIMITS[2])
+        wall = time.perf_counter() - start
+        t = self.t_s + (np.arange(steps) + 1) * self.time_step_s
+        if written < steps:
+            raise DivergenceError(f"averaged integration diverged at t = {t[written]:.9g} s: state "
+                                  f"{np.array2string(states[written, :16], precision=4)}")
+        self.state = y
+        self.t_s = float(t[-1])
+        return t, states, aux, wall
+
+    def advance(self, duration_s: float) -> Trajectory:
+        """Integrate ``duration_s`` and return output samples at ``averaged.output_rate_Hz``."""
+        t0 = self.t_s
+        if self._last is None:
+            y0 = self.state.copy()
+            aux0 = np.empty(L.N_AUX_AVERAGED)
+            from trum_ros.model.averaged_kernel import rhs_averaged
+            rhs_averaged(y0, self.system.packed, self.system.nodes.table, self.gauss_x, self.gauss_w,
+                         np.empty(L.N_STATE), aux0)
+            self._last = (t0, y0, aux0)
+        t, states, aux, wall = self.integrate(duration_s)
+        t_all = np.concatenate([[self._last[0]], t])
+        states_all = np.vstack([self._last[1], states])
+        aux_all = np.vstack([self._last[2], aux])
+        self._last = (t[-1], states[-1].copy(), aux[-1].copy())
+        rate = self.params.averaged.output_rate_Hz
+        first = math.floor(t0 * rate + 1e-9) + 1
+        last = math.floor(t[-1] * rate + 1e-9)
+        t_out = np.arange(first, last + 1) / rate
+        if t_out.size == 0:
+            t_out = t[-1:]
+        traj = self.samples(t_out, _lerp(t_out, t_all, states_all), _lerp(t_out, t_all, aux_all))
+        self.last_wall_s = wall
+        return traj
+
+    def samples(self, t_out: np.ndarray, slow: np.ndarray, aux: np.ndarray) -> Trajectory:
+        """Instantaneous outputs from interpolated slow states and period averages."""
+        P = self.system.packed
+        omega = P[L.P_OMEGA]
+        psi = slow[:, L.S_PHASE]
+        rot = np.exp(1j * psi)
+        X = slow[:, L.S_XI:L.S_XI + 2] + 1j * slow[:, L.S_XID:L.S_XID + 2]
+        force_h1 = aux[:, L.AA_FORCE_H1:L.AA_FORCE_H1 + 3] + 1j * aux[:, L.AA_FORCE_H1 + 3:L.AA_FORCE_H1 + 6]
+        moment_h1 = aux[:, L.AA_MOMENT_H1:L.AA_MOMENT_H1 + 3] + 1j * aux[:, L.AA_MOMENT_H1 + 3:L.AA_MOMENT_H1 + 6]
+        m, It, Ia = P[L.P_MASS], P[L.P_I_TILT], P[L.P_I_AXIAL]
+        # drive-frequency response of the rotor on its spring
+        translation = force_h1 / (np.array([P[L.P_KR], P[L.P_KR], P[L.P_KZ]]) - m * omega ** 2
+                                  + 1j * omega * np.array([P[L.P_CR], P[L.P_CR], P[L.P_CZ]]))
+        rotation = moment_h1 / (np.array([P[L.P_KA], P[L.P_KA], 0.0]) - np.array([It, It, Ia]) * omega ** 2
+                                + 1j * omega * np.array([P[L.P_CA], P[L.P_CA], 0.0]))
+        phase = rot[:, None]
+        states = slow.copy()
+        states[:, L.S_XI:L.S_XI + 2] = (X * phase).real
+        states[:, L.S_XID:L.S_XID + 2] = (1j * omega * X * phase).real
+        states[:, L.S_POS:L.S_POS + 3] += (translation * phase).real
+        states[:, L.S_VEL:L.S_VEL + 3] += (1j * omega * translation * phase).real
+        states[:, L.S_ANG:L.S_ANG + 3] += (rotation * phase).real
+        states[:, L.S_OMB:L.S_OMB + 3] += (1j * omega * rotation * phase).real
+        resolved_aux = np.zeros((t_out.size, L.N_AUX))
+        resolved_aux[:, L.A_FORCE:L.A_FORCE + 3] = aux[:, L.AA_FORCE:L.AA_FORCE + 3] + (force_h1 * phase).real
+        resolved_aux[:, L.A_MOMENT:L.A_MOMENT + 3] = aux[:, L.AA_MOMENT:L.AA_MOMENT + 3] + (moment_h1 * phase).real
+        resolved_aux[:, L.A_CONTACTS] = aux[:, L.AA_CONTACTS]
+        resolved_aux[:, L.A_ELASTIC] = aux[:, L.AA_ELASTIC]
+        resolved_aux[:, L.A_HOLD_TORQUE] = aux[:, L.AA_HOLD_TORQUE]
+        return self.system.trajectory(t_out, states, resolved_aux)
+
+
+def simulate_averaged(params: ModelParams, duration_s: float, chunk_s: float = 5e-3, progress=None) -> tuple[Trajectory, float]:
+    """Run the averaged model from rest for ``duration_s``; returns (trajectory, wall seconds
+    of the integration alone)."""
+    stepper = AveragedStepper(params)
+    parts, wall = [], 0.0
+    while stepper.t_s < duration_s - 1e-12:
+        parts.append(stepper.advance(min(chunk_s, duration_s - stepper.t_s)))
+        wall += stepper.last_wall_s
+        if progress is not None:
+            progress(stepper.t_s, duration_s)
+    fields = [f.name for f in dataclasses.fields(Trajectory)]
+    return Trajectory(**{name: np.concatenate([getattr(p, name) for p in parts]) for name in fields}), wall
