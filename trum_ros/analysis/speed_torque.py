@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Callable
+
 import numpy as np
 
 from trum_ros.model.params import ModelParams
@@ -41,13 +43,15 @@ def stall_torque_Nm(params: ModelParams) -> float:
 
 
 def no_load_speed_rad_s(params: ModelParams, guess_rad_s: float, tolerance_rad_s: float = 0.05,
-                        max_points: int = 12) -> float:
+                        max_points: int = 12, point: Callable[[ModelParams, float], dict] | None = None) -> float:
     """Speed at which the contact torque vanishes.
 
     Below the no-load speed the torque pushes the rotor along the spin direction (the sign
     of ``guess_rad_s``, set by the drive's phase), above it the torque brakes. The search
     steps the speed by 30 % from ``guess_rad_s`` until the torque changes sign, then closes
-    the bracket by the Illinois variant of regula falsi.
+    the bracket by the Illinois variant of regula falsi. ``point(params, omega)`` evaluates
+    a held-spin point returning ``torque_Nm`` (default :func:`torque_at_speed`; another
+    integrator's point function for other models).
 
     Raises
     ------
@@ -55,7 +59,8 @@ def no_load_speed_rad_s(params: ModelParams, guess_rad_s: float, tolerance_rad_s
         No sign change or no convergence within ``max_points`` torque evaluations.
     """
     sign = math.copysign(1.0, guess_rad_s)
-    drive = lambda w: sign * torque_at_speed(params, w)["torque_Nm"]  # > 0 below the no-load speed
+    evaluate = torque_at_speed if point is None else point
+    drive = lambda w: sign * evaluate(params, w)["torque_Nm"]  # > 0 below the no-load speed
     a, fa = guess_rad_s, drive(guess_rad_s)
     factor = 1.3 if fa > 0 else 1 / 1.3
     b, fb = a * factor, drive(a * factor)

@@ -1,0 +1,182 @@
+"""PNG figures of runs and studies (matplotlib, no display needed).
+
+Figures of one run follow the thesis: time signal and spectrum per DOF (Figs 6.3–6.50),
+X–Y trajectories of the rotor's lateral displacement and tilt rate (Figs 6.51–6.58), and
+rotor speed, stator modal amplitude and axial height over time (Figs 7.1–7.4). Figures of
+studies: speed–, efficiency– and power–torque curves (Figs 7.8–7.14), case bar charts
+(Tables 6.6–6.7) and Monte Carlo histograms with the parameter ranking.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from trum_ros.analysis.peaks import CHANNELS, Channel
+from trum_ros.analysis.spectrum import RIPPLE_BAND_HZ, amplitude_spectrum
+from trum_ros.model.trajectory import Trajectory
+
+#: Most points drawn per time-signal line (longer records are strided).
+MAX_PLOT_POINTS = 20_000
+DPI = 110
+
+
+def _stride(n: int) -> int:
+    return max(1, n // MAX_PLOT_POINTS)
+
+
+def _save(fig: Figure, path: Path) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(path, dpi=DPI)
+    return path
+
+
+def plot_channel(traj: Trajectory, channel: Channel, drive_frequency_Hz: float, path: Path) -> Path:
+    """Time signal (top) and amplitude spectrum (bottom) of one channel."""
+    x = channel.scale * channel.extract(traj)
+    s = _stride(x.size)
+    fig = Figure(figsize=(8, 6))
+    top, bottom = fig.subplots(2, 1)
+    top.plot(traj.t_s[::s] * 1e3, x[::s], lw=0.6)
+    top.set(xlabel="time (ms)", ylabel=f"{channel.name} ({channel.unit})", title=f"{channel.group}: {channel.name}")
+    freq, spec = amplitude_spectrum(x, traj.sample_rate_Hz)
+    bottom.loglog(freq[1:], np.maximum(spec[1:], 1e-30), lw=0.6)
+    bottom.axvspan(*RIPPLE_BAND_HZ, color="tab:orange", alpha=0.15, label="rippling band")
+    bottom.axvline(drive_frequency_Hz, color="tab:red", ls="--", lw=0.8, label=f"drive {drive_frequency_Hz / 1e3:.1f} kHz")
+    positive = spec[1:][spec[1:] > 0]
+    if positive.size:
+        bottom.set_ylim(max(positive.max() * 1e-9, positive.min()), positive.max() * 3)
+    bottom.set(xlabel="frequency (Hz)", ylabel=f"amplitude ({channel.unit})")
+    bottom.legend(loc="upper right", fontsize=8)
+    return _save(fig, path)
+
+
+def plot_xy(traj: Trajectory, path: Path) -> Path:
+    """Rotor lateral displacement x–y (nm) and tilt-rate vector ωx–ωy (rad/s)."""
+    s = _stride(len(traj))
+    fig = Figure(figsize=(10, 4.8))
+    left, right = fig.subplots(1, 2)
+    left.plot(traj.position_m[::s, 0] * 1e9, traj.position_m[::s, 1] * 1e9, lw=0.5)
+    left.set(xlabel="x (nm)", ylabel="y (nm)", title="rotor displacement, X–Y plane")
+    right.plot(traj.angular_velocity_rad_s[::s, 0], traj.angular_velocity_rad_s[::s, 1], lw=0.5, color="tab:green")
+    right.set(xlabel="ωx (rad/s)", ylabel="ωy (rad/s)", title="rotor tilt-rate vector, X–Y plane")
+    for ax in (left, right):
+        ax.set_aspect("equal", adjustable="datalim")
+    return _save(fig, path)
+
+
+def plot_speed_and_stator(traj: Trajectory, path: Path) -> Path:
+    """Rotor speed, stator modal coordinates with their amplitude, and rotor height over time."""
+    s = _stride(len(traj))
+    t = traj.t_s[::s] * 1e3
+    fig = Figure(figsize=(8, 8))
+    speed, modal, height = fig.subplots(3, 1, sharex=True)
+    speed.plot(t, traj.angular_velocity_rad_s[::s, 2], lw=0.8)
+    speed.set(ylabel="ωz (rad/s)", title="rotor speed, stator amplitude and rotor height")
+    # The modal coordinates oscillate at the drive frequency: draw all samples thinly only
+    # when few, the envelope always.
+    amplitude = np.hypot(traj.modal_m[:, 0], traj.modal_m[:, 1]) * 1e6
+    if s == 1:
+        modal.plot(t, traj.modal_m[:, 0] * 1e6, lw=0.3, label="ξ_A")
+        modal.plot(t, traj.modal_m[:, 1] * 1e6, lw=0.3, label="ξ_B")
+    modal.plot(t, amplitude[::s], lw=1.0, color="k", label="|ξ|")
+    modal.set(ylabel="stator modal amplitude (µm)")
+    modal.legend(loc="lower right", fontsize=8)
+    height.plot(t, (traj.position_m[::s, 2] - traj.position_m[-1, 2]) * 1e9, lw=0.8, color="tab:purple")
+    height.set(xlabel="time (ms)", ylabel="rotor z − final z (nm)")
+    return _save(fig, path)
+
+
+def write_run_plots(traj: Trajectory, drive_frequency_Hz: float, out_dir: Path) -> list[Path]:
+    """All figures of one run into ``out_dir``; returns their paths."""
+    paths = [plot_channel(traj, c, drive_frequency_Hz, out_dir / f"{c.name}.png") for c in CHANNELS]
+    paths.append(plot_xy(traj, out_dir / "xy_trajectory.png"))
+    paths.append(plot_speed_and_stator(traj, out_dir / "speed_and_stator.png"))
+    return paths
+
+
+def plot_speed_torque(curves: Mapping[str, Sequence[Mapping[str, float]]], label: str, path: Path) -> Path:
+    """Speed–, efficiency– and output-power–torque curves, one line per parameter value.
+
+    Parameters
+    ----------
+    curves : parameter value (as text) -> points with ``torque_Nm``, ``omega_rad_s``,
+        ``efficiency``, ``output_power_W``; torque and speed are drawn as magnitudes.
+    label : the swept parameter (legend title).
+    path : PNG to write.
+    """
+    fig = Figure(figsize=(13, 4.5))
+    axes = fig.subplots(1, 3)
+    for value, points in curves.items():
+        torque = np.array([abs(p["torque_Nm"]) for p in points]) * 1e3
+        axes[0].plot(torque, [abs(p["omega_rad_s"]) for p in points], "o-", ms=3, label=value)
+        axes[1].plot(torque, [100 * p["efficiency"] for p in points], "o-", ms=3, label=value)
+        axes[2].plot(torque, [1e3 * p["output_power_W"] for p in points], "o-", ms=3, label=value)
+    axes[0].set(xlabel="torque (mN·m)", ylabel="|speed| (rad/s)", title="speed–torque")
+    axes[1].set(xlabel="torque (mN·m)", ylabel="efficiency (%)", title="efficiency–torque")
+    axes[2].set(xlabel="torque (mN·m)", ylabel="output power (mW)", title="output power–torque")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    axes[0].legend(title=label, fontsize=8)
+    return _save(fig, path)
+
+
+def plot_grouped_bars(groups: Sequence[str], series: Mapping[str, Sequence[float]], ylabel: str, title: str,
+                      path: Path, log: bool = True) -> Path:
+    """Grouped bar chart: one group per entry of ``groups``, one bar per series."""
+    fig = Figure(figsize=(9, 4.5))
+    ax = fig.subplots()
+    width = 0.8 / max(1, len(series))
+    x = np.arange(len(groups))
+    for k, (name, values) in enumerate(series.items()):
+        ax.bar(x + (k - (len(series) - 1) / 2) * width, values, width, label=name)
+    ax.set_xticks(x, groups)
+    ax.set(ylabel=ylabel, title=title)
+    if log:
+        ax.set_yscale("log")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3, axis="y")
+    return _save(fig, path)
+
+
+def plot_monte_carlo(outputs: Mapping[str, np.ndarray], ranks: Mapping[str, Mapping[str, float]], path: Path) -> Path:
+    """Histograms of each output (top row) and its rank correlations with the inputs (bottom).
+
+    Parameters
+    ----------
+    outputs : output name -> sample values (nm).
+    ranks : output name -> {input key: Spearman ρ}.
+    path : PNG to write.
+    """
+    n = len(outputs)
+    fig = Figure(figsize=(4.2 * n, 7))
+    axes = np.asarray(fig.subplots(2, n)).reshape(2, n)
+    for k, (name, values) in enumerate(outputs.items()):
+        finite = values[np.isfinite(values)]
+        axes[0, k].hist(finite, bins=max(5, int(np.sqrt(finite.size)) + 1), color="tab:blue", alpha=0.8)
+        axes[0, k].set(title=name, xlabel="amplitude (nm)", ylabel="samples")
+        keys = list(ranks[name])
+        rho = [ranks[name][key] for key in keys]
+        axes[1, k].barh([key.split(".")[-1] for key in keys], rho,
+                        color=["tab:red" if r > 0 else "tab:blue" for r in rho])
+        axes[1, k].set(xlim=(-1, 1), xlabel="Spearman ρ")
+        axes[1, k].tick_params(axis="y", labelsize=7)
+    return _save(fig, path)
+
+
+def plot_trends(summary: Sequence[Mapping[str, float]], label: str, path: Path) -> Path:
+    """No-load speed, stall torque, peak efficiency and peak output power against the swept value."""
+    values = [s["value"] for s in summary]
+    fig = Figure(figsize=(10, 6.5))
+    axes = fig.subplots(2, 2).ravel()
+    panels = (("no_load_speed_rad_s", 1.0, "|no-load speed| (rad/s)"), ("stall_torque_Nm", 1e3, "|stall torque| (mN·m)"),
+              ("max_efficiency", 100.0, "peak efficiency (%)"), ("max_output_power_W", 1e3, "peak output power (mW)"))
+    for ax, (key, scale, ylabel) in zip(axes, panels):
+        ax.plot(values, [abs(s[key]) * scale for s in summary], "o-")
+        ax.set(xlabel=label, ylabel=ylabel)
+        ax.grid(alpha=0.3)
+    return _save(fig, path)

@@ -1,0 +1,207 @@
+"""`trum sweep`: parameter studies in parallel, with CSV, PNG and an HTML summary page."""
+
+from __future__ import annotations
+
+import argparse
+import shlex
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from trum_ros.analysis import plots, report, studies
+from trum_ros.analysis.studies import (DEFAULT_DISTRIBUTIONS, SPEED_TORQUE_PARAMETERS, THESIS_CASES,
+                                       VIBRATION_OUTPUTS, Distribution)
+from trum_ros.analysis.sweep import available_models, make_runner
+from trum_ros.model.params import ModelParams, ParameterError, load_params
+from trum_ros.progress import ProgressLine
+from trum_ros.resources import config_path
+
+HELP = "parameter studies: speed-torque families, the thesis cases, Monte Carlo tolerances"
+EPILOG = """examples:
+  trum sweep speed-torque --vary preload --out runs/preload
+  trum sweep speed-torque --vary teeth.height_m --values 0.5e-3,0.85e-3,1.2e-3 --workers 4 --out runs/height
+  trum sweep cases --scatter-rms 10e-9 --out runs/cases
+  trum sweep monte-carlo --samples 64 --seed 1 --scheduler tcp://10.0.0.5:8786 --out runs/mc
+  trum sweep monte-carlo --samples 8 --workers 0 --set contact.nodes_per_tooth=4 --out runs/mc_small
+Every study writes results.json, CSV tables, PNG figures and index.html into --out.
+The same --seed gives the same numbers in process (--workers 0), on the local cluster
+and on a remote scheduler.
+"""
+
+STUDIES = ("speed-torque", "cases", "monte-carlo")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("study", choices=STUDIES, help="which study")
+    parser.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
+    parser.add_argument("--config", type=Path, default=None,
+                        help="base parameter YAML (default: hdd_pull_spring; the cases study uses "
+                             "the thesis_case1..4 configs)")
+    parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                        help="override one parameter of every run (repeatable)")
+    parser.add_argument("--model", default="resolved", help=f"integrator ({', '.join(available_models())})")
+    parser.add_argument("--workers", type=int, default=None, metavar="N",
+                        help="LocalCluster worker processes (default: CPU count; 0: in process)")
+    parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                        help="run on the dask scheduler at ADDRESS instead of a LocalCluster")
+    parser.add_argument("--quiet", action="store_true", help="no progress lines")
+    st = parser.add_argument_group("speed-torque")
+    st.add_argument("--vary", default="preload", metavar="NAME",
+                    help=f"{', '.join(SPEED_TORQUE_PARAMETERS)} or a parameter key (default preload)")
+    st.add_argument("--values", default=None, metavar="V1,V2,...", help="values of the swept parameter")
+    st.add_argument("--speeds", type=int, default=6, metavar="N", help="speeds per curve, stall to no load (default 6)")
+    st.add_argument("--guess", type=float, default=-100.0, metavar="RAD_S",
+                    help="start of the no-load speed search; its sign is the spin direction (default -100)")
+    vib = parser.add_argument_group("cases and monte-carlo")
+    vib.add_argument("--duration", type=float, default=None, metavar="SECONDS",
+                     help="run length (default 0.03 for cases, 0.02 for monte-carlo)")
+    vib.add_argument("--settle", type=float, default=0.005, metavar="SECONDS",
+                     help="settling skipped before measuring (default 0.005)")
+    vib.add_argument("--initial-spin", type=float, default=-100.0, metavar="RAD_S",
+                     help="rotor spin at t = 0, near the no-load speed to skip the spin-up (default -100)")
+    vib.add_argument("--scatter-rms", type=float, default=10e-9, metavar="M",
+                     help="cases: tooth-height scatter RMS of the second set of runs (default 10e-9; 0: none)")
+    vib.add_argument("--scatter-seed", type=int, default=7, help="cases: seed of that scatter (default 7)")
+    vib.add_argument("--samples", type=int, default=32, metavar="N", help="monte-carlo: samples (default 32)")
+    vib.add_argument("--seed", type=int, default=0, help="monte-carlo: seed of the draws (default 0)")
+    vib.add_argument("--dist", action="append", default=[], metavar="KEY=KIND:A:B",
+                     help="monte-carlo: a drawn parameter, KIND normal (A mean, B SD) or uniform "
+                          "(A low, B high); repeatable; default: "
+                          + "; ".join(str(d) for d in DEFAULT_DISTRIBUTIONS))
+
+
+def command_line(args: argparse.Namespace) -> str:
+    """The `trum sweep` command that reproduces a study (explicit defaults included)."""
+    parts = ["trum", "sweep", args.study, "--out", str(args.out), "--model", args.model]
+    if args.config is not None:
+        parts += ["--config", str(args.config)]
+    for override in args.overrides:
+        parts += ["--set", override]
+    if args.study == "speed-torque":
+        parts += ["--vary", args.vary, "--speeds", str(args.speeds), "--guess", repr(args.guess)]
+        if args.values:
+            parts += ["--values", args.values]
+    else:
+        parts += ["--settle", repr(args.settle), "--initial-spin", repr(args.initial_spin)]
+        if args.duration is not None:
+            parts += ["--duration", repr(args.duration)]
+    if args.study == "cases":
+        parts += ["--scatter-rms", repr(args.scatter_rms), "--scatter-seed", str(args.scatter_seed)]
+    if args.study == "monte-carlo":
+        parts += ["--samples", str(args.samples), "--seed", str(args.seed)]
+        for dist in args.dist:
+            parts += ["--dist", dist]
+    return shlex.join(parts)
+
+
+def _progress(quiet: bool):
+    return (lambda label: None) if quiet else (lambda label: ProgressLine(label, unit_scale=1.0, unit="tasks"))
+
+
+def _values(text: str) -> list[float]:
+    try:
+        return [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise ParameterError(f"--values {text!r} must be numbers separated by commas") from None
+
+
+def _speed_torque(args: argparse.Namespace, runner, base: ModelParams) -> tuple[dict, list[tuple[str, str]], list[Path]]:
+    key, default_values = SPEED_TORQUE_PARAMETERS.get(args.vary, (args.vary, ()))
+    values = _values(args.values) if args.values else list(default_values)
+    if not values:
+        raise ParameterError(f"--vary {args.vary}: give --values")
+    if args.speeds < 2:
+        raise ParameterError(f"--speeds {args.speeds}: need at least 2 (stall and no load)")
+    result = studies.speed_torque_study(base, key, values, runner, args.model, args.speeds, args.guess,
+                                        _progress(args.quiet))
+    report.write_csv(args.out / "points.csv", result["points"])
+    report.write_csv(args.out / "summary.csv", result["summary"])
+    curves = {f"{v:g}": [p for p in result["points"] if p["value"] == v] for v in values}
+    images = [plots.plot_speed_torque(curves, key, args.out / "speed_torque.png"),
+              plots.plot_trends(result["summary"], key, args.out / "trends.png")]
+    sections = [("Per value", report.html_table(result["summary"])),
+                ("Points (held spin)", report.html_table(result["points"]))]
+    return result, sections, images
+
+
+def _case_params(args: argparse.Namespace) -> dict[str, ModelParams]:
+    spin = [f"solver.initial_spin_rad_s={args.initial_spin}"]
+    return {case: load_params(config_path(f"{name}.yaml"), spin + args.overrides)
+            for case, (name, _, _) in THESIS_CASES.items()}
+
+
+def _cases(args: argparse.Namespace, runner, _base: ModelParams) -> tuple[dict, list[tuple[str, str]], list[Path]]:
+    duration = 0.03 if args.duration is None else args.duration
+    result = studies.thesis_cases_study(_case_params(args), runner, args.model, duration, args.settle,
+                                        args.scatter_rms, args.scatter_seed, _progress(args.quiet))
+    rows = result["rows"]
+    report.write_csv(args.out / "cases.csv", rows)
+    labels = [f"{r['case']} {r['spring']}\n{r['imperfection']}\n{r['teeth']}" for r in rows]
+    images = [plots.plot_grouped_bars(labels, {"radial (tip x)": [r["ripple_radial_nm"] for r in rows],
+                                               "axial (tip z)": [r["ripple_axial_nm"] for r in rows]},
+                                      "amplitude (nm)", "arm-tip ripple, 100-3000 Hz (Table 6.7)",
+                                      args.out / "ripple.png"),
+              plots.plot_grouped_bars(labels, {"radial (tip x)": [r["ultrasonic_radial_nm"] for r in rows],
+                                               "axial (tip z)": [r["ultrasonic_axial_nm"] for r in rows]},
+                                      "amplitude (nm)", "arm-tip drive line (Table 6.6)", args.out / "ultrasonic.png")]
+    table = ["case", "spring", "imperfection", "teeth", "ripple_frequency_Hz", *VIBRATION_OUTPUTS,
+             "rotor_ripple_x_nm", "rotor_ripple_y_nm", "omega_z_rad_s"]
+    return result, [("Cases (arm-tip amplitudes, nm)", report.html_table(rows, table))], images
+
+
+def _monte_carlo(args: argparse.Namespace, runner, base: ModelParams) -> tuple[dict, list[tuple[str, str]], list[Path]]:
+    distributions = [Distribution.parse(text) for text in args.dist] or list(DEFAULT_DISTRIBUTIONS)
+    if args.samples < 1:
+        raise ParameterError(f"--samples {args.samples}: need at least 1")
+    duration = 0.02 if args.duration is None else args.duration
+    base = studies.with_values(base, {"solver.initial_spin_rad_s": args.initial_spin})
+    result = studies.monte_carlo_study(base, distributions, args.samples, args.seed, runner, args.model, duration,
+                                       args.settle, _progress(args.quiet))
+    report.write_csv(args.out / "samples.csv", result["rows"])
+    ranking_rows = [{"output": name, "input": key, "spearman_rho": rho}
+                    for name, ranks in result["ranking"].items() for key, rho in ranks.items()]
+    report.write_csv(args.out / "ranking.csv", ranking_rows)
+    statistics = [{"output": name, **stats} for name, stats in result["statistics"].items()]
+    outputs = {name: np.array([row[name] for row in result["rows"]]) for name in VIBRATION_OUTPUTS}
+    images = [plots.plot_monte_carlo(outputs, result["ranking"], args.out / "monte_carlo.png")]
+    sections = [("Distributions", "<ul>" + "".join(f"<li>{d}</li>" for d in result["distributions"]) + "</ul>"),
+                ("Output statistics (nm)", report.html_table(statistics)),
+                ("Parameter ranking (Spearman rank correlation)", report.html_table(ranking_rows)),
+                ("Samples", report.html_table(result["rows"]))]
+    return result, sections, images
+
+
+_RUNNERS = {"speed-torque": _speed_torque, "cases": _cases, "monte-carlo": _monte_carlo}
+
+_INTROS = {
+    "speed-torque": "Held-spin speed-torque points from stall to the no-load speed for each value of one "
+                    "parameter (thesis section 7.3). Efficiency = torque x speed / electrical input power.",
+    "cases": "Thesis Table 6.1 cases at the arm tip: ripple = largest line in 100-3000 Hz, ultrasonic = the "
+             "line at the drive frequency; radial = across-track (tip x), axial = tip z. The second set adds a "
+             "seeded tooth-height scatter (the perfect-period cases have no drive line by symmetry).",
+    "monte-carlo": "Random assembly tolerances drawn from the listed distributions; arm-tip ripple and drive-line "
+                   "amplitudes, and the inputs ranked by Spearman rank correlation with each output.",
+}
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.model not in available_models():
+        print(f"trum sweep: model {args.model!r} is not available (available: {', '.join(available_models())})",
+              file=sys.stderr)
+        return 2
+    if args.workers is not None and args.workers < 0:
+        raise ParameterError(f"--workers {args.workers}: must be >= 0")
+    base = load_params(args.config, args.overrides)
+    args.out.mkdir(parents=True, exist_ok=True)
+    with make_runner(args.workers, args.scheduler) as runner:
+        if not args.quiet:
+            print(f"trum sweep {args.study}: running {runner.description}", file=sys.stderr)
+        result, sections, images = _RUNNERS[args.study](args, runner, base)
+    command = command_line(args)
+    result = {"study": args.study, "command": command, **result}
+    report.write_json(args.out / "results.json", result)
+    page = report.write_summary_page(args.out / "index.html", f"trum sweep {args.study}", _INTROS[args.study],
+                                     sections, images, command)
+    print(f"wrote {page} and {len(images)} figures, CSV and results.json to {args.out}")
+    return 0
