@@ -69,8 +69,13 @@ def with_values(params: ModelParams, values: Mapping[str, float | int | str]) ->
 
 # --- speed–torque families (Figs 7.8–7.14) -------------------------------------------------
 
+#: Torque evaluations allowed per no-load search: a guess 10× off takes 9 steps of 30 %.
+NO_LOAD_MAX_POINTS = 24
+
+
 def _no_load_task(params: ModelParams, model: str, guess_rad_s: float) -> float:
-    return no_load_speed_rad_s(params, guess_rad_s, point=functools.partial(held_spin_point, model=model))
+    return no_load_speed_rad_s(params, guess_rad_s, max_points=NO_LOAD_MAX_POINTS,
+                               point=functools.partial(held_spin_point, model=model))
 
 
 def speed_torque_study(params: ModelParams, key: str, values: Sequence[float], runner: Runner, model: str = "resolved",
