@@ -182,8 +182,9 @@ def integrate_averaged(y, P, nodes, gauss_x, gauss_w, dt, out_y, out_aux, limit_
     tmp = np.empty(n_state)
     aux = np.empty(N_AUX_AVERAGED)
     half = 0.5 * dt
+    # the step-end evaluation (for the averages at the new state) is the next step's first stage
+    rhs_averaged(y, P, nodes, gauss_x, gauss_w, k1, aux)
     for row in range(out_y.shape[0]):
-        rhs_averaged(y, P, nodes, gauss_x, gauss_w, k1, aux)
         for i in range(n_state):
             tmp[i] = y[i] + half * k1[i]
         rhs_averaged(tmp, P, nodes, gauss_x, gauss_w, k2, aux)
