@@ -22,8 +22,8 @@ DISTS = (Distribution("imperfection.initial_tilt_y_rad", "normal", 0.0, 5e-6),
 
 
 def test_two_worker_local_cluster_equals_in_process():
-    base = params("hdd_pull_spring", *QUICK)
-    kwargs = dict(samples=3, seed=11, model="resolved", duration_s=3e-3, settle_s=1e-3)
+    base = params("hdd_pull_spring", "contact.nodes_per_tooth=2", "contact.nodes_radial=1", *QUICK[2:])
+    kwargs = dict(samples=3, seed=11, model="resolved", duration_s=2e-3, settle_s=0.5e-3)
     local = monte_carlo_study(base, DISTS, runner=InProcessRunner(), **kwargs)
     with make_runner(workers=2) as runner:
         assert "2 workers" in runner.description

@@ -1,0 +1,113 @@
+"""What the studies show (thesis chapters 6 and 7), on a quick motor with fewer contact nodes.
+
+Every number here is what this model does with its documented parameters; none was tuned
+toward the thesis. docs/thesis_comparison.md gives the full-resolution numbers.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import pytest
+
+from conftest import params
+from trum_ros.analysis.studies import speed_torque_study, thesis_cases_study, vibration_metrics, with_values
+from trum_ros.analysis.sweep import InProcessRunner
+
+QUICK = ("contact.nodes_per_tooth=4", "contact.nodes_radial=2")
+#: Speed–torque points need fewer still: 72 nodes change the torque by ~5 %, not its trends.
+TINY = ("contact.nodes_per_tooth=2", "contact.nodes_radial=1")
+SPIN = ("solver.initial_spin_rad_s=-100",)
+RUNNER = InProcessRunner()
+
+
+@functools.lru_cache(maxsize=None)
+def _preload_family() -> dict:
+    return speed_torque_study(params("hdd_pull_spring", *TINY), "spring.preload_N", (1.0, 2.5, 3.5), RUNNER,
+                              speeds=5, guess_rad_s=(-130.0, -35.0, -8.0))
+
+
+def test_preload_up_lowers_no_load_speed_and_raises_stall_torque():
+    summary = _preload_family()["summary"]
+    no_load = [abs(s["no_load_speed_rad_s"]) for s in summary]
+    stall = [abs(s["stall_torque_Nm"]) for s in summary]
+    assert no_load[0] > no_load[1] > no_load[2] > 0
+    assert stall[0] < stall[1] < stall[2]
+
+
+def test_efficiency_peaks_at_an_intermediate_preload_and_power_peaks_lower():
+    """Below the loaded resonance a higher preload lowers the wave amplitude, so the modal
+    damping loss (∝ amplitude²) falls faster than the output and the efficiency rises; near
+    stall the rotor sits so deep in the wave that its contact reaches the backward-moving
+    part (thesis Fig 7.10) and the output collapses. The output power peaks at a lower
+    preload than the efficiency (section 7.3.1: high power is not high efficiency)."""
+    low, mid, high = _preload_family()["summary"]
+    assert mid["max_efficiency"] > 1.05 * low["max_efficiency"]
+    assert mid["max_efficiency"] > 1.05 * high["max_efficiency"]
+    assert low["max_output_power_W"] > mid["max_output_power_W"] > high["max_output_power_W"]
+    # every point's efficiency is τ·ω / P_in and lies in [0, 1) (the no-load point's
+    # residual torque may leave it a hair below 0)
+    for point in _preload_family()["points"]:
+        assert -0.01 < point["efficiency"] < 1.0
+        assert point["efficiency"] == pytest.approx(point["output_power_W"] / point["input_power_W"])
+
+
+def test_tooth_height_up_raises_no_load_speed():
+    family = speed_torque_study(params("hdd_pull_spring", *TINY), "teeth.height_m", (0.6e-3, 1.1e-3), RUNNER,
+                                speeds=2, guess_rad_s=(-100.0, -150.0))
+    short, tall = family["summary"]
+    assert abs(tall["no_load_speed_rad_s"]) > 1.2 * abs(short["no_load_speed_rad_s"])
+
+
+@functools.lru_cache(maxsize=None)
+def _cases() -> dict:
+    cases = {f"case{k}": params(f"thesis_case{k}", *QUICK, *SPIN) for k in range(1, 5)}
+    result = thesis_cases_study(cases, RUNNER, duration_s=0.012, settle_s=0.005, scatter_rms_m=10e-9, scatter_seed=7)
+    return {(row["case"], row["teeth"]): row for row in result["rows"]}
+
+
+def test_cylinder_spring_ripples_more_at_its_lower_radial_mode():
+    rows = _cases()
+    for pull, cylinder in (("case1", "case2"), ("case3", "case4")):
+        p, c = rows[(pull, "perfect")], rows[(cylinder, "perfect")]
+        assert c["ripple_radial_nm"] > 3 * p["ripple_radial_nm"]
+        assert p["ripple_frequency_Hz"] == pytest.approx(1031.0, rel=0.1)  # √(k_r/m)/2π, Table 4.6
+        assert c["ripple_frequency_Hz"] == pytest.approx(327.0, rel=0.1)
+
+
+def test_drive_line_needs_broken_periodicity_and_hardly_depends_on_spring_or_case():
+    """With perfect teeth the drive line is rounding noise; a 10 nm tooth-height scatter
+    gives one. At 121 kHz the rotor is far above every spring mode (≤ 1 kHz), so its
+    response to the scattered teeth's drive-frequency forces is set by its own mass and
+    inertia and by the contact layer, the same in all four cases: spring and tilt/bias
+    change the line by a few per cent at most (the thesis's cylinder-vs-pull difference
+    in Table 6.6 has no counterpart here)."""
+    rows = _cases()
+    reference = rows[("case1", "scatter")]
+    for case in ("case1", "case2", "case3", "case4"):
+        perfect, scatter = rows[(case, "perfect")], rows[(case, "scatter")]
+        for axis in ("ultrasonic_radial_nm", "ultrasonic_axial_nm"):
+            assert perfect[axis] < 0.02 * scatter[axis], (case, axis)
+            assert scatter[axis] == pytest.approx(reference[axis], rel=0.1), (case, axis)
+        # the scatter does not change the rippling
+        assert scatter["ripple_radial_nm"] == pytest.approx(perfect["ripple_radial_nm"], rel=0.15)
+
+
+def test_bias_torque_raises_the_ripple_only_once_it_outweighs_the_initial_tilt():
+    """The ripple is the spring's radial mode rung by the lateral drag of a tilted rotor.
+    The cases' 2e-4 N·m bias tilts the rotor by only ~0.2 µrad against the contact's tilt
+    stiffness, far below the 10 µrad initial tilt: it shifts the ripple up or down
+    depending on its direction. A bias of 3e-3 N·m dominates and multiplies the ripple."""
+    def ripple(case, bias):
+        p = with_values(params(case, *QUICK, *SPIN), {"load.bias_torque_y_Nm": bias})
+        return vibration_metrics(p, "resolved", 0.012, 0.005)["ripple_radial_nm"]
+
+    rows = _cases()
+    tilt_only = {"thesis_case1": rows[("case1", "perfect")]["ripple_radial_nm"],
+                 "thesis_case2": rows[("case2", "perfect")]["ripple_radial_nm"]}
+    for case, alone in tilt_only.items():
+        assert ripple(case, 3e-3) > 3 * alone, case
+    # Table 6.1's bias (cases 3, 4: +2e-4 N·m) against the opposite sign, pull spring
+    case3 = rows[("case3", "perfect")]["ripple_radial_nm"]
+    assert 0.5 < case3 / tilt_only["thesis_case1"] < 1.5
+    assert ripple("thesis_case1", -2e-4) > case3
