@@ -32,9 +32,11 @@ from trum_ros.model.layout import (
 )
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
-def rhs_averaged(y, P, nodes, gauss_x, gauss_w, dy, aux):
-    """Evaluate the averaged model's dy/dt into ``dy`` and its period averages into ``aux``."""
+@njit(nogil=True, error_model="numpy", inline="always")
+def _contact_means(y, P, nodes, gauss_x, gauss_w, curved):
+    """Period means and first harmonics of the contact of every node, by quadrature over its
+    contact arc. ``curved`` is a constant at each call site, so the flat face compiles
+    without the curved-face branches."""
     XA = complex(y[S_XI], y[S_XID])
     XB = complex(y[S_XI + 1], y[S_XID + 1])
     omega = P[P_OMEGA]
@@ -44,9 +46,18 @@ def rhs_averaged(y, P, nodes, gauss_x, gauss_w, dy, aux):
     R00, R01, R02, R10, R11, R12, R20, R21, R22 = Rm
     h = P[P_H_COM]
     cone, rho_ref, curv = P[P_CONE], P[P_RHO_REF], P[P_CURV]
-    curved = cone != 0.0 or curv != 0.0
     n_gauss = gauss_x.shape[0]
     n_full = 2 * n_gauss
+    # e^{i·offset} of the quadrature points: the whole period (fixed, filled when first
+    # needed) and each node's arc; mirrored Gauss offsets share one cos/sin (cos(−a) = cos a,
+    # sin(−a) = −sin a exactly)
+    full_cos, full_sin = np.empty(n_full), np.empty(n_full)
+    full_ready = False
+    arc_cos, arc_sin = np.empty(n_gauss), np.empty(n_gauss)
+    mirrored = True
+    for g in range(n_gauss):
+        if gauss_x[n_gauss - 1 - g] != -gauss_x[g]:
+            mirrored = False
 
     F0 = F1 = F2 = 0.0
     M0 = M1 = M2 = 0.0
@@ -77,33 +88,56 @@ def rhs_averaged(y, P, nodes, gauss_x, gauss_w, dy, aux):
             continue  # never reaches the face during the period
         full = q0z - amplitude > face
         if full:
-            points, half_arc, top = n_full, math.pi, complex(1.0, 0.0)
+            points, top = n_full, complex(1.0, 0.0)
+            if not full_ready:
+                for g in range(n_full):
+                    offset = 2.0 * math.pi * g / n_full
+                    full_cos[g], full_sin[g] = math.cos(offset), math.sin(offset)
+                full_ready = True
+            cos_off, sin_off = full_cos, full_sin
         else:
             points, half_arc = n_gauss, math.acos((face - q0z) / amplitude)
             top = Qz.conjugate() / amplitude   # e^{iψ} at the highest point of the ellipse
+            for g in range(n_gauss):
+                if mirrored and n_gauss - 1 - g < g:
+                    arc_cos[g], arc_sin[g] = arc_cos[n_gauss - 1 - g], -arc_sin[n_gauss - 1 - g]
+                else:
+                    offset = half_arc * gauss_x[g]
+                    arc_cos[g], arc_sin[g] = math.cos(offset), math.sin(offset)
+            cos_off, sin_off = arc_cos, arc_sin
+        # On the arc, e^{iψ} = top·e^{iθ}: each coordinate is q0 + Re(Q'·e^{iθ}) with Q' = Q·top
+        # (for the height, Q'z = |Qz|), each stator velocity −ω·Im(C'·e^{iθ}) with C' = C·top.
+        if not curved:
+            q0x = R00 * p0x + R10 * p0y + R20 * p0z
+            q0y = R01 * p0x + R11 * p0y + R21 * p0z
+        Qx = (R00 * Cx + R10 * Cy + R20 * Cz) * top
+        Qy = (R01 * Cx + R11 * Cy + R21 * Cz) * top
+        Ux, Uy, Uz = -omega * Cx * top, -omega * Cy * top, -omega * Cz * top
+        # the modal forces' weights of the node force (virtual work)
+        aAx = ct * lr * sn - st * lt * cn
+        aAy = st * lr * sn + ct * lt * cn
+        aAz = Rr * sn
+        aBx = ct * lr * cn + st * lt * sn
+        aBy = st * lr * cn - ct * lt * sn
+        aBz = Rr * cn
+        # first harmonics of this node in the arc's frame: Σ 2·weight·e^{−iθ}·f (re, im)
+        hAr = hAi = hBr = hBi = 0.0
+        hFr0 = hFi0 = hFr1 = hFi1 = hFr2 = hFi2 = 0.0
+        hMr0 = hMi0 = hMr1 = hMi1 = hMr2 = hMi2 = 0.0
         for g in range(points):
             if full:
-                offset = 2.0 * math.pi * g / n_full
                 weight = 1.0 / n_full
             else:
-                offset = half_arc * gauss_x[g]
                 weight = half_arc * gauss_w[g] / (2.0 * math.pi)
-            e = top * complex(math.cos(offset), math.sin(offset))
-            Ze, Zte = Z * e, Zt * e
-            W, Wt = Ze.real, Zte.real
-            Wd, Wtd = -omega * Ze.imag, -omega * Zte.imag
-            rad = r + lr * W
-            ut = lt * Wt
-            px = rad * ct - ut * st - X0
-            py = rad * st + ut * ct - X1
-            pz = rise + Rr * W - X2
-            qx = R00 * px + R10 * py + R20 * pz
-            qy = R01 * px + R11 * py + R21 * pz
-            qz = R02 * px + R12 * py + R22 * pz
-            vr, vt = lr * Wd, lt * Wtd
+            co, so = cos_off[g], sin_off[g]
+            qx = q0x + (Qx.real * co - Qx.imag * so)
+            qy = q0y + (Qy.real * co - Qy.imag * so)
+            qz = q0z + amplitude * co
+            vs0 = Ux.real * so + Ux.imag * co
+            vs1 = Uy.real * so + Uy.imag * co
+            vs2 = Uz.real * so + Uz.imag * co
             touch, fx, fy, fz, l0, l1, l2, en, dv, dfr = node_contact(
-                qx, qy, qz, vr * ct - vt * st, vr * st + vt * ct, Rr * Wd, dA, Rm, V0, V1, V2, w0, w1, w2,
-                P, curved)
+                qx, qy, qz, vs0, vs1, vs2, dA, Rm, V0, V1, V2, w0, w1, w2, P, curved)
             if touch == 0.0:
                 continue
             contacts += weight
@@ -117,17 +151,49 @@ def rhs_averaged(y, P, nodes, gauss_x, gauss_w, dy, aux):
             M0 -= weight * mx
             M1 -= weight * my
             M2 -= weight * mz
-            f_r = fx * ct + fy * st
-            f_t = -fx * st + fy * ct
-            harmonic = 2.0 * weight * e.conjugate()
-            QA += harmonic * (f_r * lr * sn + f_t * lt * cn + fz * Rr * sn)
-            QB += harmonic * (f_r * lr * cn - f_t * lt * sn + fz * Rr * cn)
-            FH0 -= harmonic * fx
-            FH1 -= harmonic * fy
-            FH2 -= harmonic * fz
-            MH0 -= harmonic * mx
-            MH1 -= harmonic * my
-            MH2 -= harmonic * mz
+            hr, hi = 2.0 * weight * co, -2.0 * weight * so
+            gA = fx * aAx + fy * aAy + fz * aAz
+            gB = fx * aBx + fy * aBy + fz * aBz
+            hAr += hr * gA
+            hAi += hi * gA
+            hBr += hr * gB
+            hBi += hi * gB
+            hFr0 += hr * fx
+            hFi0 += hi * fx
+            hFr1 += hr * fy
+            hFi1 += hi * fy
+            hFr2 += hr * fz
+            hFi2 += hi * fz
+            hMr0 += hr * mx
+            hMi0 += hi * mx
+            hMr1 += hr * my
+            hMi1 += hi * my
+            hMr2 += hr * mz
+            hMi2 += hi * mz
+        # back to the wave phase: e^{−iψ} = conj(top)·e^{−iθ}
+        back = top.conjugate()
+        QA += back * complex(hAr, hAi)
+        QB += back * complex(hBr, hBi)
+        FH0 -= back * complex(hFr0, hFi0)
+        FH1 -= back * complex(hFr1, hFi1)
+        FH2 -= back * complex(hFr2, hFi2)
+        MH0 -= back * complex(hMr0, hMi0)
+        MH1 -= back * complex(hMr1, hMi1)
+        MH2 -= back * complex(hMr2, hMi2)
+    return (F0, F1, F2, M0, M1, M2, QA, QB, FH0, FH1, FH2, MH0, MH1, MH2, contacts, elastic, d_fric, d_visc)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def rhs_averaged(y, P, nodes, gauss_x, gauss_w, dy, aux):
+    """Evaluate the averaged model's dy/dt into ``dy`` and its period averages into ``aux``."""
+    if P[P_CONE] != 0.0 or P[P_CURV] != 0.0:
+        sums = _contact_means(y, P, nodes, gauss_x, gauss_w, True)
+    else:
+        sums = _contact_means(y, P, nodes, gauss_x, gauss_w, False)
+    F0, F1, F2, M0, M1, M2, QA, QB, FH0, FH1, FH2, MH0, MH1, MH2, contacts, elastic, d_fric, d_visc = sums
+    XA = complex(y[S_XI], y[S_XID])
+    XB = complex(y[S_XI + 1], y[S_XID + 1])
+    omega = P[P_OMEGA]
 
     m, k, c, Y = P[P_MODAL_M], P[P_MODAL_K], P[P_MODAL_C], P[P_COUPLING]
     VA = complex(P[P_VA], 0.0)
