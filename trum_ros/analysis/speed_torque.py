@@ -1,4 +1,4 @@
-"""Speed–torque points of the resolved model (section 7.3).
+"""Speed–torque points of either model (section 7.3).
 
 A point holds the rotor's spin at a given speed (``solver.prescribed_spin_rad_s``) and
 averages the contact torque once the stator amplitude and the rotor's float have settled:
@@ -15,8 +15,7 @@ from collections.abc import Callable
 import numpy as np
 
 from trum_ros.model.params import ModelParams
-from trum_ros.model.resolved import simulate_resolved
-from trum_ros.model.system import MotorSystem
+from trum_ros.model.runs import run_model
 
 #: Settling before the average: the stator envelope's time constant Q/(π f) is ≈ 0.3 ms.
 SETTLE_S = 1.5e-3
@@ -28,30 +27,40 @@ def _with_spin(params: ModelParams, omega_rad_s: float) -> ModelParams:
 
 
 def torque_at_speed(params: ModelParams, omega_rad_s: float, settle_s: float = SETTLE_S,
-                    average_s: float = AVERAGE_S) -> dict:
-    """Mean contact torque (N·m) and electrical input power (W) at a held spin speed."""
-    system = MotorSystem.from_params(_with_spin(params, omega_rad_s))
-    traj = simulate_resolved(system, settle_s + average_s).trajectory.window(settle_s)
+                    average_s: float = AVERAGE_S, model: str = "resolved") -> dict:
+    """Mean contact torque (N·m), electrical input power (W), stator amplitude (m) and axial
+    position of the rotor (m, centre of mass) at a held spin speed."""
+    traj = run_model(model, _with_spin(params, omega_rad_s), settle_s + average_s)[0].window(settle_s)
     return {"omega_rad_s": omega_rad_s, "torque_Nm": float(traj.motor_torque_Nm.mean()),
             "input_power_W": float(traj.input_power_W.mean()),
-            "stator_amplitude_m": float(np.hypot(traj.modal_m[:, 0], traj.modal_m[:, 1]).mean())}
+            "stator_amplitude_m": float(np.hypot(traj.modal_m[:, 0], traj.modal_m[:, 1]).mean()),
+            "axial_position_m": float(traj.position_m[:, 2].mean())}
 
 
-def stall_torque_Nm(params: ModelParams) -> float:
+def stall_torque_Nm(params: ModelParams, model: str = "resolved") -> float:
     """Contact torque with the rotor held still."""
-    return torque_at_speed(params, 0.0)["torque_Nm"]
+    return torque_at_speed(params, 0.0, model=model)["torque_Nm"]
 
 
 def no_load_speed_rad_s(params: ModelParams, guess_rad_s: float, tolerance_rad_s: float = 0.05,
-                        max_points: int = 12, point: Callable[[ModelParams, float], dict] | None = None) -> float:
-    """Speed at which the contact torque vanishes.
+                        max_points: int = 12, point: Callable[[ModelParams, float], dict] | None = None,
+                        model: str = "resolved") -> float:
+    """Speed at which the contact torque vanishes (:func:`steady_speed_rad_s` at no load)."""
+    return steady_speed_rad_s(params, 0.0, guess_rad_s, tolerance_rad_s, max_points, point, model)
 
-    Below the no-load speed the torque pushes the rotor along the spin direction (the sign
-    of ``guess_rad_s``, set by the drive's phase), above it the torque brakes. The search
-    steps the speed by 30 % from ``guess_rad_s`` until the torque changes sign, then closes
-    the bracket by the Illinois variant of regula falsi. ``point(params, omega)`` evaluates
-    a held-spin point returning ``torque_Nm`` (default :func:`torque_at_speed`; another
-    integrator's point function for other models).
+
+def steady_speed_rad_s(params: ModelParams, load_torque_Nm: float, guess_rad_s: float,
+                       tolerance_rad_s: float = 0.05, max_points: int = 12,
+                       point: Callable[[ModelParams, float], dict] | None = None,
+                       model: str = "resolved") -> float:
+    """Speed at which the contact torque balances a load torque about z.
+
+    Below that speed the net torque pushes the rotor along the spin direction (the sign
+    of ``guess_rad_s``, set by the drive's phase), above it the net torque brakes. The
+    search steps the speed by 30 % from ``guess_rad_s`` until the net torque changes sign,
+    then closes the bracket by the Illinois variant of regula falsi. ``point(params,
+    omega)`` evaluates a held-spin point returning ``torque_Nm`` (default
+    :func:`torque_at_speed` with ``model``).
 
     Raises
     ------
@@ -59,8 +68,8 @@ def no_load_speed_rad_s(params: ModelParams, guess_rad_s: float, tolerance_rad_s
         No sign change or no convergence within ``max_points`` torque evaluations.
     """
     sign = math.copysign(1.0, guess_rad_s)
-    evaluate = torque_at_speed if point is None else point
-    drive = lambda w: sign * evaluate(params, w)["torque_Nm"]  # > 0 below the no-load speed
+    evaluate = point or (lambda p, w: torque_at_speed(p, w, model=model))
+    drive = lambda w: sign * (evaluate(params, w)["torque_Nm"] + load_torque_Nm)  # > 0 below the steady speed
     a, fa = guess_rad_s, drive(guess_rad_s)
     factor = 1.3 if fa > 0 else 1 / 1.3
     b, fb = a * factor, drive(a * factor)

@@ -10,9 +10,9 @@ import time
 from pathlib import Path
 
 from trum_ros.analysis.summary import steady_summary
-from trum_ros.model.params import ModelParams, load_params, params_to_dict
-from trum_ros.model.resolved import DivergenceError, simulate_resolved
-from trum_ros.model.system import MotorSystem
+from trum_ros.model.params import load_params, params_to_dict
+from trum_ros.model.resolved import DivergenceError
+from trum_ros.model.runs import MODELS, run_model
 from trum_ros.progress import ProgressLine
 
 HELP = "integrate the motor model offline and write an MCAP log"
@@ -22,21 +22,19 @@ EPILOG = """example:
       --duration 0.03 --out runs/case1.mcap
 """
 
-#: Models this command can run; the averaged one comes with its own issue.
-MODELS = ("resolved",)
-
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--config", type=Path, default=None,
                         help="parameter YAML (default: the packaged hdd_pull_spring.yaml)")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                         help="override one parameter, e.g. --set spring.preload_N=1.5 (repeatable)")
-    parser.add_argument("--model", choices=MODELS, default="resolved", help="integrator (default: resolved)")
+    parser.add_argument("--model", choices=MODELS, default="resolved",
+                        help="resolved (the wave resolved in time, ground truth) or averaged (period-averaged, fast)")
     parser.add_argument("--duration", type=float, required=True, metavar="SECONDS", help="simulated time")
     parser.add_argument("--out", type=Path, required=True, metavar="FILE.mcap", help="MCAP log to write")
     parser.add_argument("--rate", type=float, default=0.0, metavar="HZ",
-                        help="sample rate of the logged topics (default 0: every model sample, "
-                             "about 600 kHz with the default solver settings)")
+                        help="sample rate of the logged topics (default 0: every model sample: "
+                             "1.09 MHz resolved, 500 kHz averaged, with the default settings)")
     parser.add_argument("--waveform-batch", type=int, default=1000, metavar="N",
                         help="samples per /trum/arm_tip/waveform message at the full model rate "
                              "(0: no waveform topic; default 1000)")
@@ -50,12 +48,6 @@ def _decimation(rate_Hz: float, sample_rate_Hz: float) -> int:
     return max(1, int(round(sample_rate_Hz / rate_Hz)))
 
 
-def simulate(params: ModelParams, duration_s: float, progress=None):
-    """Run the resolved model; returns (system, run)."""
-    system = MotorSystem.from_params(params)
-    return system, simulate_resolved(system, duration_s, progress=progress)
-
-
 def run(args: argparse.Namespace) -> int:
     from trum_ros.io.trajectory_log import write_trajectory
 
@@ -65,11 +57,10 @@ def run(args: argparse.Namespace) -> int:
     progress = None if args.quiet else ProgressLine("simulate")
     started = time.perf_counter()
     try:
-        system, result = simulate(params, args.duration, progress)
+        traj, integration_wall_s = run_model(args.model, params, args.duration, progress)
     except DivergenceError as exc:
         print(f"trum simulate: {exc}; no log written", file=sys.stderr)
         return 3
-    traj = result.trajectory
     args.out.parent.mkdir(parents=True, exist_ok=True)
     decimate = _decimation(args.rate, traj.sample_rate_Hz)
     metadata = {"config": str(args.config or "hdd_pull_spring.yaml (packaged)"), "model": args.model,
@@ -80,12 +71,10 @@ def run(args: argparse.Namespace) -> int:
         "model": args.model,
         "config": params.name,
         "simulated_s": float(traj.t_s[-1]),
-        "integration_wall_s": result.wall_s,
+        "integration_wall_s": integration_wall_s,
         "total_wall_s": time.perf_counter() - started,
         "log": str(args.out),
         "log_sample_rate_Hz": traj.sample_rate_Hz / decimate,
-        "contact_nodes": system.nodes.count,
-        "stator_frequency_Hz": system.stator.frequency_Hz,
         "steady_window_fraction": params.solver.steady_window_fraction,
         "steady": steady_summary(traj, params.solver.steady_window_fraction, params.rotor.com_height_m),
     }
@@ -93,8 +82,8 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps(summary, indent=2))
     else:
         s = summary["steady"]
-        print(f"wrote {args.out}: {traj.t_s[-1] * 1e3:.2f} ms simulated in {result.wall_s:.1f} s wall "
-              f"({system.nodes.count} contact nodes)")
+        print(f"wrote {args.out}: {traj.t_s[-1] * 1e3:.2f} ms simulated by the {args.model} model "
+              f"in {integration_wall_s:.1f} s wall")
         print(f"steady ({100 * params.solver.steady_window_fraction:.0f} % tail): "
               f"omega_z {s['omega_z_rad_s']:.2f} rad/s ({s['speed_rpm']:.0f} rpm), "
               f"P_in {s['input_power_W']:.3f} W, P_out {s['output_power_W']:.4f} W, "

@@ -1,0 +1,147 @@
+"""The averaged model against the resolved one on the same configs.
+
+Each comparison runs both integrators on the same parameters. Operating points hold the
+spin (see trum_ros.analysis.speed_torque): the torque at a held speed is the load torque
+under which that speed is steady, so agreeing speed–torque curves mean agreeing steady
+speeds under load.
+"""
+
+import functools
+
+import numpy as np
+import pytest
+
+from conftest import params, run
+from trum_ros.analysis.spectrum import line_amplitude, peak_in_band
+from trum_ros.analysis.speed_torque import no_load_speed_rad_s, torque_at_speed
+from trum_ros.model.averaged import AveragedStepper, simulate_averaged
+from trum_ros.model.stepper import ResolvedStepper
+
+CONFIGS = ["hdd_pull_spring", "hdd_cylinder_spring", "thesis_case1", "thesis_case2", "thesis_case3", "thesis_case4"]
+F_DRIVE = 121e3
+#: the resolved reference with 4 instead of 8 circumferential nodes per tooth: the period
+#: means do not depend on it (1 and 8 agree to 1e-5), and it halves the test time
+COARSE = ("contact.nodes_per_tooth=4",)
+
+
+#: held-spin points as fractions of the resolved no-load speed; with the no-load point
+#: itself these are four load torques from stall to zero
+SPEED_FRACTIONS = (0.0, 0.6, 0.9)
+
+
+@pytest.mark.parametrize("name", CONFIGS)
+def test_steady_speed_axial_position_and_power_agree(name):
+    """Steady speed within 3 % at four loads (stall to none), axial compression within
+    3 %, input power within 5 %.
+
+    A held-spin point gives the load torque under which that speed is steady; the
+    averaged model's steady speed under the same load differs by ΔT / (dT/dω), with the
+    slope of the resolved speed–torque curve. At stall (ω = 0) the torque itself is
+    compared, within 3 % of the stall torque.
+    """
+    p = params(name, *COARSE)
+    w0 = {m: no_load_speed_rad_s(p, -100.0, model=m) for m in ("resolved", "averaged")}
+    assert w0["averaged"] == pytest.approx(w0["resolved"], rel=0.03)
+    speeds = [f * w0["resolved"] for f in SPEED_FRACTIONS]
+    resolved = [torque_at_speed(p, w) for w in speeds]
+    averaged = [torque_at_speed(p, w, model="averaged") for w in speeds]
+    curve_w = np.array(speeds + [w0["resolved"]])
+    curve_t = np.array([r["torque_Nm"] for r in resolved] + [0.0])
+    slope = np.gradient(curve_t, curve_w)
+    stall = abs(curve_t[0])
+    touch = p.rotor.com_height_m
+    for k, (r, a) in enumerate(zip(resolved, averaged)):
+        difference = a["torque_Nm"] - r["torque_Nm"]
+        if speeds[k] == 0.0:
+            assert abs(difference) <= 0.03 * stall
+        else:
+            assert abs(difference / slope[k]) <= 0.03 * abs(speeds[k]), f"speed error at {speeds[k]:.1f} rad/s"
+        assert a["axial_position_m"] - touch == pytest.approx(r["axial_position_m"] - touch, rel=0.03)
+        assert a["input_power_W"] == pytest.approx(r["input_power_W"], rel=0.05)
+
+
+@pytest.mark.parametrize("name", ["thesis_case1", "thesis_case2", "thesis_case3", "thesis_case4"])
+def test_ripple_frequency_and_amplitude_agree(name):
+    overrides = ("solver.initial_spin_rad_s=-100",)
+    _, resolved = run(name, overrides, 0.03)
+    averaged, _ = simulate_averaged(params(name, *overrides), 0.03)
+    peaks = [peak_in_band(tr.window(0.005).position_m[:, 1], tr.sample_rate_Hz, (100.0, 3000.0))
+             for tr in (resolved.trajectory, averaged)]
+    assert peaks[1].frequency_Hz == pytest.approx(peaks[0].frequency_Hz, rel=0.05)
+    assert peaks[1].amplitude == pytest.approx(peaks[0].amplitude, rel=0.25)
+
+
+def _time_to_fraction(tr, fraction):
+    speed = np.abs(tr.angular_velocity_rad_s[:, 2])
+    return float(tr.t_s[np.argmax(speed >= fraction * speed[-200:].mean())])
+
+
+def test_start_up_time_agrees():
+    """Start from rest (Figs 7.1–7.2): stator amplitude and speed rise alike."""
+    p = params("hdd_pull_spring", *COARSE)
+    resolved = run("hdd_pull_spring", COARSE, 0.06)[1].trajectory
+    averaged, _ = simulate_averaged(p, 0.06)
+    assert _time_to_fraction(averaged, 0.9) == pytest.approx(_time_to_fraction(resolved, 0.9), rel=0.10)
+    # the stator envelope builds up over the first ~0.3 ms (Q/πf) in both
+    for t in (1e-4, 3e-4, 1e-3):
+        amp = [np.hypot(*tr.window(t - 2e-5, t + 2e-5).modal_m.T).max() for tr in (resolved, averaged)]
+        assert amp[1] == pytest.approx(amp[0], rel=0.05)
+
+
+def _transient(stepper_class):
+    """Spin up, load step, switch-off with coast-down (Fig 7.4), through the streaming API."""
+    stepper = stepper_class(params("hdd_pull_spring", "solver.initial_spin_rad_s=-120", *COARSE))
+    phases = [stepper.advance(4e-3)]
+    stepper.set_load(1.2e-3)
+    phases.append(stepper.advance(6e-3))
+    stepper.set_load(0.0)
+    stepper.set_drive(0.0, 0.0, np.pi / 2, F_DRIVE)
+    phases.append(stepper.advance(5e-3))
+    return phases
+
+
+def test_load_step_and_switch_off_agree():
+    resolved, averaged = _transient(ResolvedStepper), _transient(AveragedStepper)
+    for r, a in zip(resolved, averaged):
+        assert a.angular_velocity_rad_s[-1, 2] == pytest.approx(r.angular_velocity_rad_s[-1, 2], rel=0.03, abs=0.5)
+        assert a.t_s[-1] == pytest.approx(r.t_s[-1])
+    speed = lambda tr: abs(tr.angular_velocity_rad_s[-1, 2])
+    # the load step (2/3 of stall) slows the rotor, a little: near no load the torque
+    # rises steeply as the rotor falls behind the wave crests
+    assert speed(resolved[1]) < 0.98 * speed(resolved[0])
+    p = params()
+    coulomb = p.contact.friction_coefficient * p.spring.preload_N * p.teeth.inner_radius_m / p.rotor.inertia_axial_kg_m2
+    for tr in (resolved[2], averaged[2]):
+        # switched off, the stator rings down (Q/πf ≈ 0.3 ms) to a small friction-excited
+        # vibration at its contact-loaded natural frequency (~124 kHz, the rotor still
+        # sliding over the teeth), which the averaged model, its envelopes referred to the
+        # drive phase, renders only roughly (1e-8 m resolved, 1e-7 m averaged) ...
+        residual = np.hypot(*tr.window(tr.t_s[0] + 1.5e-3).modal_m.T).max()
+        assert residual < 0.15 * np.hypot(*resolved[1].modal_m[-50:].T).max()
+        # ... and the rotor coasts down on the still teeth, braked by Coulomb friction
+        tail = tr.window(tr.t_s[0] + 2e-3)
+        deceleration = abs(np.polyfit(tail.t_s, tail.angular_velocity_rad_s[:, 2], 1)[0])
+        assert 0.9 * coulomb < deceleration < 1.1 * coulomb * p.teeth.outer_radius_m / p.teeth.inner_radius_m
+
+
+def test_drive_line_amplitude_at_the_arm_tip_agrees():
+    overrides = ("teeth.height_error_rms_m=10e-9", "teeth.height_error_seed=7", "solver.initial_spin_rad_s=-100")
+    resolved = run("hdd_pull_spring", overrides, 5e-3)[1].trajectory.window(3e-3)
+    averaged = simulate_averaged(params("hdd_pull_spring", *overrides), 5e-3)[0].window(3e-3)
+    for k in range(3):
+        line = [line_amplitude(tr.arm_tip_vibration_m[:, k], tr.sample_rate_Hz, F_DRIVE) for tr in (resolved, averaged)]
+        assert line[1] == pytest.approx(line[0], rel=0.25), f"axis {'xyz'[k]}"
+
+
+def test_detuning_has_the_resonance_shape_and_never_blows_up():
+    free = 121425.49  # computed (0,4) frequency
+    freqs = [100e3, 115e3, 119e3, 120e3, free, 122e3, 123e3, 125e3, 140e3]
+    amps = []
+    for f in freqs:
+        tr = simulate_averaged(params("hdd_pull_spring", "solver.prescribed_spin_rad_s=-60", f"drive.frequency_Hz={f}"), 3e-3)[0]
+        assert np.all(np.isfinite(tr.modal_m))
+        amps.append(np.hypot(*tr.window(2e-3).modal_m.T).mean())
+    peak = int(np.argmax(amps))
+    assert 119e3 <= freqs[peak] <= 123e3
+    assert all(np.diff(amps[:peak + 1]) > 0) and all(np.diff(amps[peak:]) < 0)
+    assert amps[0] < 0.1 * amps[peak] and amps[-1] < 0.1 * amps[peak]
