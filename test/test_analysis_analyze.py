@@ -73,6 +73,7 @@ def _check_lines(peaks: dict) -> None:
         f_ripple, a_ripple = ripple_lines[0]
         assert row["ripple"]["frequency_Hz"] == pytest.approx(f_ripple, rel=2e-3), name
         assert row["ripple"]["amplitude"] == pytest.approx(a_ripple, rel=0.03), name
+        assert not row["ripple"]["at_band_edge"], name
         drive = [a for f, a in lines if f == F_DRIVE]
         if drive:
             assert row["drive_line_amplitude"] == pytest.approx(drive[0], rel=0.02), name
@@ -117,6 +118,19 @@ def test_analyze_table_and_plots(synthetic_log, tmp_path, capsys):
     written = sorted(p.name for p in (tmp_path / "plots").iterdir())
     assert written == sorted([f"{c.name}.png" for c in CHANNELS] + ["xy_trajectory.png", "speed_and_stator.png"])
     assert all((tmp_path / "plots" / name).read_bytes()[:4] == b"\x89PNG" for name in written)
+
+
+def test_a_band_edge_maximum_is_flagged_not_taken_for_a_ripple():
+    """A settling drift and a line just above the band leak into it; the band's maximum
+    then sits at an edge, which the table marks instead of calling it a rippling line."""
+    from trum_ros.analysis.peaks import CHANNEL_BY_NAME, channel_peaks
+
+    traj = synthetic_trajectory()
+    t = traj.t_s
+    for drift in (5e-9 * np.exp(-t / 2e-3), 40e-9 * np.cos(2 * np.pi * 3300.0 * t)):
+        traj.position_m[:, 2] = 0.5e-3 + drift
+        row = channel_peaks(traj, CHANNEL_BY_NAME["z"], F_DRIVE)
+        assert row.ripple_at_edge
 
 
 def test_peak_table_in_memory_matches_the_log(synthetic_log):

@@ -37,10 +37,12 @@ class Channel:
 
 
 def _detrended_theta_z(traj: Trajectory) -> np.ndarray:
-    """θz less its straight-line fit over the sample index: the rotation's vibration about
-    the mean spin. (The index, not ``t_s``: a log's stamps are rounded to whole ns, which
-    against a spin of 100 rad/s would read as 0.05 µrad of jitter.)"""
-    return detrend(traj.theta_z_rad)
+    """θz less its quadratic fit over the sample index: the rotation's vibration about the
+    mean spin and its mean acceleration (a rotor still settling to its no-load speed).
+    (The index, not ``t_s``: a log's stamps are rounded to whole ns, which against a spin
+    of 100 rad/s would read as 0.05 µrad of jitter.)"""
+    k = np.linspace(-1.0, 1.0, traj.theta_z_rad.size)
+    return traj.theta_z_rad - np.polyval(np.polyfit(k, traj.theta_z_rad, 2), k)
 
 
 #: Rotor DOFs (stator frame; θx, θy the tilt angles) and arm-tip vibration axes
@@ -72,6 +74,8 @@ class ChannelPeaks:
     drive : amplitude of the line at the drive frequency (NaN when above Nyquist).
     others : strongest other peaks, largest first (outside the rippling band and away
         from the drive line).
+    ripple_at_edge : the band's maximum sits at its edge: leakage from a line outside
+        the band or from a drift, not a rippling line (see :func:`at_band_edge`).
     """
 
     channel: str
@@ -79,6 +83,13 @@ class ChannelPeaks:
     ripple: Peak
     drive: float
     others: list[Peak] = field(default_factory=list)
+    ripple_at_edge: bool = False
+
+
+def at_band_edge(peak: Peak, sample_rate_Hz: float, samples: int, band_Hz: tuple[float, float] = RIPPLE_BAND_HZ) -> bool:
+    """Whether ``peak`` (from :func:`peak_in_band`) lies within two bins of a band edge."""
+    df = sample_rate_Hz / samples
+    return bool(peak.frequency_Hz <= band_Hz[0] + 2 * df or peak.frequency_Hz >= band_Hz[1] - 2 * df)
 
 
 def spectral_peaks(signal: np.ndarray, sample_rate_Hz: float, count: int, min_Hz: float = OTHER_PEAKS_MIN_HZ,
@@ -118,7 +129,8 @@ def channel_peaks(traj: Trajectory, channel: Channel, drive_frequency_Hz: float,
     drive = line_amplitude(x, fs, drive_frequency_Hz) if drive_frequency_Hz < 0.5 * fs else math.nan
     resolution = 4.0 * fs / x.size
     exclude = (RIPPLE_BAND_HZ, (drive_frequency_Hz - resolution, drive_frequency_Hz + resolution))
-    return ChannelPeaks(channel.name, channel.unit, ripple, drive, spectral_peaks(x, fs, others, exclude_Hz=exclude))
+    return ChannelPeaks(channel.name, channel.unit, ripple, drive, spectral_peaks(x, fs, others, exclude_Hz=exclude),
+                        at_band_edge(ripple, fs, x.size))
 
 
 def peak_table(traj: Trajectory, drive_frequency_Hz: float | None = None, others: int = 4,
@@ -154,15 +166,20 @@ def _frequency(f_Hz: float) -> str:
 
 
 def format_peak_table(rows: list[ChannelPeaks], drive_frequency_Hz: float) -> str:
-    """Plain-text table: one line per channel, frequency and amplitude of each peak."""
+    """Plain-text table: one line per channel, frequency and amplitude of each peak; a
+    ripple entry marked ``*`` is a band-edge maximum, not a rippling line."""
     lo, hi = RIPPLE_BAND_HZ
     header = (f"{'channel':<8} {'unit':<5} {f'ripple ({lo:.0f}-{hi:.0f} Hz)':<24} "
               f"{f'drive line {_frequency(drive_frequency_Hz)}':<22} other peaks (frequency amplitude)")
     lines = [header, "-" * len(header)]
     for row in rows:
-        ripple = f"{_frequency(row.ripple.frequency_Hz):>10}  {_amount(row.ripple.amplitude):<11}"
+        mark = "*" if row.ripple_at_edge else ""
+        ripple = f"{_frequency(row.ripple.frequency_Hz):>10}  {_amount(row.ripple.amplitude) + mark:<11}"
         others = "; ".join(f"{_frequency(p.frequency_Hz)} {_amount(p.amplitude)}" for p in row.others)
         lines.append(f"{row.channel:<8} {row.unit:<5} {ripple:<24} {_amount(row.drive):<22} {others}")
+    if any(row.ripple_at_edge for row in rows):
+        lines.append("* band maximum at the band edge: leakage from a line outside the band or a drift, "
+                     "no rippling line")
     return "\n".join(lines)
 
 
@@ -170,7 +187,8 @@ def peaks_to_dict(rows: list[ChannelPeaks]) -> dict:
     """JSON-ready mapping channel -> {unit, ripple {frequency_Hz, amplitude}, drive, others}."""
     nan_free = lambda v: None if not math.isfinite(v) else float(v)
     return {row.channel: {"unit": row.unit,
-                          "ripple": {"frequency_Hz": row.ripple.frequency_Hz, "amplitude": nan_free(row.ripple.amplitude)},
+                          "ripple": {"frequency_Hz": row.ripple.frequency_Hz, "amplitude": nan_free(row.ripple.amplitude),
+                                     "at_band_edge": row.ripple_at_edge},
                           "drive_line_amplitude": nan_free(row.drive),
                           "other_peaks": [{"frequency_Hz": p.frequency_Hz, "amplitude": p.amplitude} for p in row.others]}
             for row in rows}

@@ -23,6 +23,7 @@ import numpy as np
 from scipy.signal import detrend
 from scipy.stats import spearmanr
 
+from trum_ros.analysis.peaks import at_band_edge
 from trum_ros.analysis.spectrum import RIPPLE_BAND_HZ, line_amplitude, peak_in_band
 from trum_ros.analysis.speed_torque import no_load_speed_rad_s
 from trum_ros.analysis.sweep import InProcessRunner, DaskRunner, Progress, held_spin_point, simulate
@@ -121,7 +122,8 @@ def vibration_metrics(params: ModelParams, model: str, duration_s: float, settle
     Returns
     -------
     dict with the :data:`VIBRATION_OUTPUTS` (nm), ``ripple_frequency_Hz`` (of the radial
-    ripple), ``ripple_along_nm`` and ``ultrasonic_along_nm`` (tip y), the rotor's lateral
+    ripple), ``ripple_radial_at_edge`` and ``ripple_axial_at_edge`` (the band maximum sits
+    at the band's edge: no rippling line, see :func:`~trum_ros.analysis.peaks.at_band_edge`), ``ripple_along_nm`` and ``ultrasonic_along_nm`` (tip y), the rotor's lateral
     ripple ``rotor_ripple_x_nm``, ``rotor_ripple_y_nm`` and its tilt's drive line
     ``tilt_drive_urad``, and the mean speed ``omega_z_rad_s``.
     """
@@ -135,7 +137,9 @@ def vibration_metrics(params: ModelParams, model: str, duration_s: float, settle
     tilt = np.hypot(*(line_amplitude(traj.tilt_rad[:, k], fs, f_drive) for k in range(2)))
     return {"ripple_radial_nm": 1e9 * ripple[0].amplitude, "ripple_axial_nm": 1e9 * ripple[2].amplitude,
             "ultrasonic_radial_nm": 1e9 * drive[0], "ultrasonic_axial_nm": 1e9 * drive[2],
-            "ripple_frequency_Hz": ripple[0].frequency_Hz, "ripple_along_nm": 1e9 * ripple[1].amplitude,
+            "ripple_frequency_Hz": ripple[0].frequency_Hz,
+            "ripple_radial_at_edge": at_band_edge(ripple[0], fs, len(traj)),
+            "ripple_axial_at_edge": at_band_edge(ripple[2], fs, len(traj)), "ripple_along_nm": 1e9 * ripple[1].amplitude,
             "ultrasonic_along_nm": 1e9 * drive[1],
             "rotor_ripple_x_nm": 1e9 * peak_in_band(pos[:, 0], fs, RIPPLE_BAND_HZ).amplitude,
             "rotor_ripple_y_nm": 1e9 * peak_in_band(pos[:, 1], fs, RIPPLE_BAND_HZ).amplitude,

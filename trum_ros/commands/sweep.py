@@ -146,7 +146,7 @@ def _cases(args: argparse.Namespace, runner, _base: ModelParams) -> tuple[dict, 
                                                "axial (tip z)": [r["ultrasonic_axial_nm"] for r in rows]},
                                       "amplitude (nm)", "arm-tip drive line (Table 6.6)", args.out / "ultrasonic.png")]
     table = ["case", "spring", "imperfection", "teeth", "ripple_frequency_Hz", *VIBRATION_OUTPUTS,
-             "rotor_ripple_x_nm", "rotor_ripple_y_nm", "omega_z_rad_s"]
+             "ripple_axial_at_edge", "rotor_ripple_x_nm", "rotor_ripple_y_nm", "omega_z_rad_s"]
     return result, [("Cases (arm-tip amplitudes, nm)", report.html_table(rows, table))], images
 
 
