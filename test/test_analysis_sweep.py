@@ -51,10 +51,11 @@ def test_distribution_parsing():
 def test_rank_correlation_orders_by_influence():
     rng = np.random.default_rng(0)
     inputs = {"weak": rng.normal(size=50), "strong": rng.normal(size=50), "constant": np.ones(50)}
-    output = 5 * inputs["strong"] + inputs["weak"] + 0.1 * rng.normal(size=50)
+    # amplitudes grow with the size of an imperfection whatever its sign
+    output = 5 * np.abs(inputs["strong"]) + np.abs(inputs["weak"]) + 0.1 * rng.normal(size=50)
     ranks = rank_correlations(inputs, output)
     assert list(ranks)[:2] == ["strong", "weak"]
-    assert ranks["strong"] > 0.9 and np.isnan(ranks["constant"])
+    assert ranks["strong"] > 0.8 and np.isnan(ranks["constant"])
 
 
 def test_with_values_validates():

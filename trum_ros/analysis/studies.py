@@ -248,9 +248,16 @@ def draw_samples(distributions: Sequence[Distribution], samples: int, seed: int)
 
 
 def rank_correlations(inputs: Mapping[str, np.ndarray], output: np.ndarray) -> dict[str, float]:
-    """Spearman ρ of ``output`` with each input, ordered by |ρ| (largest first; NaN last)."""
+    """Spearman ρ of ``output`` with the magnitude of each input, ordered by |ρ| (largest
+    first; NaN last).
+
+    Magnitudes, not signed values: a tilt, bias torque or misalignment of either sign
+    makes the same vibration amplitude, so against a zero-mean draw the signed ρ would
+    be ≈ 0 however strong the effect.
+    """
     rho = {}
-    for key, x in inputs.items():
+    for key, values in inputs.items():
+        x = np.abs(values)
         ok = np.isfinite(x) & np.isfinite(output)
         if ok.sum() < 3 or np.ptp(x[ok]) == 0 or np.ptp(output[ok]) == 0:
             rho[key] = float("nan")
@@ -267,7 +274,8 @@ def monte_carlo_study(params: ModelParams, distributions: Sequence[Distribution]
     Returns
     -------
     dict with ``rows`` (drawn values and :func:`vibration_metrics` per sample),
-    ``ranking`` (output -> {input key: Spearman ρ}, largest |ρ| first) and
+    ``ranking`` (output -> {input key: Spearman ρ with the input's magnitude}, largest
+    |ρ| first) and
     ``statistics`` (output -> mean, median, 5th and 95th percentile, max; nm).
 
     Raises
