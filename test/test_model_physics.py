@@ -217,3 +217,27 @@ def test_above_the_loaded_resonance_preload_raises_the_amplitude():
     assert points[1.4]["stator_amplitude_m"] > 1.05 * points[0.7]["stator_amplitude_m"]
     below = {pre: torque_at_speed(params("hdd_pull_spring", f"spring.preload_N={pre}"), -100.0) for pre in (0.7, 1.4)}
     assert below[1.4]["stator_amplitude_m"] < 0.95 * below[0.7]["stator_amplitude_m"]
+
+
+def test_forty_thousand_nodes_work_and_the_default_grid_is_converged():
+    """The thesis's 40,000 nodes run; the default 3 radial nodes per tooth already give the
+    torque within 1.5 % and the input power within 3 % of 20 radial nodes (checked on the
+    averaged model, which shares the node-contact physics and is cheap at fine grids)."""
+    from trum_ros.model.kernel import rhs
+    _, warm = run("hdd_pull_spring", ("solver.initial_spin_rad_s=-100",), 1.5e-3)
+    system = MotorSystem.from_params(params("hdd_pull_spring", "contact.nodes_per_tooth=111", "contact.nodes_radial=10"))
+    assert system.nodes.count == 39960
+    aux = np.empty(L.N_AUX)
+    rhs(warm.states[-1].copy(), system.packed, system.nodes.table, np.empty(L.N_STATE), aux)
+    assert np.all(np.isfinite(aux)) and aux[L.A_CONTACTS] > 0.03 * system.nodes.count
+    coarse = torque_at_speed(params(), -100.0, model="averaged")
+    fine = torque_at_speed(params("hdd_pull_spring", "contact.nodes_radial=20"), -100.0, model="averaged")
+    assert coarse["torque_Nm"] == pytest.approx(fine["torque_Nm"], rel=0.015)
+    assert coarse["input_power_W"] == pytest.approx(fine["input_power_W"], rel=0.03)
+
+
+def test_friction_regularisation_is_converged():
+    """Halving the Coulomb regularisation speed (5.101) changes the torque by < 1 %."""
+    base = torque_at_speed(params(), -100.0)["torque_Nm"]
+    sharp = torque_at_speed(params("hdd_pull_spring", "contact.slip_regularization_m_s=1e-3"), -100.0)["torque_Nm"]
+    assert sharp == pytest.approx(base, rel=0.01)

@@ -86,3 +86,14 @@ def test_spring_explicit_values_override_preset():
     spring = build_spring(p.spring, p.rotor)
     assert spring.radial_stiffness_N_m == 5000 and spring.axial_stiffness_N_m == SPRING_PRESETS["pull"][0]
     assert spring.radial_damping_N_s_m == pytest.approx(2 * p.spring.damping_ratio * math.sqrt(5000 * 3e-3))
+
+
+def test_modal_data_can_be_given_directly():
+    p = params("hdd_pull_spring", "stator.modal_frequency_Hz=60000", "stator.modal_mass_kg=0.002",
+               "stator.coupling_N_V=0.05", "stator.capacitance_F=2e-9", "stator.rim_slope_per_m=100").stator
+    stator = build_stator(p)
+    assert stator.frequency_Hz == pytest.approx(60000.0)
+    assert stator.coupling_N_V == 0.05 and stator.capacitance_F == 2e-9
+    R, dR = stator.shape(np.array([p.outer_radius_m, p.outer_radius_m - 1e-3]))
+    np.testing.assert_allclose(R, [1.0, 0.9])
+    np.testing.assert_allclose(dR, 100.0)
