@@ -95,9 +95,11 @@ def test_drive_line_needs_broken_periodicity_and_hardly_depends_on_spring_or_cas
 
 def test_bias_torque_raises_the_ripple_only_once_it_outweighs_the_initial_tilt():
     """The ripple is the spring's radial mode rung by the lateral drag of a tilted rotor.
-    The cases' 2e-4 N·m bias tilts the rotor by only ~0.2 µrad against the contact's tilt
-    stiffness, far below the 10 µrad initial tilt: it shifts the ripple up or down
-    depending on its direction. A bias of 3e-3 N·m dominates and multiplies the ripple."""
+    The cases' 2e-4 N·m bias holds the rotor at a steady tilt of ~1.6 µrad against the
+    contact's tilt stiffness (a steady ~1.2 mN lateral drag: a steady offset, not a ripple),
+    well below the 10 µrad initial tilt whose release rings the spring: the bias shifts
+    the ripple up or down depending on its direction. A bias of 3e-3 N·m dominates and
+    multiplies the ripple."""
     def ripple(case, bias):
         p = with_values(params(case, *QUICK, *SPIN), {"load.bias_torque_y_Nm": bias})
         return vibration_metrics(p, "resolved", 0.012, 0.005)["ripple_radial_nm"]
