@@ -77,7 +77,13 @@ class AveragedStepper:
 
     @property
     def time_step_s(self) -> float:
-        return self.params.averaged.time_step_s
+        """``averaged.time_step_s``, shortened when the drive is far off resonance: there the
+        envelopes turn at the detuning rate |k − mω²|/(2mω), which the step must resolve
+        (RK4 is stable up to |λ|·dt ≈ 2.8; this keeps |λ|·dt ≤ 1)."""
+        P = self.system.packed
+        m, omega = P[L.P_MODAL_M], P[L.P_OMEGA]
+        rate = abs(P[L.P_MODAL_K] - m * omega ** 2) / (2 * m * omega) + P[L.P_MODAL_C] / (2 * m)
+        return min(self.params.averaged.time_step_s, 1.0 / rate)
 
     @property
     def sample_period_s(self) -> float:
