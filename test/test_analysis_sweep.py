@@ -104,3 +104,11 @@ def test_sweep_command_rejects_bad_input(tmp_path, capsys):
     assert main(["sweep", "monte-carlo", "--workers", "0", "--out", str(tmp_path), "--dist", "x=normal:0"]) == 2
     assert "KEY=normal" in capsys.readouterr().err
     assert main(["sweep", "cases", "--workers", "0", "--model", "nonexistent", "--out", str(tmp_path)]) == 2
+
+
+@pytest.mark.skipif("averaged" not in available_models(), reason="averaged model not installed")
+def test_either_model_evaluates_a_study_point():
+    p = params("hdd_pull_spring", "contact.nodes_per_tooth=2", "contact.nodes_radial=1")
+    resolved, averaged = held_spin_point(p, -80.0, "resolved"), held_spin_point(p, -80.0, "averaged")
+    for key in ("torque_Nm", "input_power_W", "stator_amplitude_m"):
+        assert averaged[key] == pytest.approx(resolved[key], rel=0.02), key
