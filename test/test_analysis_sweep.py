@@ -11,7 +11,7 @@ from conftest import params
 from trum_ros.analysis import studies
 from trum_ros.analysis.speed_torque import torque_at_speed
 from trum_ros.analysis.studies import Distribution, draw_samples, monte_carlo_study, rank_correlations
-from trum_ros.analysis.sweep import InProcessRunner, available_models, held_spin_point, make_runner, stepper_class
+from trum_ros.analysis.sweep import InProcessRunner, available_models, held_spin_point, make_runner
 from trum_ros.cli import main
 from trum_ros.model.params import ParameterError
 
@@ -77,8 +77,8 @@ def test_held_spin_point_is_the_speed_torque_point():
 
 def test_models():
     assert "resolved" in available_models()
-    with pytest.raises(ValueError, match="not available"):
-        stepper_class("nonexistent")
+    with pytest.raises(ValueError, match="nonexistent"):
+        held_spin_point(params(), -80.0, "nonexistent")
 
 
 def test_sweep_command_writes_csv_png_html_json(tmp_path, capsys):

@@ -14,7 +14,6 @@ Amplitude definitions (all at the arm tip, frame ``trum_arm_tip``, after ``settl
 
 from __future__ import annotations
 
-import functools
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
@@ -26,8 +25,9 @@ from scipy.stats import spearmanr
 from trum_ros.analysis.peaks import at_band_edge
 from trum_ros.analysis.spectrum import RIPPLE_BAND_HZ, line_amplitude, peak_in_band
 from trum_ros.analysis.speed_torque import no_load_speed_rad_s
-from trum_ros.analysis.sweep import InProcessRunner, DaskRunner, Progress, held_spin_point, simulate
+from trum_ros.analysis.sweep import DaskRunner, InProcessRunner, Progress, held_spin_point
 from trum_ros.model.params import ModelParams, ParameterError, params_from_dict, params_to_dict
+from trum_ros.model.runs import run_model
 
 Runner = InProcessRunner | DaskRunner
 ProgressFactory = Callable[[str], Progress | None]
@@ -75,8 +75,7 @@ NO_LOAD_MAX_POINTS = 24
 
 
 def _no_load_task(params: ModelParams, model: str, guess_rad_s: float) -> float:
-    return no_load_speed_rad_s(params, guess_rad_s, max_points=NO_LOAD_MAX_POINTS,
-                               point=functools.partial(held_spin_point, model=model))
+    return no_load_speed_rad_s(params, guess_rad_s, max_points=NO_LOAD_MAX_POINTS, model=model)
 
 
 def speed_torque_study(params: ModelParams, key: str, values: Sequence[float], runner: Runner, model: str = "resolved",
@@ -127,7 +126,7 @@ def vibration_metrics(params: ModelParams, model: str, duration_s: float, settle
     ripple ``rotor_ripple_x_nm``, ``rotor_ripple_y_nm`` and its tilt's drive line
     ``tilt_drive_urad``, and the mean speed ``omega_z_rad_s``.
     """
-    traj = simulate(params, duration_s, model).window(settle_s)
+    traj = run_model(model, params, duration_s)[0].window(settle_s)
     fs = traj.sample_rate_Hz
     f_drive = float(np.median(traj.drive_frequency_Hz))
     tip = detrend(traj.arm_tip_vibration_m, axis=0)

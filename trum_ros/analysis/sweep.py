@@ -4,75 +4,44 @@ A study is a list of tasks, each a pure function of its arguments (parameters fu
 drawn beforehand, seeds included), so the results do not depend on where or in which
 order the tasks run: in process (``workers=0``), on a :class:`distributed.LocalCluster`
 (the default) or on a real cluster through its scheduler address. Results come back in
-task order. Either integrator can evaluate a task: ``resolved`` always, ``averaged``
-once :mod:`trum_ros.model.averaged` exists.
+task order. Either integrator evaluates a task (:func:`trum_ros.model.runs.run_model`).
 """
 
 from __future__ import annotations
 
 import contextlib
-import dataclasses
 import importlib
 import os
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
-import numpy as np
-
+from trum_ros.analysis.speed_torque import AVERAGE_S, SETTLE_S, torque_at_speed
 from trum_ros.model.params import ModelParams
-from trum_ros.model.stepper import ResolvedStepper
-from trum_ros.model.trajectory import Trajectory
-
-#: Name of the stepper class the averaged model's module provides (same methods as
-#: :class:`~trum_ros.model.stepper.ResolvedStepper`).
-AVERAGED_STEPPER = "AveragedStepper"
+from trum_ros.model.runs import MODELS
 
 Progress = Callable[[float, float], None]
 
 
 def available_models() -> tuple[str, ...]:
-    """Integrators this installation can run."""
-    try:
-        module = importlib.import_module("trum_ros.model.averaged")
-    except ImportError:
-        return ("resolved",)
-    return ("resolved", "averaged") if hasattr(module, AVERAGED_STEPPER) else ("resolved",)
-
-
-def stepper_class(model: str) -> type:
-    """The stepper class of ``model`` ("resolved" or "averaged").
-
-    Raises
-    ------
-    ValueError
-        Unknown model, or the averaged model is not available in this installation.
-    """
-    if model == "resolved":
-        return ResolvedStepper
-    if model == "averaged" and "averaged" in available_models():
-        return getattr(importlib.import_module("trum_ros.model.averaged"), AVERAGED_STEPPER)
-    raise ValueError(f"model {model!r} is not available (available: {', '.join(available_models())})")
-
-
-def simulate(params: ModelParams, duration_s: float, model: str = "resolved") -> Trajectory:
-    """Run ``model`` on ``params`` from its initial state for ``duration_s``."""
-    return stepper_class(model)(params).advance(duration_s)
+    """The integrators of :data:`trum_ros.model.runs.MODELS` whose module imports here."""
+    available = []
+    for model in MODELS:
+        try:
+            importlib.import_module(f"trum_ros.model.{model}")
+        except ImportError:
+            continue
+        available.append(model)
+    return tuple(available)
 
 
 def held_spin_point(params: ModelParams, omega_rad_s: float, model: str = "resolved",
-                    settle_s: float = 1.5e-3, average_s: float = 1.0e-3) -> dict:
-    """Mean contact torque and input power with the rotor's spin held at ``omega_rad_s``.
-
-    The same point as :func:`trum_ros.analysis.speed_torque.torque_at_speed` for any model;
-    adds ``output_power_W`` = τ·ω and ``efficiency`` = τ·ω / P_in.
-    """
-    held = dataclasses.replace(params, solver=dataclasses.replace(params.solver, prescribed_spin_rad_s=omega_rad_s))
-    traj = simulate(held, settle_s + average_s, model).window(settle_s)
-    torque = float(traj.motor_torque_Nm.mean())
-    p_in = float(traj.input_power_W.mean())
-    return {"omega_rad_s": float(omega_rad_s), "torque_Nm": torque, "input_power_W": p_in,
-            "output_power_W": torque * omega_rad_s, "efficiency": torque * omega_rad_s / p_in if p_in > 0 else float("nan"),
-            "stator_amplitude_m": float(np.hypot(traj.modal_m[:, 0], traj.modal_m[:, 1]).mean())}
+                    settle_s: float = SETTLE_S, average_s: float = AVERAGE_S) -> dict:
+    """:func:`~trum_ros.analysis.speed_torque.torque_at_speed` plus ``output_power_W`` = τ·ω
+    and ``efficiency`` = τ·ω / P_in (NaN without input power)."""
+    point = torque_at_speed(params, omega_rad_s, settle_s, average_s, model=model)
+    torque, p_in = point["torque_Nm"], point["input_power_W"]
+    return {**point, "omega_rad_s": float(omega_rad_s), "output_power_W": torque * omega_rad_s,
+            "efficiency": torque * omega_rad_s / p_in if p_in > 0 else float("nan")}
 
 
 class InProcessRunner:
