@@ -22,7 +22,7 @@ from numba import njit
 from trum_ros.model.layout import (
     A_CONTACTS, A_ELASTIC, A_FORCE, A_HOLD_TORQUE, A_MOMENT, A_QMODAL, N_AUX, N_STATE,
     P_BIAS_X, P_BIAS_Y, P_C_CONTACT, P_CA, P_CAP, P_CLEARANCE, P_CONE, P_COUPLING, P_CR, P_CURV, P_CZ,
-    P_FACE_FLOOR,
+    P_FACE_FLOOR, P_NODE_BLOCK,
     P_FORCE_X, P_FORCE_Y, P_H_COM, P_HOLD_SPIN, P_I_AXIAL, P_I_TILT, P_K_CONTACT, P_KA, P_KR, P_KZ,
     P_LOAD_TZ, P_MASS, P_MISALIGN, P_MODAL_C, P_MODAL_K, P_MODAL_M, P_MU, P_OMEGA, P_PHI,
     P_PRELOAD, P_RHO_REF, P_SLIP_REG, P_VA, P_VB,
@@ -211,53 +211,93 @@ def rhs(y, P, nodes, dy, aux):
     sin_n, cos_n, shape, lever_r, lever_t, area, rise = (nodes[3], nodes[4], nodes[5], nodes[6], nodes[7],
                                                          nodes[8], nodes[9])
     count = nodes.shape[1]
-    # Pass 1, branch-free so it vectorises: every node's height in the rotor body frame.
-    height = np.empty(count)
-    for j in range(count):
-        W = xa * sin_n[j] + xb * cos_n[j]
-        rad = radius[j] + lever_r[j] * W
-        ut = lever_t[j] * (xa * cos_n[j] - xb * sin_n[j])
-        height[j] = (R02 * (rad * cos_t[j] - ut * sin_t[j] - X0) + R12 * (rad * sin_t[j] + ut * cos_t[j] - X1)
-                     + R22 * (rise[j] + shape[j] * W - X2))
-    # Pass 2: nodes that may touch (the vertical pre-check), then the normal gap and forces.
     lowest_face = P[P_FACE_FLOOR]
-    for j in range(count):
-        qz = height[j]
-        if qz <= lowest_face:
-            continue
-        ct, st = cos_t[j], sin_t[j]
-        sn, cn = sin_n[j], cos_n[j]
-        Rr, lr, lt = shape[j], lever_r[j], lever_t[j]
-        W = xa * sn + xb * cn
-        rad = radius[j] + lr * W
-        ut = lt * (xa * cn - xb * sn)
-        px = rad * ct - ut * st - X0
-        py = rad * st + ut * ct - X1
-        pz = rise[j] + Rr * W - X2
-        qx = R00 * px + R10 * py + R20 * pz
-        qy = R01 * px + R11 * py + R21 * pz
-        Wd = xad * sn + xbd * cn
-        vr = lr * Wd
-        vt = lt * (xad * cn - xbd * sn)
-        touch, fx, fy, fz, l0, l1, l2, e, dv, dfr = node_contact(
-            qx, qy, qz, vr * ct - vt * st, vr * st + vt * ct, Rr * Wd, area[j], Rm, V0, V1, V2, w0, w1, w2, P, curved)
-        if touch == 0.0:
-            continue
-        contacts += 1.0
-        elastic += e
-        d_visc += dv
-        d_fric += dfr
-        # the rotor gets the opposite of the force on the stator node
-        F0 -= fx
-        F1 -= fy
-        F2 -= fz
-        M0 -= l1 * fz - l2 * fy
-        M1 -= l2 * fx - l0 * fz
-        M2 -= l0 * fy - l1 * fx
-        f_r = fx * ct + fy * st
-        f_t = -fx * st + fy * ct
-        QA += f_r * lr * sn + f_t * lt * cn + fz * Rr * sn
-        QB += f_r * lr * cn - f_t * lt * sn + fz * Rr * cn
+    # Blocks of nodes with one radius, rise and levers (a radial row of a tooth): a block
+    # whose highest possible node stays below the face floor is skipped whole. The bound is
+    # exact for the wave and the tilt (sinusoids in the angle, extremes from the end nodes)
+    # plus a rounding margin, so a skipped node is one the vertical pre-check would skip.
+    block = int(P[P_NODE_BLOCK])
+    bounded = block >= 2
+    if not bounded:
+        block = count
+    amp = math.sqrt(xa * xa + xb * xb) * (1.0 + 1e-12)       # |W| ≤ |ξ|
+    tilt = math.sqrt(R02 * R02 + R12 * R12) * (1.0 + 1e-12)  # |R02 cos θ + R12 sin θ| ≤ tilt
+    shift = R02 * X0 + R12 * X1 + R22 * X2
+    scale = abs(shift) + abs(X0) + abs(X1) + abs(X2)   # rounding of a height is ~1e-16 of this and r
+    height = np.empty(block)
+    for first in range(0, count, block):
+        last = first + block - 1
+        if bounded:
+            r0, Rr0, lr0, lt0, rise0 = radius[first], shape[first], lever_r[first], lever_t[first], rise[first]
+            # wave W = xa sin nθ + xb cos nθ over the block; W' ∝ xa cos nθ − xb sin nθ
+            Wa = xa * sin_n[first] + xb * cos_n[first]
+            Wb = xa * sin_n[last] + xb * cos_n[last]
+            Da = xa * cos_n[first] - xb * sin_n[first]
+            Db = xa * cos_n[last] - xb * sin_n[last]
+            W_hi = amp if (Da >= 0.0 and Db <= 0.0) else max(Wa, Wb)
+            W_lo = -amp if (Da <= 0.0 and Db >= 0.0) else min(Wa, Wb)
+            # tilt g = R02 cos θ + R12 sin θ over the block; g' = R12 cos θ − R02 sin θ
+            ga = R02 * cos_t[first] + R12 * sin_t[first]
+            gb = R02 * cos_t[last] + R12 * sin_t[last]
+            Ea = R12 * cos_t[first] - R02 * sin_t[first]
+            Eb = R12 * cos_t[last] - R02 * sin_t[last]
+            g_hi = tilt if (Ea >= 0.0 and Eb <= 0.0) else max(ga, gb)
+            g_lo = -tilt if (Ea <= 0.0 and Eb >= 0.0) else min(ga, gb)
+            # height = rad·g + ut·(R12 cos θ − R02 sin θ) + R22·(rise + R·W) − shift
+            rad_lo, rad_hi = r0 - abs(lr0) * amp, r0 + abs(lr0) * amp
+            top = (max(rad_lo * g_lo, rad_lo * g_hi, rad_hi * g_lo, rad_hi * g_hi)
+                   + abs(lt0) * amp * tilt
+                   + R22 * rise0 + max(R22 * Rr0 * W_lo, R22 * Rr0 * W_hi) - shift)
+            if top + 1e-10 * (scale + abs(r0) + abs(rise0) + abs(Rr0) * amp) <= lowest_face:
+                continue
+        # Pass 1, branch-free so it vectorises: the block's heights in the rotor body frame.
+        for i in range(block):
+            j = first + i
+            W = xa * sin_n[j] + xb * cos_n[j]
+            rad = radius[j] + lever_r[j] * W
+            ut = lever_t[j] * (xa * cos_n[j] - xb * sin_n[j])
+            height[i] = (R02 * (rad * cos_t[j] - ut * sin_t[j] - X0) + R12 * (rad * sin_t[j] + ut * cos_t[j] - X1)
+                         + R22 * (rise[j] + shape[j] * W - X2))
+        # Pass 2: nodes that may touch (the vertical pre-check), then the normal gap and forces.
+        for i in range(block):
+            qz = height[i]
+            if qz <= lowest_face:
+                continue
+            j = first + i
+            ct, st = cos_t[j], sin_t[j]
+            sn, cn = sin_n[j], cos_n[j]
+            Rr, lr, lt = shape[j], lever_r[j], lever_t[j]
+            W = xa * sn + xb * cn
+            rad = radius[j] + lr * W
+            ut = lt * (xa * cn - xb * sn)
+            px = rad * ct - ut * st - X0
+            py = rad * st + ut * ct - X1
+            pz = rise[j] + Rr * W - X2
+            qx = R00 * px + R10 * py + R20 * pz
+            qy = R01 * px + R11 * py + R21 * pz
+            Wd = xad * sn + xbd * cn
+            vr = lr * Wd
+            vt = lt * (xad * cn - xbd * sn)
+            touch, fx, fy, fz, l0, l1, l2, e, dv, dfr = node_contact(
+                qx, qy, qz, vr * ct - vt * st, vr * st + vt * ct, Rr * Wd, area[j], Rm, V0, V1, V2, w0, w1, w2, P,
+                curved)
+            if touch == 0.0:
+                continue
+            contacts += 1.0
+            elastic += e
+            d_visc += dv
+            d_fric += dfr
+            # the rotor gets the opposite of the force on the stator node
+            F0 -= fx
+            F1 -= fy
+            F2 -= fz
+            M0 -= l1 * fz - l2 * fy
+            M1 -= l2 * fx - l0 * fz
+            M2 -= l0 * fy - l1 * fx
+            f_r = fx * ct + fy * st
+            f_t = -fx * st + fy * ct
+            QA += f_r * lr * sn + f_t * lt * cn + fz * Rr * sn
+            QB += f_r * lr * cn - f_t * lt * sn + fz * Rr * cn
 
     # stator modes (5.83) driven by v_A = V_A cos ψ, v_B = V_B cos(ψ + φ)
     vA = P[P_VA] * math.cos(psi)

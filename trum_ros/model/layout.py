@@ -63,7 +63,8 @@ P_FORCE_X = 33
 P_FORCE_Y = 34
 P_HOLD_SPIN = 35   # 1.0: body spin rate held constant (speed–torque points)
 P_FACE_FLOOR = 36  # lowest point of the face profile over the radii nodes can reach
-N_PARAMS = 37
+P_NODE_BLOCK = 37  # nodes per block of equal radius, rise and levers, angle increasing (0: none); teeth.node_block_length
+N_PARAMS = 38
 
 # --- auxiliary outputs of one right-hand-side evaluation --------------------------------
 A_FORCE = 0        # contact force on the rotor, stator frame (3)

@@ -13,7 +13,7 @@ from trum_ros.model.params import ModelParams
 from trum_ros.model.reference import rotation_matrix
 from trum_ros.model.spring import SpringModel, build_spring
 from trum_ros.model.stator import StatorModel, build_stator
-from trum_ros.model.teeth import ContactNodes, build_nodes
+from trum_ros.model.teeth import ContactNodes, build_nodes, node_block_length
 from trum_ros.model.trajectory import Trajectory
 
 #: The run stops when the state leaves these bounds: |ξ|, lateral or axial offset, tilt.
@@ -35,7 +35,9 @@ class MotorSystem:
         stator = build_stator(params.stator)
         spring = build_spring(params.spring, params.rotor)
         nodes = build_nodes(stator, params.teeth, params.contact)
-        return cls(params, stator, spring, nodes, pack(params, stator, spring))
+        packed = pack(params, stator, spring)
+        packed[L.P_NODE_BLOCK] = node_block_length(nodes.table, stator.n)
+        return cls(params, stator, spring, nodes, packed)
 
     @property
     def time_step_s(self) -> float:

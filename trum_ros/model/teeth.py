@@ -74,3 +74,29 @@ def build_nodes(stator: StatorModel, teeth: TeethParams, contact: ContactParams)
         -lever * dR, -lever * n * R / r.ravel(), (r * dr * dtheta).ravel(), rise.ravel(),
     ])
     return ContactNodes(np.ascontiguousarray(table), tooth.ravel().copy(), errors)
+
+
+def node_block_length(table: np.ndarray, n: int) -> int:
+    """Length of the node blocks the kernel may skip whole (0: the table has none).
+
+    A block is a run of consecutive nodes with the same radius, shape value, levers and
+    rise (one radial row of one tooth), angle increasing, spanning less than a quarter
+    period of the wave and of a tilt (``n·Δθ < π/2``, ``Δθ < π/2``): then the kernel bounds
+    the height of every node in it from its two end nodes. :func:`build_nodes` lays the
+    nodes out so (tooth, radial row, angle); this checks it.
+    """
+    count = table.shape[1]
+    rows = np.vstack([table[NODE_ROWS.index(k)] for k in ("r", "R", "lever_r", "lever_t", "rise")])
+    theta = np.arctan2(table[NODE_ROWS.index("sin_theta")], table[NODE_ROWS.index("cos_theta")])
+    changes = np.nonzero(np.any(rows[:, 1:] != rows[:, :-1], axis=0))[0]
+    length = int(changes[0]) + 1 if changes.size else count
+    if length < 2 or count % length:
+        return 0
+    blocks = rows.reshape(rows.shape[0], -1, length)
+    if not np.all(blocks == blocks[:, :, :1]):
+        return 0
+    angles = np.unwrap(theta.reshape(-1, length), axis=1)
+    span = angles[:, -1] - angles[:, 0]
+    if np.all(np.diff(angles, axis=1) > 0) and np.all(span * max(n, 1) < math.pi / 2) and np.all(span < math.pi / 2):
+        return length
+    return 0
