@@ -147,7 +147,7 @@ class Ros2McapWriter:
 
     def add_channel(
         self, topic: str, msgtype: str, qos_depth: int = 10, reliability: str = "reliable",
-        *, durability: str = "volatile",
+        *, durability: str = "volatile", schema: str | None = None, type_hash: str | None = None,
     ) -> int:
         """Register a topic; its type's schema is registered on first use.
 
@@ -163,6 +163,11 @@ class Ros2McapWriter:
             Offered reliability.
         durability : {'volatile', 'transient_local'}, optional
             Offered durability.
+        schema : str, optional
+            The type's complete ``ros2msg`` definition, for a type without an embedded one
+            (as :func:`~trum_ros.io.ros2_messages.schema_text` lays it out).
+        type_hash : str, optional
+            Its ``RIHS01_...`` type hash (with ``schema``).
 
         Returns
         -------
@@ -173,13 +178,14 @@ class Ros2McapWriter:
             raise ValueError(f"topic {topic!r} is already registered")
         msgtype = full_name(msgtype)
         qos = offered_qos_profiles(qos_depth, reliability, durability)
+        type_hash = TYPE_HASHES[msgtype] if schema is None else (type_hash or "")
         if msgtype not in self._schemas:
             self._schemas[msgtype] = self._writer.register_schema(
-                msgtype, SCHEMA_ENCODING, schema_text(msgtype).encode())
+                msgtype, SCHEMA_ENCODING, (schema_text(msgtype) if schema is None else schema).encode())
         channel_id = self._writer.register_channel(
             topic, MESSAGE_ENCODING, self._schemas[msgtype],
-            {"offered_qos_profiles": qos, "topic_type_hash": TYPE_HASHES[msgtype]})
-        self._topics[topic] = (channel_id, msgtype, qos)
+            {"offered_qos_profiles": qos, "topic_type_hash": type_hash})
+        self._topics[topic] = (channel_id, msgtype, qos, type_hash)
         self._counts[channel_id] = 0
         return channel_id
 
@@ -259,13 +265,13 @@ class Ros2McapWriter:
             f"message_count: {count}",
             "topics_with_message_count:" + ("" if self._topics else " []"),
         ]
-        for topic, (channel_id, msgtype, qos) in self._topics.items():
+        for topic, (channel_id, msgtype, qos, type_hash) in self._topics.items():
             lines += [
                 f"  - topic_metadata:\n      name: {json.dumps(topic)}",
                 f"      type: {msgtype}",
                 f"      serialization_format: {MESSAGE_ENCODING}",
                 f"      offered_qos_profiles: {json.dumps(qos)}",
-                f"      type_description_hash: {TYPE_HASHES[msgtype]}",
+                f"      type_description_hash: {type_hash}",
                 f"    message_count: {self._counts[channel_id]}",
             ]
         lines += [
@@ -398,6 +404,13 @@ class LogReader:
     def _msgtype(self, channel: Channel) -> str:
         schema = self._schemas.get(channel.schema_id)
         return schema.name if schema is not None else ""
+
+    def channel_metadata(self, topic: str) -> dict[str, str]:
+        """Return a topic's channel metadata (``offered_qos_profiles``, ...; empty if unknown)."""
+        for channel in self._channels.values():
+            if channel.topic == topic:
+                return dict(channel.metadata)
+        return {}
 
     def count(self, topic: str) -> int:
         """Return the number of messages on a topic (0 for an unknown topic)."""

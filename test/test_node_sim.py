@@ -1,0 +1,255 @@
+"""The sim node through real rclpy topics, services and parameters (resolved model, tiny grid)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+pytest.importorskip("rclpy")
+
+from node_helpers import TINY, Ros, diagnostic_values, wait_for  # noqa: E402
+import rclpy  # noqa: E402
+from geometry_msgs.msg import WrenchStamped  # noqa: E402
+from rclpy.context import Context  # noqa: E402
+from rcl_interfaces.srv import SetParameters  # noqa: E402
+from rclpy.parameter import Parameter  # noqa: E402
+from rosgraph_msgs.msg import Clock  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+from std_msgs.msg import Float64MultiArray, String  # noqa: E402
+from std_srvs.srv import SetBool, Trigger  # noqa: E402
+
+from trum_ros.io.sample_log import read_samples  # noqa: E402
+from trum_ros.model.params import ParameterError, load_params  # noqa: E402
+from trum_ros.model.stepper import ResolvedStepper  # noqa: E402
+from trum_ros.nodes.sim import SimNode  # noqa: E402
+
+RUN = [50.0, 50.0, math.pi / 2, 121e3]
+REVERSE = [50.0, 50.0, -math.pi / 2, 121e3]
+
+
+class Probe:
+    """A test node: command publishers, state subscriptions, service clients."""
+
+    def __init__(self, ros: Ros, name: str = "probe") -> None:
+        self.node = node = ros.add(rclpy_node(name))
+        self.drive = node.create_publisher(Float64MultiArray, "/trum/cmd/drive", 100)
+        self.load = node.create_publisher(WrenchStamped, "/trum/cmd/load", 100)
+        self.joints: list[tuple[float, float]] = []
+        self.clock: list[int] = []
+        node.create_subscription(JointState, "/trum/joint_states", self._on_joint, 100)
+        node.create_subscription(Clock, "/clock", lambda m: self.clock.append(
+            m.clock.sec * 1_000_000_000 + m.clock.nanosec), 100)
+        self.reset = node.create_client(Trigger, "/trum/sim/reset")
+        self.pause = node.create_client(SetBool, "/trum/sim/pause")
+        self.step = node.create_client(Trigger, "/trum/sim/step")
+        self.set_params = node.create_client(SetParameters, "/trum/sim/set_parameters")
+
+    def _on_joint(self, msg: JointState) -> None:
+        self.joints.append((msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec, msg.velocity[0]))
+
+    def publish_load(self, torque_z: float = 0.0, **extra: float) -> None:
+        msg = WrenchStamped()
+        msg.wrench.torque.z = torque_z
+        for key, value in extra.items():
+            part, axis = key.split("_")
+            setattr(getattr(msg.wrench, part), axis, value)
+        self.load.publish(msg)
+
+
+def rclpy_node(name: str):
+    return rclpy.create_node(name)
+
+
+def other_participant(name: str):
+    """A node in a context (a DDS participant) of its own."""
+    context = Context()
+    rclpy.init(context=context)
+    return rclpy.create_node(name, context=context)
+
+
+def offline_speed(duration_s: float, drive: list[float], torque_z: float = 0.0) -> float:
+    """ωz after ``duration_s`` of the same model run offline."""
+    params = load_params(None, ["contact.nodes_per_tooth=2", "contact.nodes_radial=1"])
+    stepper = ResolvedStepper(params)
+    stepper.set_drive(*drive)
+    stepper.set_load(torque_z)
+    return float(stepper.advance(duration_s).angular_velocity_rad_s[-1, 2])
+
+
+@pytest.fixture(scope="module")
+def ros():
+    ros = Ros()
+    yield ros
+    ros.close()
+
+
+@pytest.fixture(scope="module")
+def fast(ros, tmp_path_factory):
+    """A sim in fast timing, recording, with a probe."""
+    record = tmp_path_factory.mktemp("fast") / "fast.mcap"
+    sim = ros.add(SimNode(parameter_overrides=TINY + [Parameter("timing", value="fast"),
+                                                      Parameter("record", value=str(record))]))
+    probe = Probe(ros)
+    wait_for(lambda: sim.count_subscribers("/trum/joint_states") >= 1 and
+             sim.count_publishers("/trum/cmd/drive") >= 1, 10, "discovery")
+    yield sim, probe, record
+    ros.remove(sim)
+
+
+def speed_after(sim, probe, duration_s: float) -> float:
+    """Run the sim ``duration_s`` more sim time; the speed the probe saw last."""
+    end = sim.stepper.t_s + duration_s
+    wait_for(lambda: probe.joints and probe.joints[-1][0] >= end, 120, f"sim time {end:.3f} s")
+    return probe.joints[-1][1]
+
+
+def test_drive_load_reverse_reset(ros, fast):
+    """Speed rises and settles near the offline value, a brake slows it, reversing the phase
+    reverses it, a reset returns to rest."""
+    sim, probe, _ = fast
+    assert abs(speed_after(sim, probe, 0.005)) < 1e-6, "the sim must start idle"
+    probe.drive.publish(Float64MultiArray(data=RUN))
+    wait_for(lambda: sim.drive.amplitude_A_V == 50.0, 10, "the drive command")
+    settled = speed_after(sim, probe, 0.1)
+    reference = offline_speed(0.1, RUN)
+    assert abs(reference) > 50.0
+    assert settled == pytest.approx(reference, rel=0.03)
+    assert abs(speed_after(sim, probe, 0.01) - settled) < 0.02 * abs(settled), "not settled"
+
+    brake = -math.copysign(1.0e-3, settled)
+    probe.publish_load(brake)
+    wait_for(lambda: sim.load.torque_z_Nm == brake, 10, "the load command")
+    braked = speed_after(sim, probe, 0.03)
+    assert abs(braked) < 0.9 * abs(settled)
+    assert np.sign(braked) == np.sign(settled)
+
+    probe.publish_load(0.0)
+    probe.drive.publish(Float64MultiArray(data=REVERSE))
+    wait_for(lambda: sim.drive.phase_rad < 0, 10, "the reversed drive")
+    reversed_speed = speed_after(sim, probe, 0.12)
+    assert np.sign(reversed_speed) == -np.sign(settled)
+    assert abs(reversed_speed) > 0.5 * abs(settled)
+
+    response = ros.call(probe.reset, Trigger.Request())
+    assert response.success
+    assert sim.drive.amplitude_A_V == 0.0 and sim.load.torque_z_Nm == 0.0
+    assert abs(speed_after(sim, probe, 0.005)) < 1e-3 * abs(settled)
+
+
+def test_garbage_rejected_and_counted(ros, fast):
+    """NaN, inf, wrong length, raw garbage, wrong types, absurd values and a flood of 10,000
+    commands are rejected and counted; the last valid command stays; publishing goes on."""
+    sim, probe, _ = fast
+    probe.drive.publish(Float64MultiArray(data=RUN))
+    wait_for(lambda: sim.drive.amplitude_A_V == 50.0, 10, "a valid drive")
+    before = diagnostic_values(sim)
+    bad_drives = [[math.nan, 50, 1.57, 121e3], [50, math.inf, 1.57, 121e3], [50, 50, 1.57],
+                  [50, 50, 1.57, 121e3, 1.0], [], [50, 50, 1.57, 0.0], [50, 50, 1.57, -121e3],
+                  [50, 50, 1.57, 1e6], [1e6, 50, 1.57, 121e3], [-5, 50, 1.57, 121e3], [50, 50, 100.0, 121e3]]
+    for values in bad_drives:
+        probe.drive.publish(Float64MultiArray(data=[float(v) for v in values]))
+    raw = probe.node.create_publisher(Float64MultiArray, "/trum/cmd/drive", 10)
+    raw.publish(b"\x00\x01\x00\x00this is not a Float64MultiArray")
+    intruder = other_participant("intruder")  # DDS allows one type per topic per participant
+    wrong_type = intruder.create_publisher(String, "/trum/cmd/drive", 10)
+    wrong_type.publish(String(data="50 50 1.57 121000"))
+    for torque, extra in ((1e3, {}), (math.nan, {}), (0.0, {"force_z": 1.0}), (0.0, {"force_x": 1e4})):
+        probe.publish_load(torque, **extra)
+    expected_drive = len(bad_drives) + 1
+    wait_for(lambda: int(diagnostic_values(sim)["drive_received"]) -
+             int(before["drive_received"]) >= expected_drive, 30, "the bad drive commands")
+    wait_for(lambda: int(diagnostic_values(sim)["load_received"]) - int(before["load_received"]) >= 4,
+             30, "the bad load commands")
+    wait_for(lambda: diagnostic_values(sim)["wrong_type_publishers"] == "1", 10, "the wrong-type publisher")
+    after = diagnostic_values(sim)
+    assert int(after["rejected_commands"]) - int(before["rejected_commands"]) == expected_drive + 4
+    for reason, count in (("non_finite", 3), ("length", 3), ("frequency", 3), ("voltage", 2), ("phase", 1),
+                          ("malformed", 1), ("torque", 1), ("force", 2)):
+        assert int(after[f"rejected_{reason}"]) - int(before[f"rejected_{reason}"]) == count, reason
+    assert after["drive_accepted"] == before["drive_accepted"]
+    assert sim.drive.values() == RUN
+
+    flood = Float64MultiArray(data=[math.nan] * 4)
+    for _ in range(10_000):
+        probe.drive.publish(flood)
+    published = len(probe.joints)
+    wait_for(lambda: len(probe.joints) > published + 20, 60, "state messages after the flood")
+    final = diagnostic_values(sim)
+    received = int(final["drive_received"]) - int(after["drive_received"])
+    rejected = int(final["rejected_non_finite"]) - int(after["rejected_non_finite"])
+    assert received > 100 and rejected == received, (received, rejected)
+    assert sim.drive.values() == RUN
+    probe.node.destroy_publisher(raw)
+    intruder.destroy_node()
+    rclpy.shutdown(context=intruder.context)
+
+
+def test_parameters_refused_while_running_taken_while_paused(ros, fast):
+    sim, probe, record = fast
+    request = SetParameters.Request(parameters=[Parameter("spring.preload_N", value=1.5).to_parameter_msg()])
+    result = ros.call(probe.set_params, request).results[0]
+    assert not result.successful and result.reason.startswith("spring.preload_N: needs a reset: call ~/reset")
+    out_of_range = SetParameters.Request(parameters=[Parameter("limits.max_voltage_V", value=5e3).to_parameter_msg()])
+    assert not ros.call(probe.set_params, out_of_range).results[0].successful
+    limit = SetParameters.Request(parameters=[Parameter("limits.max_voltage_V", value=60.0).to_parameter_msg()])
+    assert ros.call(probe.set_params, limit).results[0].successful
+    assert sim._limits.max_voltage_V == 60.0
+
+    assert ros.call(probe.pause, SetBool.Request(data=True)).success
+    t_paused = sim.stepper.t_s
+    assert ros.call(probe.set_params, request).results[0].successful
+    assert sim.params.spring.preload_N == 1.5 and sim.stepper.t_s == t_paused
+    ros.call(probe.step, Trigger.Request())
+    assert sim.stepper.t_s == pytest.approx(t_paused + 1e-3, abs=2e-6)
+    assert ros.call(probe.pause, SetBool.Request(data=False)).success
+    wait_for(lambda: sim.stepper.t_s > t_paused + 0.005, 60, "the sim to resume")
+    assert not ros.call(probe.step, Trigger.Request()).success
+
+    sim.close()
+    samples = read_samples(record)
+    assert np.all(np.diff(samples.t_s) > 0), "the log's sample times must increase"
+    assert len(samples) == sim.recorded_samples
+
+
+def test_bad_parameters_fail_at_start(ros):
+    with pytest.raises(ParameterError, match="unknown parameter spring.prelaod_N.*did you mean spring.preload_N"):
+        SimNode(node_name="bad1", parameter_overrides=TINY + [Parameter("spring.prelaod_N", value=1.0)])
+    with pytest.raises(ParameterError, match="spring.preload_N"):
+        SimNode(node_name="bad2", parameter_overrides=TINY + [Parameter("spring.preload_N", value=1e6)])
+    with pytest.raises(ParameterError, match="timing"):
+        SimNode(node_name="bad3", parameter_overrides=TINY + [Parameter("timing", value="sometimes")])
+
+
+def _lockstep_run(ros, path) -> list[int]:
+    sim = ros.add(SimNode(parameter_overrides=TINY + [Parameter("timing", value="lockstep"),
+                                                      Parameter("record", value=str(path))]))
+    probe = Probe(ros, "lockstep_probe")
+    wait_for(lambda: sim.count_publishers("/trum/cmd/drive") >= 1 and
+             sim.count_publishers("/trum/cmd/load") >= 1 and sim.count_subscribers("/clock") >= 1,
+             10, "discovery")
+    sequence = [RUN] * 8 + [[50.0, 50.0, math.nan, 121e3]] + [[40.0, 50.0, 1.2, 120e3]] * 6 + [REVERSE] * 5
+    for k, values in enumerate(sequence):
+        if k == 10:
+            probe.publish_load(-2e-4)
+            wait_for(lambda: sim.load.torque_z_Nm == -2e-4, 10, "the load")
+        probe.drive.publish(Float64MultiArray(data=values))
+        wait_for(lambda: len(probe.clock) > k, 60, f"step {k + 1}")
+    clock = list(probe.clock)
+    ros.remove(probe.node)
+    ros.remove(sim)
+    return clock
+
+
+def test_lockstep_is_deterministic(ros, tmp_path):
+    """One control period per cmd/drive; two runs give bit-identical logs."""
+    (tmp_path / "a").mkdir()
+    (tmp_path / "b").mkdir()
+    first = _lockstep_run(ros, tmp_path / "a" / "run.mcap")
+    second = _lockstep_run(ros, tmp_path / "b" / "run.mcap")
+    assert first == second and len(first) == 20
+    assert np.allclose(np.diff(first), 1e6, atol=1e3), "one 1 ms control period per command"
+    assert (tmp_path / "a" / "run.mcap").read_bytes() == (tmp_path / "b" / "run.mcap").read_bytes()
+    samples = read_samples(tmp_path / "a" / "run.mcap")
+    assert samples.t_s[-1] == pytest.approx(first[-1] * 1e-9, abs=1e-9)

@@ -1,0 +1,142 @@
+"""`trum sim`: the motor as a ROS 2 node; with no options, the recorded 10 s demo."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+HELP = "run the motor as a ROS 2 node (`trum sim` alone: a recorded 10 s real-time demo)"
+EPILOG = """examples:
+  trum sim                                    # demo profile, real time, recorded under runs/
+  trum sim --no-demo --timing fast --record runs/fast.mcap
+  ros2 run trum_ros sim --ros-args -p model:=resolved -p contact.nodes_per_tooth:=2
+  ros2 topic pub --once /trum/cmd/drive std_msgs/msg/Float64MultiArray "{data: [50, 50, 1.5708, 121000]}"
+"""
+
+
+def add_arguments(parser: argparse.ArgumentParser, *, demo_default: bool = True) -> None:
+    parser.add_argument("--config", type=Path, default=None,
+                        help="parameter YAML (default: the packaged hdd_pull_spring.yaml)")
+    parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                        help="override one physics parameter, e.g. --set spring.preload_N=1.5 (repeatable)")
+    parser.add_argument("--model", default=None, help="averaged (default when installed) or resolved")
+    parser.add_argument("--timing", choices=("realtime", "fast", "lockstep"), default=None,
+                        help="pacing (default realtime)")
+    parser.add_argument("--record", default=None, metavar="FILE.mcap",
+                        help="log every model sample to this file (the demo records to runs/sim_<UTC time>.mcap)")
+    parser.add_argument("--no-record", action="store_true", help="do not record, not even the demo")
+    parser.add_argument("--publish-rate", type=float, default=None, metavar="HZ",
+                        help="rate of pose, twist, joint state and arm tip (default 1000)")
+    parser.add_argument("--namespace", default="trum", help="node namespace (default trum)")
+    parser.add_argument("--demo", action=argparse.BooleanOptionalAction, default=demo_default,
+                        help="play the built-in 10 s drive profile and exit "
+                             f"(default: {'on' if demo_default else 'off'})")
+    parser.add_argument("--status", action=argparse.BooleanOptionalAction, default=None,
+                        help="live status line on stderr (default: on with --demo)")
+
+
+def _status_text(status: dict, timing: str) -> str:
+    rpm = status["omega_z_rad_s"] * 60.0 / (2.0 * 3.141592653589793)
+    tip = " / ".join(f"{1e9 * v:.3g}" for v in status["tip_rms_m"])
+    text = (f"t {status['t_s']:8.3f} s | RTF {status['rtf']:5.3f} | omega_z {status['omega_z_rad_s']:8.2f} rad/s "
+            f"({rpm:6.0f} rpm) | tip RMS x/y/z {tip} nm")
+    if timing == "realtime" and 0 < status["rtf"] < 0.95:
+        text += " | BEHIND REAL TIME"
+    if status["paused"]:
+        text += " | paused"
+    if status["diverged"]:
+        text += " | MODEL STOPPED"
+    return text
+
+
+def run(args: argparse.Namespace, ros_args: list[str] | None = None) -> int:
+    import rclpy
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+
+    from trum_ros.nodes.demo import DemoDriver
+    from trum_ros.nodes.physics_params import override_parameters
+    from trum_ros.nodes.sim import SimNode, parameter_overrides
+
+    record = None if args.no_record else args.record
+    if record is None and args.demo and not args.no_record:
+        record = f"runs/sim_{time.strftime('%Y%m%d_%H%M%S', time.gmtime())}.mcap"
+    overrides = parameter_overrides(
+        {"config": str(args.config) if args.config else None, "model": args.model, "timing": args.timing,
+         "record": record, "publish_rate_Hz": args.publish_rate},
+        override_parameters(args.overrides))
+    show_status = args.demo if args.status is None else args.status
+    rclpy.init(args=ros_args)
+    try:
+        node = SimNode(namespace=args.namespace, parameter_overrides=overrides, start=False)
+    except BaseException:
+        rclpy.try_shutdown()
+        raise
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    driver = None
+    if args.demo:
+        driver = DemoDriver(lambda: (node.stepper.t_s, node.status()["omega_z_rad_s"]), namespace=args.namespace)
+        executor.add_node(driver)
+    started = time.perf_counter()
+    node.start()
+    tty = sys.stderr.isatty()
+    last_print = 0.0
+    try:
+        while rclpy.ok() and not (driver is not None and driver.done):
+            executor.spin_once(timeout_sec=0.05)
+            now = time.perf_counter()
+            if show_status and now - last_print >= (0.25 if tty else 1.0):
+                last_print = now
+                text = _status_text(node.status(), node.timing)
+                sys.stderr.write(f"\r{text}\033[K" if tty else text + "\n")
+                sys.stderr.flush()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        status = node.status()
+        sim_s = node.stepper.t_s
+        node.close()
+        if show_status and tty:
+            sys.stderr.write("\n")
+        wall = time.perf_counter() - started
+        if driver is not None:
+            _print_summary(driver, node, sim_s, wall, status)
+        for n in (driver, node):
+            if n is not None:
+                executor.remove_node(n)
+                n.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+def _print_summary(driver, node, sim_s: float, wall_s: float, status: dict) -> None:
+    finished = "done" if driver.done else "interrupted"
+    print(f"demo {finished}: {sim_s:.3f} s of sim time in {wall_s:.1f} s wall "
+          f"(mean real-time factor {sim_s / wall_s:.3g}, {status['overruns']} overruns, "
+          f"{status['rejected']} rejected commands; model {node.model})")
+    for label, omega in driver.speeds:
+        print(f"  {label:<16} omega_z at its end {omega:9.2f} rad/s ({omega * 30 / 3.141592653589793:7.0f} rpm)")
+    if node.record_path is not None:
+        size = node.record_path.stat().st_size / 1e6 if node.record_path.exists() else 0.0
+        print(f"log: {node.record_path} ({size:.1f} MB; read it with "
+              f"trum_ros.io.sample_log.read_samples or `ros2 bag info`)")
+
+
+def main_ros(argv: list[str] | None = None) -> int:
+    """``ros2 run trum_ros sim [options] [--ros-args ...]``: as `trum sim`, without the demo."""
+    from rclpy.utilities import remove_ros_args
+
+    from trum_ros.model.params import ParameterError
+
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = argparse.ArgumentParser(prog="sim", description=HELP, epilog=EPILOG,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_arguments(parser, demo_default=False)
+    args = parser.parse_args(remove_ros_args(args=["sim", *argv])[1:])
+    try:
+        return run(args, ros_args=["sim", *argv])
+    except ParameterError as exc:
+        print(f"sim: {exc}", file=sys.stderr)
+        return 2

@@ -1,0 +1,105 @@
+"""The model parameters as ROS 2 parameters of the ``sim`` node.
+
+Every field of :class:`~trum_ros.model.params.ModelParams` but the ``drive`` and ``load``
+sections (commands arrive on ``cmd/drive`` and ``cmd/load`` only) becomes a parameter with
+its dotted name (``spring.preload_N``), its type, a description that says where the default
+comes from, and its range as a ``FloatingPointRange`` or ``IntegerRange``. The config file
+gives the defaults; ``--ros-args -p spring.preload_N:=1.5`` overrides them.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
+from rclpy.parameter import Parameter
+
+from trum_ros.model.params import ModelParams, ParameterError, parse_override
+
+COMMAND_SECTIONS = ("drive", "load")
+"""Sections that are commands (topics), not parameters."""
+
+
+def physics_fields() -> dict[str, tuple[str, dataclasses.Field]]:
+    """Map ``section.key`` to (section, dataclass field) for every physics parameter."""
+    out = {}
+    for section in dataclasses.fields(ModelParams):
+        if not dataclasses.is_dataclass(section.default_factory) or section.name in COMMAND_SECTIONS:
+            continue
+        for f in dataclasses.fields(section.default_factory):
+            out[f"{section.name}.{f.name}"] = (section.name, f)
+    return out
+
+
+def _default(f: dataclasses.Field) -> Any:
+    return f.default if f.default is not dataclasses.MISSING else f.default_factory()
+
+
+def descriptor(name: str, f: dataclasses.Field) -> ParameterDescriptor:
+    """The descriptor of one physics parameter: type, description, range or choices."""
+    default = _default(f)
+    meta = f.metadata
+    lo, hi = meta.get("range", (None, None))
+    desc = ParameterDescriptor(
+        name=name, description=meta.get("source", ""),
+        additional_constraints="changes rebuild the model: set while paused (~/pause) or "
+                               "call ~/reset")
+    if isinstance(default, bool):
+        desc.type = ParameterType.PARAMETER_BOOL
+    elif isinstance(default, int):
+        desc.type = ParameterType.PARAMETER_INTEGER
+        if lo is not None and hi is not None:
+            desc.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi), step=1)]
+    elif isinstance(default, float):
+        desc.type = ParameterType.PARAMETER_DOUBLE
+        if lo is not None and hi is not None:
+            desc.floating_point_range = [FloatingPointRange(from_value=float(lo), to_value=float(hi), step=0.0)]
+    elif isinstance(default, str):
+        desc.type = ParameterType.PARAMETER_STRING
+        if meta.get("choices"):
+            desc.additional_constraints = f"one of {', '.join(meta['choices'])}; " + desc.additional_constraints
+    else:
+        desc.type = ParameterType.PARAMETER_DOUBLE_ARRAY
+    return desc
+
+
+def declared_value(value: Any, f: dataclasses.Field) -> Any:
+    """The value to declare: typed like the field (an empty list as a typed DOUBLE_ARRAY)."""
+    default = _default(f)
+    if isinstance(default, list):
+        return [float(v) for v in value] if value else Parameter.Type.DOUBLE_ARRAY
+    if isinstance(default, float):
+        return float(value)
+    return value
+
+
+def ros_value(value: Any, f: dataclasses.Field) -> Any:
+    """A parameter value as the model wants it (None for an unset array is [])."""
+    if value is None and isinstance(_default(f), list):
+        return []
+    return list(value) if isinstance(_default(f), list) else value
+
+
+def override_parameters(texts: list[str]) -> list[Parameter]:
+    """``section.key=value`` texts (``--set``) as typed ROS parameters.
+
+    Raises
+    ------
+    ParameterError
+        Malformed text, an unknown key, a command section or a value of the wrong type.
+    """
+    known = physics_fields()
+    params = []
+    for text in texts:
+        path, value = parse_override(text)
+        name = ".".join(path)
+        if path[0] in COMMAND_SECTIONS:
+            raise ParameterError(f"{name}: drive and load are commands: publish on cmd/drive and cmd/load")
+        if name not in known:
+            raise ParameterError(f"unknown parameter {name}")
+        default = _default(known[name][1])
+        if isinstance(default, float) and isinstance(value, (int, float)) and not isinstance(value, bool):
+            value = float(value)
+        params.append(Parameter(name, value=declared_value(value, known[name][1])))
+    return params
