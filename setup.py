@@ -100,6 +100,9 @@ setup(
     entry_points={
         'console_scripts': [
             'trum = trum_ros.cli:main',
+            'sim = trum_ros.nodes.sim:main',
+            'record = trum_ros.nodes.record:main',
+            'replay = trum_ros.nodes.replay:main',
         ],
     },
 )

@@ -13,9 +13,11 @@ import json
 import os
 from pathlib import Path
 import shutil
+import signal
 import subprocess
 import sys
 import textwrap
+import time
 
 import pytest
 
@@ -165,6 +167,40 @@ def test_colcon_build_ament_layout(tmp_path):
 
     proc = _run([script, '--help'], cwd=tmp_path, env=run_env, timeout=300)
     assert proc.returncode == 0, _explain(proc)
+    _check_node_executables(prefix / 'lib' / PACKAGE, tmp_path, run_env)
+
+
+def _check_node_executables(lib: Path, tmp_path: Path, env: dict) -> None:
+    """``sim``, ``record`` and ``replay`` are in lib/trum_ros/ and start as ROS 2 nodes."""
+    if importlib.util.find_spec('rclpy') is None:
+        pytest.skip('rclpy is not importable: the node executables cannot start')
+    env = dict(env, ROS_DOMAIN_ID=str(1 + (os.getpid() + 7) % 200),
+               ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    for name in ('sim', 'record', 'replay'):
+        script = lib / name
+        assert script.is_file() and os.access(script, os.X_OK), f'{script} missing'
+        proc = _run([script, '--help'], cwd=tmp_path, env=env, timeout=300)
+        assert proc.returncode == 0 and f'usage: {name}' in proc.stdout, _explain(proc)
+    log = tmp_path / 'started.mcap'
+    proc = _run([lib / 'record', '--duration', '1', '-o', log], cwd=tmp_path, env=env, timeout=300)
+    assert proc.returncode == 0 and log.is_file(), _explain(proc)
+    proc = _run([lib / 'replay', log], cwd=tmp_path, env=env, timeout=300)
+    assert proc.returncode == 0, _explain(proc)
+    sim = subprocess.Popen(
+        [str(lib / 'sim'), '--timing', 'fast', '--ros-args', '-p', 'model:=resolved',
+         '-p', 'contact.nodes_per_tooth:=2', '-p', 'contact.nodes_radial:=1'],
+        cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        for line in sim.stdout:
+            if 'idle at 0 V' in line:
+                break
+        time.sleep(2.0)  # running
+        assert sim.poll() is None, 'sim exited by itself'
+        sim.send_signal(signal.SIGINT)
+        out, _ = sim.communicate(timeout=120)
+    finally:
+        sim.kill()
+    assert sim.returncode == 0, out
 
 
 @pytest.mark.slow

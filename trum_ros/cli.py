@@ -10,7 +10,8 @@ from trum_ros import __version__
 from trum_ros.model.params import ParameterError
 
 #: subcommand name -> module in trum_ros.commands
-COMMANDS = {"simulate": "simulate", "bench": "bench", "analyze": "analyze", "sweep": "sweep"}
+COMMANDS = {"simulate": "simulate", "bench": "bench", "analyze": "analyze", "sweep": "sweep",
+            "sim": "sim", "record": "record", "replay": "replay"}
 
 EPILOG = """examples:
   trum simulate --duration 0.05 --out runs/default.mcap --json

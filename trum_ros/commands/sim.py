@@ -70,6 +70,9 @@ def run(args: argparse.Namespace, ros_args: list[str] | None = None) -> int:
     rclpy.init(args=ros_args)
     try:
         node = SimNode(namespace=args.namespace, parameter_overrides=overrides, start=False)
+    except KeyboardInterrupt:  # stopped while starting
+        rclpy.try_shutdown()
+        return 0
     except BaseException:
         rclpy.try_shutdown()
         raise

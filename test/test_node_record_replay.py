@@ -1,0 +1,138 @@
+"""record and replay nodes through real rclpy; the record log read back with rosbags."""
+
+from __future__ import annotations
+
+import math
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("rclpy")
+
+from node_helpers import TINY, Ros, wait_for  # noqa: E402
+import rclpy  # noqa: E402
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
+from geometry_msgs.msg import PoseStamped  # noqa: E402
+from rclpy.parameter import Parameter  # noqa: E402
+from rosbags.highlevel import AnyReader  # noqa: E402
+from rosgraph_msgs.msg import Clock  # noqa: E402
+from std_msgs.msg import Float64MultiArray, UInt32  # noqa: E402
+
+from trum_ros.io.mcap_log import Ros2McapWriter, open_log  # noqa: E402
+from trum_ros.io.ros2_messages import encode_pose_stamped  # noqa: E402
+from trum_ros.nodes.record import RecordNode, message_schema  # noqa: E402
+from trum_ros.nodes.sim import SimNode  # noqa: E402
+
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def ros():
+    ros = Ros()
+    yield ros
+    ros.close()
+
+
+def test_schema_of_an_installed_type_has_its_dependencies():
+    schema = message_schema("diagnostic_msgs/msg/DiagnosticArray")
+    assert "MSG: diagnostic_msgs/DiagnosticStatus" in schema and "MSG: std_msgs/Header" in schema
+    uint = message_schema("std_msgs/msg/UInt32")
+    assert uint.strip().endswith("uint32 data")
+
+
+def test_record_all_topics_types_and_counts(ros, tmp_path):
+    """record takes /trum, /diagnostics and /clock as raw CDR: the sim's topics (lockstep) and
+    test topics of embedded and installed-only types; rosbags reads the log."""
+    out = tmp_path / "rec.mcap"
+    sim = ros.add(SimNode(parameter_overrides=TINY + [Parameter("timing", value="lockstep")]))
+    pub = ros.add(rclpy.create_node("publisher"))
+    other = ros.add(rclpy.create_node("outside"))
+    drive = pub.create_publisher(Float64MultiArray, "/trum/cmd/drive", 100)
+    counter = pub.create_publisher(UInt32, "/trum/test/counter", 100)
+    diag = pub.create_publisher(DiagnosticArray, "/diagnostics", 100)
+    ignored = other.create_publisher(UInt32, "/elsewhere", 10)
+    record = ros.add(RecordNode(parameter_overrides=[Parameter("output", value=str(out)),
+                                                     Parameter("discovery_period_s", value=0.2)]))
+    expected_topics = {"/trum/joint_states", "/trum/rotor/pose", "/trum/rotor/twist", "/trum/arm_tip/position",
+                       "/trum/arm_tip/vibration", "/trum/arm_tip/waveform", "/clock", "/trum/cmd/drive",
+                       "/trum/test/counter", "/diagnostics"}
+    wait_for(lambda: expected_topics <= set(record.counts), 20, "record to subscribe to every topic")
+    wait_for(lambda: all(record.count_publishers(t) >= 1 for t in expected_topics), 10, "matching")
+    time.sleep(0.5)  # the subscriptions' matching completes
+    steps = 25
+    for k in range(steps):
+        drive.publish(Float64MultiArray(data=[50.0, 50.0, math.pi / 2, 121e3]))
+        counter.publish(UInt32(data=k))
+        ignored.publish(UInt32(data=k))
+        wait_for(lambda: sim.stepper.t_s > (k + 0.5) * 1e-3, 30, f"step {k}")
+    for _ in range(5):
+        diag.publish(DiagnosticArray())
+    published = {"/trum/cmd/drive": steps, "/trum/test/counter": steps, "/clock": steps,
+                 "/trum/arm_tip/waveform": steps, "/trum/joint_states": sim._published}
+    for topic in ("/trum/rotor/pose", "/trum/rotor/twist", "/trum/arm_tip/position", "/trum/arm_tip/vibration"):
+        published[topic] = sim._published
+    wait_for(lambda: all(record.counts[t] >= n for t, n in published.items()) and
+             record.counts["/diagnostics"] >= 5, 20, f"the messages: {record.counts} of {published}")
+    ros.remove(record)
+    ros.remove(sim)
+    with AnyReader([out]) as reader:
+        types = {c.topic: c.msgtype for c in reader.connections}
+        counts = {c.topic: c.msgcount for c in reader.connections}
+        assert "/elsewhere" not in types
+        assert types["/trum/rotor/pose"] == "geometry_msgs/msg/PoseStamped"
+        assert types["/trum/joint_states"] == "sensor_msgs/msg/JointState"
+        assert types["/trum/test/counter"] == "std_msgs/msg/UInt32"
+        assert types["/clock"] == "rosgraph_msgs/msg/Clock"
+        for topic, count in published.items():
+            assert counts[topic] == count, topic
+        assert counts["/diagnostics"] >= 5  # the sim's own diagnostics come on top
+        values = [reader.deserialize(raw, c.msgtype).data for c, _, raw in reader.messages(
+            [c for c in reader.connections if c.topic == "/trum/test/counter"])]
+        assert values == list(range(steps))
+        for connection, _, raw in reader.messages([c for c in reader.connections if c.topic == "/trum/joint_states"]):
+            assert reader.deserialize(raw, connection.msgtype).name == ["trum_arm_joint"]
+    log = open_log(out)
+    assert log.indexed
+    assert "offered_qos_profiles" in log.channel_metadata("/trum/rotor/pose")
+
+
+def test_replay_timing_and_clock(ros, tmp_path):
+    """`trum replay` (its own process) of 1 kHz for 1 s: every message arrives in order,
+    timing error below 1 ms; /clock carries the log's time."""
+    path = tmp_path / "in.mcap"
+    start_ns = 1_000_000_000
+    with Ros2McapWriter(path) as log:
+        channel = log.add_channel("/trum/rotor/pose", "geometry_msgs/msg/PoseStamped")
+        for k in range(1000):
+            stamp = start_ns + k * 1_000_000
+            log.write(channel, stamp, encode_pose_stamped(stamp, "trum_stator", [k, 0, 0], [0, 0, 0, 1]))
+    probe = ros.add(rclpy.create_node("replay_probe"))
+    arrivals: list[tuple[float, float]] = []
+    clock: list[int] = []
+    probe.create_subscription(PoseStamped, "/trum/rotor/pose",
+                              lambda m: arrivals.append((time.perf_counter(), m.pose.position.x)), 1000)
+    probe.create_subscription(Clock, "/clock", lambda m: clock.append(
+        m.clock.sec * 1_000_000_000 + m.clock.nanosec), 100)
+    env = {**os.environ, "PYTHONPATH": str(REPO) + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    proc = subprocess.run([sys.executable, "-m", "trum_ros.cli", "replay", str(path), "--clock", "100",
+                           "--delay", "3"], env=env, capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    wait_for(lambda: len(arrivals) == 1000, 10, f"all messages ({len(arrivals)} arrived)\n{proc.stderr}")
+    assert [x for _, x in arrivals] == list(range(1000))
+    received = np.array([t for t, _ in arrivals])
+    error = (received - received[0]) - np.arange(1000) * 1e-3
+    error = np.abs(error - np.median(error)) * 1e3
+    summary = f"arrival timing error p50 {np.median(error):.3f} ms, p90 {np.percentile(error, 90):.3f} ms, " \
+              f"p99 {np.percentile(error, 99):.3f} ms; replay's own: {proc.stderr.strip().splitlines()[-1]}"
+    print(summary)
+    # The median, not the tail: the tail is the host's scheduling under load (see the summary).
+    assert np.median(error) < 1.0, summary
+    assert clock and start_ns <= clock[0] and clock[-1] <= start_ns + 1_000_000_000
+    assert np.all(np.diff(clock) > 0)
+    ros.remove(probe)

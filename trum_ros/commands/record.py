@@ -1,0 +1,64 @@
+"""`trum record`: record ROS 2 topics into a rosbag2-compatible MCAP log."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+HELP = "record ROS 2 topics (default: /trum, /diagnostics, /clock) into an MCAP log"
+EPILOG = """examples:
+  trum record -o runs/session.mcap               # everything under /trum, /diagnostics, /clock
+  ros2 run trum_ros record -o runs/tip.mcap /trum/arm_tip /clock
+Stop with Ctrl-C (or SIGTERM): the log is finished and indexed.
+"""
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("topics", nargs="*", metavar="TOPIC",
+                        help="topic names or prefixes (default: /trum /diagnostics /clock)")
+    parser.add_argument("-o", "--output", default=None, metavar="FILE.mcap",
+                        help="log to write (default: runs/record_<UTC time>.mcap)")
+    parser.add_argument("--duration", type=float, default=None, metavar="SECONDS",
+                        help="stop after this much wall time (default: until stopped)")
+
+
+def run(args: argparse.Namespace, ros_args: list[str] | None = None) -> int:
+    import rclpy
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.parameter import Parameter
+
+    from trum_ros.nodes.record import RecordNode
+
+    output = args.output or f"runs/record_{time.strftime('%Y%m%d_%H%M%S', time.gmtime())}.mcap"
+    overrides = [Parameter("output", value=str(output))]
+    if args.topics:
+        overrides.append(Parameter("topics", value=list(args.topics)))
+    rclpy.init(args=ros_args)
+    node = RecordNode(parameter_overrides=overrides)
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    end = None if args.duration is None else time.monotonic() + args.duration
+    try:
+        while rclpy.ok() and (end is None or time.monotonic() < end):
+            executor.spin_once(timeout_sec=0.1)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.close()
+        print(f"wrote {node.output}: " + ", ".join(f"{t} {n}" for t, n in sorted(node.counts.items())))
+        executor.remove_node(node)
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+def main_ros(argv: list[str] | None = None) -> int:
+    """``ros2 run trum_ros record [options] [TOPIC ...] [--ros-args ...]``."""
+    from rclpy.utilities import remove_ros_args
+
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = argparse.ArgumentParser(prog="record", description=HELP, epilog=EPILOG,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_arguments(parser)
+    return run(parser.parse_args(remove_ros_args(args=["record", *argv])[1:]), ros_args=["record", *argv])

@@ -1,0 +1,67 @@
+"""`trum replay`: publish an MCAP log's messages with their original timing."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+HELP = "replay an MCAP log on ROS 2 topics with its original timing"
+EPILOG = """examples:
+  trum replay runs/session.mcap
+  trum replay runs/session.mcap --rate 0.5 --loop --clock 100 --topics /trum/rotor
+  ros2 run trum_ros replay runs/session.mcap      # `ros2 bag play` reads the same files
+"""
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("log", metavar="FILE.mcap", help="log to replay")
+    parser.add_argument("--rate", type=float, default=None, help="speed factor (default 1)")
+    parser.add_argument("--loop", action="store_true", default=None, help="start over at the end")
+    parser.add_argument("--clock", type=float, default=None, metavar="HZ",
+                        help="publish /clock with the log's time at this rate")
+    parser.add_argument("--topics", nargs="+", default=None, metavar="TOPIC",
+                        help="replay only these topics or prefixes")
+    parser.add_argument("--delay", type=float, default=None, metavar="SECONDS",
+                        help="wait before the first message (lets subscribers connect)")
+
+
+def run(args: argparse.Namespace, ros_args: list[str] | None = None) -> int:
+    import rclpy
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.parameter import Parameter
+
+    from trum_ros.nodes.replay import ReplayNode
+
+    values = {"log": args.log, "rate": args.rate, "loop": args.loop, "clock_rate_Hz": args.clock,
+              "topics": args.topics, "delay_s": args.delay}
+    overrides = [Parameter(k, value=v) for k, v in values.items() if v is not None]
+    rclpy.init(args=ros_args)
+    try:
+        node = ReplayNode(parameter_overrides=overrides)
+    except (ValueError, OSError) as exc:
+        rclpy.try_shutdown()
+        print(f"replay: {exc}", file=sys.stderr)
+        return 2
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    try:
+        while rclpy.ok() and not node.done.is_set():
+            executor.spin_once(timeout_sec=0.1)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        executor.remove_node(node)
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+def main_ros(argv: list[str] | None = None) -> int:
+    """``ros2 run trum_ros replay FILE.mcap [options] [--ros-args ...]``."""
+    from rclpy.utilities import remove_ros_args
+
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = argparse.ArgumentParser(prog="replay", description=HELP, epilog=EPILOG,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_arguments(parser)
+    return run(parser.parse_args(remove_ros_args(args=["replay", *argv])[1:]), ros_args=["replay", *argv])

@@ -1,0 +1,185 @@
+"""The ``record`` node: chosen topics, as raw CDR, into a rosbag2-compatible MCAP log.
+
+Topics are discovered every ``discovery_period_s``; a topic is recorded when its name equals
+an entry of ``topics`` or lies below one (``/trum`` takes ``/trum/rotor/pose``). Each is
+subscribed raw (no deserialisation) with a QoS every publisher matches (reliable only if all
+publishers are, transient-local only if all are) and written by
+:class:`~trum_ros.io.mcap_log.Ros2McapWriter` on a writer thread: ros2 profile, ``ros2msg``
+schemas with their dependencies (the embedded definitions, else the ``.msg`` files of the
+installed packages), the publishers' QoS in ``offered_qos_profiles``, chunked and indexed.
+The log time is the receive time on the node's clock (sim time with ``use_sim_time``), the
+publish time the publisher's source timestamp. SIGINT or SIGTERM finishes the file; a killed
+process leaves it readable up to its last chunk.
+"""
+
+from __future__ import annotations
+
+import importlib
+import queue
+import re
+import sys
+import threading
+from pathlib import Path
+
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+from trum_ros.io.mcap_log import Ros2McapWriter
+from trum_ros.io.ros2_messages import MSG_DEFINITIONS, full_name, schema_text
+
+DEFAULT_TOPICS = ["/trum", "/diagnostics", "/clock"]
+_FIELD_TYPE = re.compile(r"(?:^|\n)\s*([a-zA-Z0-9_/]+)(?:\[[^\]]*\])?\s+")
+_PRIMITIVES = frozenset({"bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16",
+                         "int32", "uint32", "int64", "uint64", "string", "wstring"})
+
+
+def _installed_definition(msgtype: str) -> str:
+    """The ``.msg`` text of a type: from the ament index, else ``<sys.prefix>/share`` (the
+    layout of ROS 2 installed by pip)."""
+    from ament_index_python.packages import get_package_share_directory
+
+    package, _, name = full_name(msgtype).split("/")
+    try:
+        share = Path(get_package_share_directory(package))
+    except (LookupError, OSError):  # not in the index, or no AMENT_PREFIX_PATH at all
+        share = Path(sys.prefix) / "share" / package
+    return (share / "msg" / f"{name}.msg").read_text()
+
+
+def message_schema(msgtype: str) -> str:
+    """The ``ros2msg`` schema of a type, laid out as rosbag2 does (definition, then each
+    dependency after a line of 80 ``=`` and ``MSG: pkg/Type``).
+
+    Raises
+    ------
+    OSError, LookupError
+        The type has no embedded definition and no installed ``.msg`` file.
+    """
+    if full_name(msgtype) in MSG_DEFINITIONS:
+        return schema_text(msgtype)
+    seen: set[str] = set()
+
+    def expand(name: str) -> str:
+        text = MSG_DEFINITIONS.get(full_name(name)) or _installed_definition(name)
+        package = name.split("/")[0]
+        found = sorted({t if "/" in t else f"{package}/{t}"
+                        for t in _FIELD_TYPE.findall(re.sub(r"#[^\n]*", "", text)) if t not in _PRIMITIVES})
+        for dependency in found:
+            if dependency not in seen:
+                seen.add(dependency)
+                text += f"\n{'=' * 80}\nMSG: {dependency}\n" + expand(dependency)
+        return text
+
+    return expand(msgtype)
+
+
+def message_class(msgtype: str) -> type:
+    """The rclpy message class of ``pkg/msg/Type``."""
+    package, _, name = full_name(msgtype).split("/")
+    return getattr(importlib.import_module(f"{package}.msg"), name)
+
+
+def wanted(topic: str, patterns: list[str]) -> bool:
+    """Whether ``topic`` equals an entry of ``patterns`` or lies below one."""
+    return any(topic == p.rstrip("/") or topic.startswith(p.rstrip("/") + "/") for p in patterns)
+
+
+class RecordNode(Node):
+    """Records topics into an MCAP log (see the module docstring).
+
+    Parameters
+    ----------
+    parameter_overrides : list of rclpy.parameter.Parameter, optional
+        Values of ``output`` (path), ``topics`` (names or prefixes) and
+        ``discovery_period_s``.
+    """
+
+    def __init__(self, *, node_name: str = "record", parameter_overrides=None) -> None:
+        super().__init__(node_name, parameter_overrides=parameter_overrides)
+        self.output = Path(self.declare_parameter(
+            "output", "trum_record.mcap", ParameterDescriptor(description="MCAP file to write", read_only=True)).value)
+        self.patterns = list(self.declare_parameter(
+            "topics", DEFAULT_TOPICS, ParameterDescriptor(
+                description="topics to record: names, or prefixes that take every topic below them",
+                read_only=True)).value)
+        period = self.declare_parameter("discovery_period_s", 0.5, ParameterDescriptor(
+            description="how often new topics are looked for", read_only=True)).value
+        self.output.parent.mkdir(parents=True, exist_ok=True)
+        self._writer = Ros2McapWriter(self.output)
+        self._queue: queue.SimpleQueue = queue.SimpleQueue()
+        self._thread = threading.Thread(target=self._write_loop, name="trum-record", daemon=True)
+        self._thread.start()
+        self._subs: dict[str, tuple[int, object]] = {}
+        self.counts: dict[str, int] = {}
+        self._skipped: set[str] = set()
+        self._closed = False
+        self.create_timer(period, self.discover)
+        self.discover()
+        self.get_logger().info(f"recording {', '.join(self.patterns)} to {self.output}")
+
+    def discover(self) -> None:
+        """Subscribe to every new matching topic."""
+        for topic, types in self.get_topic_names_and_types():
+            if topic in self._subs or topic in self._skipped or not wanted(topic, self.patterns):
+                continue
+            publishers = self.get_publishers_info_by_topic(topic)
+            if not publishers:
+                continue
+            msgtype = types[0]
+            try:
+                schema = message_schema(msgtype)
+                cls = message_class(msgtype)
+            except (OSError, LookupError, AttributeError, ImportError, ValueError) as exc:
+                self._skipped.add(topic)
+                self.get_logger().warning(f"not recording {topic}: no definition of {msgtype} ({exc})")
+                continue
+            reliable = all(p.qos_profile.reliability == ReliabilityPolicy.RELIABLE for p in publishers)
+            latched = all(p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in publishers)
+            qos = QoSProfile(depth=1000,
+                             reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+            channel = self._writer.add_channel(
+                topic, msgtype, 10, "reliable" if reliable else "best_effort",
+                durability="transient_local" if latched else "volatile",
+                schema=schema, type_hash=str(publishers[0].topic_type_hash))
+            self.counts[topic] = 0
+            subscription = self.create_subscription(
+                cls, topic, lambda data, info, topic=topic, channel=channel: self._on_message(topic, channel, data, info),
+                qos, raw=True)
+            self._subs[topic] = (channel, subscription)
+            self.get_logger().info(f"recording {topic} ({msgtype})")
+
+    def _on_message(self, topic: str, channel: int, data: bytes, info: dict) -> None:
+        self.counts[topic] += 1
+        received = self.get_clock().now().nanoseconds
+        self._queue.put((channel, received, data, info.get("source_timestamp") or received))
+
+    def _write_loop(self) -> None:
+        while True:
+            item = self._queue.get()
+            if item is None:
+                return
+            self._writer.write(*item)
+
+    def close(self) -> None:
+        """Write what is queued and finish the log (idempotent)."""
+        if self._closed:
+            return
+        self._closed = True
+        self._queue.put(None)
+        self._thread.join()
+        self._writer.close()
+        total = sum(self.counts.values())
+        self.get_logger().info(f"wrote {total} messages on {len(self.counts)} topics to {self.output}")
+
+    def destroy_node(self) -> None:
+        self.close()
+        super().destroy_node()
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of ``ros2 run trum_ros record [-o FILE] [TOPIC ...]``."""
+    from trum_ros.commands import record as command
+
+    return command.main_ros(argv)
