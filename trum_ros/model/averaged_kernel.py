@@ -37,8 +37,8 @@ def _contact_means(y, P, nodes, gauss_x, gauss_w, curved):
     """Period means and first harmonics of the contact of every node, by quadrature over its
     contact arc. ``curved`` is a constant at each call site, so the flat face compiles
     without the curved-face branches."""
-    XA = complex(y[S_XI], y[S_XID])
-    XB = complex(y[S_XI + 1], y[S_XID + 1])
+    xar, xai = y[S_XI], y[S_XID]           # X_A = xar + i·xai
+    xbr, xbi = y[S_XI + 1], y[S_XID + 1]
     omega = P[P_OMEGA]
     X0, X1, X2 = y[S_POS], y[S_POS + 1], y[S_POS + 2]
     V0, V1, V2 = y[S_VEL], y[S_VEL + 1], y[S_VEL + 2]
@@ -68,22 +68,24 @@ def _contact_means(y, P, nodes, gauss_x, gauss_w, curved):
     for j in range(nodes.shape[1]):
         r, ct, st, sn, cn = nodes[0, j], nodes[1, j], nodes[2, j], nodes[3, j], nodes[4, j]
         Rr, lr, lt, dA, rise = nodes[5, j], nodes[6, j], nodes[7, j], nodes[8, j], nodes[9, j]
-        Z = XA * sn + XB * cn           # W(ψ) = Re(Z e^{iψ})
-        Zt = XA * cn - XB * sn          # tangential shape: Wt(ψ) = Re(Zt e^{iψ})
+        # real arithmetic: numba multiplies a float by a complex as two complex numbers
+        Zr, Zi = xar * sn + xbr * cn, xai * sn + xbi * cn        # W(ψ) = Re(Z e^{iψ})
+        Ztr, Zti = xar * cn - xbr * sn, xai * cn - xbi * sn      # tangential shape: Wt(ψ) = Re(Zt e^{iψ})
         # height in the rotor frame: q0z + Re(Cz e^{iψ})
         p0x, p0y, p0z = r * ct - X0, r * st - X1, rise - X2
-        Cx = lr * Z * ct - lt * Zt * st
-        Cy = lr * Z * st + lt * Zt * ct
-        Cz = Rr * Z
+        Cxr, Cxi = lr * Zr * ct - lt * Ztr * st, lr * Zi * ct - lt * Zti * st
+        Cyr, Cyi = lr * Zr * st + lt * Ztr * ct, lr * Zi * st + lt * Zti * ct
+        Czr, Czi = Rr * Zr, Rr * Zi
         q0z = R02 * p0x + R12 * p0y + R22 * p0z
-        Qz = R02 * Cx + R12 * Cy + R22 * Cz
+        Qzr = R02 * Cxr + R12 * Cyr + R22 * Czr
+        Qzi = R02 * Cxi + R12 * Cyi + R22 * Czi
         face = -h
         if curved:
             q0x = R00 * p0x + R10 * p0y + R20 * p0z
             q0y = R01 * p0x + R11 * p0y + R21 * p0z
             s = math.sqrt(q0x * q0x + q0y * q0y) - rho_ref
             face = -h + cone * s + curv * s * s
-        amplitude = abs(Qz)
+        amplitude = math.sqrt(Qzr * Qzr + Qzi * Qzi)
         if q0z + amplitude <= face:
             continue  # never reaches the face during the period
         full = q0z - amplitude > face
@@ -97,7 +99,7 @@ def _contact_means(y, P, nodes, gauss_x, gauss_w, curved):
             cos_off, sin_off = full_cos, full_sin
         else:
             points, half_arc = n_gauss, math.acos((face - q0z) / amplitude)
-            top = Qz.conjugate() / amplitude   # e^{iψ} at the highest point of the ellipse
+            top = complex(Qzr / amplitude, -Qzi / amplitude)   # e^{iψ} at the highest point of the ellipse
             for g in range(n_gauss):
                 if mirrored and n_gauss - 1 - g < g:
                     arc_cos[g], arc_sin[g] = arc_cos[n_gauss - 1 - g], -arc_sin[n_gauss - 1 - g]
@@ -110,9 +112,11 @@ def _contact_means(y, P, nodes, gauss_x, gauss_w, curved):
         if not curved:
             q0x = R00 * p0x + R10 * p0y + R20 * p0z
             q0y = R01 * p0x + R11 * p0y + R21 * p0z
-        Qx = (R00 * Cx + R10 * Cy + R20 * Cz) * top
-        Qy = (R01 * Cx + R11 * Cy + R21 * Cz) * top
-        Ux, Uy, Uz = -omega * Cx * top, -omega * Cy * top, -omega * Cz * top
+        Qx = complex(R00 * Cxr + R10 * Cyr + R20 * Czr, R00 * Cxi + R10 * Cyi + R20 * Czi) * top
+        Qy = complex(R01 * Cxr + R11 * Cyr + R21 * Czr, R01 * Cxi + R11 * Cyi + R21 * Czi) * top
+        Ux, Uy, Uz = complex(Cxr, Cxi) * top, complex(Cyr, Cyi) * top, complex(Czr, Czi) * top
+        Uxr, Uxi, Uyr, Uyi = -omega * Ux.real, -omega * Ux.imag, -omega * Uy.real, -omega * Uy.imag
+        Uzr, Uzi = -omega * Uz.real, -omega * Uz.imag
         # the modal forces' weights of the node force (virtual work)
         aAx = ct * lr * sn - st * lt * cn
         aAy = st * lr * sn + ct * lt * cn
@@ -133,9 +137,9 @@ def _contact_means(y, P, nodes, gauss_x, gauss_w, curved):
             qx = q0x + (Qx.real * co - Qx.imag * so)
             qy = q0y + (Qy.real * co - Qy.imag * so)
             qz = q0z + amplitude * co
-            vs0 = Ux.real * so + Ux.imag * co
-            vs1 = Uy.real * so + Uy.imag * co
-            vs2 = Uz.real * so + Uz.imag * co
+            vs0 = Uxr * so + Uxi * co
+            vs1 = Uyr * so + Uyi * co
+            vs2 = Uzr * so + Uzi * co
             touch, fx, fy, fz, l0, l1, l2, en, dv, dfr = node_contact(
                 qx, qy, qz, vs0, vs1, vs2, dA, Rm, V0, V1, V2, w0, w1, w2, P, curved)
             if touch == 0.0:
