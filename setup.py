@@ -103,6 +103,7 @@ setup(
             'sim = trum_ros.nodes.sim:main',
             'record = trum_ros.nodes.record:main',
             'replay = trum_ros.nodes.replay:main',
+            'servo = trum_ros.nodes.servo:main',
         ],
     },
 )

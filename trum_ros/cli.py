@@ -11,7 +11,7 @@ from trum_ros.model.params import ParameterError
 
 #: subcommand name -> module in trum_ros.commands
 COMMANDS = {"simulate": "simulate", "bench": "bench", "analyze": "analyze", "sweep": "sweep",
-            "sim": "sim", "record": "record", "replay": "replay"}
+            "sim": "sim", "record": "record", "replay": "replay", "servo": "servo"}
 
 EPILOG = """examples:
   trum simulate --duration 0.05 --out runs/default.mcap --json

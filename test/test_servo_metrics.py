@@ -1,0 +1,95 @@
+"""Servo library without a model: drive map, head angle, script, metrics."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from trum_ros.servo.controller import DriveMap, Measurement, ServoParams, TrackServo, head_angle_rad
+from trum_ros.servo.loop import ScriptRunner, ScriptStep, follow_samples, seek_script
+from trum_ros.servo.metrics import following_metrics, format_metrics, metrics_dict, seek_metrics, settle_time
+
+
+@pytest.mark.parametrize("mode", ["amplitude", "phase", "frequency"])
+def test_drive_map_direction_by_the_phase_sign_and_magnitude_by_the_mode(mode):
+    p = ServoParams(drive_mode=mode)
+    drive = DriveMap(p)
+    forward, backward, off = drive(0.5), drive(-0.5), drive(0.0)
+    assert forward.phase_rad < 0 < backward.phase_rad  # φ = −90° turns the rotor in +z
+    assert off.amplitude_A_V == off.amplitude_B_V == 0.0
+    full, small = drive(1.0), drive(0.1)
+    if mode == "amplitude":
+        assert full.amplitude_A_V == p.max_voltage_V > small.amplitude_A_V > p.dead_voltage_V
+    elif mode == "phase":
+        assert full.phase_rad == pytest.approx(-math.pi / 2)
+        assert math.sin(-small.phase_rad) == pytest.approx(0.1)
+    else:
+        assert full.frequency_Hz == p.frequency_Hz < small.frequency_Hz < p.far_frequency_Hz
+    assert drive(3.0) == full  # saturates
+
+
+def test_servo_params_reject_nonsense():
+    with pytest.raises(ValueError, match="drive_mode"):
+        ServoParams(drive_mode="pwm")
+    with pytest.raises(ValueError, match="track_pitch_m"):
+        ServoParams(track_pitch_m=-1.0)
+    with pytest.raises(ValueError, match="release_band_track"):
+        ServoParams(hold_band_track=0.2, release_band_track=0.1)
+    assert ServoParams().track_per_rad == pytest.approx(0.02 / 75e-9)
+
+
+def test_head_angle_follows_the_tip_across_a_turn():
+    theta = 2 * math.pi * 3 + 0.1
+    tip = (0.02 * math.cos(theta + 1e-6), 0.02 * math.sin(theta + 1e-6))
+    assert head_angle_rad(theta, *tip) == pytest.approx(theta + 1e-6, abs=1e-12)
+
+
+def test_controller_pushes_towards_the_target_and_rejects_a_non_finite_target():
+    servo = TrackServo(ServoParams())
+    servo.step(Measurement(0.0, 0.0, 0.0, (0.02, 0.0, 0.0)))
+    servo.set_target(10.0)
+    drive = servo.step(Measurement(4e-5, 0.0, 0.0, (0.02, 0.0, 0.0)))
+    assert servo.state.pes_track == pytest.approx(-10.0)
+    assert servo.state.effort > 0 and drive.phase_rad < 0
+    with pytest.raises(ValueError):
+        servo.set_target(math.nan)
+
+
+def test_script_runner_hands_out_targets_then_stops():
+    runner = ScriptRunner([ScriptStep(0.0, 2), ScriptStep(5.0, 3)])
+    assert [runner.target() for _ in range(6)] == [0.0, 0.0, 5.0, 5.0, 5.0, None]
+    p = ServoParams()
+    steps = seek_script([1, 10, 1000], p, dwell_s=1e-3, follow_revolutions=2)
+    assert [s.target_track for s in steps] == [0.0, 1.0, 11.0, 1011.0, 1011.0]
+    assert steps[3].samples == 2 * steps[1].samples  # a 1000-track seek dwells twice as long
+    assert (steps[-1].samples - 1) / p.sample_rate_Hz >= 2 * 60 / p.spindle_rpm
+    assert follow_samples(2, p) == steps[-1].samples
+
+
+def test_settle_time_and_overshoot():
+    t = np.arange(10) * 1e-4
+    pes = np.array([-10, -5, -1, 0.3, 0.12, -0.05, 0.08, 0.02, 0.01, 0.0])
+    assert settle_time(t, pes, 0.1) == pytest.approx(5e-4)
+    assert settle_time(t, pes, 0.15) == pytest.approx(4e-4)
+    assert math.isnan(settle_time(t, np.r_[pes[:-1], 0.5], 0.1))
+    target = np.r_[0.0, np.full(9, 10.0)]
+    seek = seek_metrics(t, np.r_[0.0, pes[1:]], target)[0]
+    assert seek.distance_track == 10.0 and seek.overshoot_track == pytest.approx(0.3)
+    assert seek.overshoot_percent == pytest.approx(3.0)
+    assert "+10" in format_metrics(metrics_dict([seek], None))
+
+
+def test_following_splits_repeatable_and_non_repeatable_parts():
+    rev, per_rev, revs = 60 / 7200, 200, 8
+    t = np.arange(revs * per_rev + 1) * rev / per_rev
+    rro = 0.05 * np.sin(2 * np.pi * t / rev) + 0.02 * np.cos(6 * np.pi * t / rev)
+    nrro = np.random.default_rng(1).normal(0.0, 0.01, t.size)
+    f = following_metrics(t, 0.3 + rro + nrro, rev, per_rev)
+    assert f.revolutions == revs
+    assert f.pes_mean_track == pytest.approx(0.3, abs=0.003)
+    assert f.rro_3sigma_track == pytest.approx(3 * np.sqrt(0.05 ** 2 / 2 + 0.02 ** 2 / 2), rel=0.05)
+    assert f.nrro_3sigma_track == pytest.approx(0.03 * np.sqrt(1 - 1 / revs), rel=0.1)
+    with pytest.raises(ValueError, match="two whole revolutions"):
+        following_metrics(t[:per_rev], rro[:per_rev], rev, per_rev)

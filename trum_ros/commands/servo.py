@@ -1,0 +1,181 @@
+"""`trum servo`: the HDD track-seek / track-following servo on the virtual TRUM."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import sys
+import time
+from pathlib import Path
+
+from trum_ros.servo.controller import ServoParams
+from trum_ros.servo.loop import BENCHMARK_SEEKS
+
+HELP = "closed-loop HDD servo: scripted seeks and track following, with metrics (in-process or as a ROS 2 node)"
+EPILOG = """examples:
+  trum servo --in-process --seeks 1,10,100,1000 --revolutions 3 --out runs/servo.mcap
+  trum servo --with-sim --seeks 10,100 --revolutions 2       # servo and sim nodes, lockstep
+  trum servo --report docs                                    # docs/servo_report.md and plots
+  ros2 run trum_ros servo --ros-args -p seeks:="[10.0, 100.0]"   # against a running lockstep sim
+"""
+
+
+def _floats(text: str) -> list[float]:
+    try:
+        return [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a comma-separated list of numbers") from None
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--config", type=Path, default=None,
+                        help="motor parameter YAML (default: the packaged hdd_pull_spring.yaml)")
+    parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                        help="override one motor parameter (repeatable)")
+    parser.add_argument("--servo-set", dest="servo_overrides", action="append", default=[], metavar="KEY=VALUE",
+                        help="override one servo parameter, e.g. --servo-set track_pitch_m=1e-7 "
+                             f"(keys: {', '.join(f.name for f in dataclasses.fields(ServoParams))})")
+    parser.add_argument("--seeks", type=_floats, default=list(BENCHMARK_SEEKS), metavar="N,N,...",
+                        help="successive seek lengths in tracks (default 1,10,100,1000)")
+    parser.add_argument("--dwell", type=float, default=5e-3, metavar="S",
+                        help="time on each target before the next seek (default 5 ms; doubled for ≥ 1000 tracks)")
+    parser.add_argument("--revolutions", type=int, default=3, metavar="N",
+                        help="spindle revolutions of track following at the end (default 3; 0: none)")
+    where = parser.add_mutually_exclusive_group()
+    where.add_argument("--in-process", action="store_true",
+                       help="run the controller in-process with the averaged model (no ROS)")
+    where.add_argument("--with-sim", action="store_true",
+                       help="start a lockstep sim node beside the servo node (default: a sim must be running)")
+    where.add_argument("--report", type=Path, default=None, metavar="DIR",
+                       help="in-process runs of both springs with and without imperfections: "
+                            "DIR/servo_report.md and PNG plots")
+    parser.add_argument("--timing", choices=("lockstep", "realtime"), default="lockstep",
+                        help="node timing (default lockstep: deterministic, the sim must be in lockstep too)")
+    parser.add_argument("--namespace", default="trum", help="node namespace (default trum)")
+    parser.add_argument("--out", type=Path, default=None, metavar="FILE.mcap",
+                        help="write the PES (topic servo/pes) and the metrics to an MCAP log")
+    parser.add_argument("--json", action="store_true", help="print the metrics as JSON")
+
+
+def servo_params(args: argparse.Namespace, arm_length_m: float) -> ServoParams:
+    """Servo parameters from the defaults, the motor's arm length and ``--servo-set``."""
+    import yaml
+
+    fields = {f.name for f in dataclasses.fields(ServoParams)}
+    values: dict = {"arm_length_m": arm_length_m}
+    for text in args.servo_overrides:
+        key, sep, raw = text.partition("=")
+        if not sep or key not in fields:
+            raise SystemExit(f"trum servo: --servo-set {text!r}: key must be one of {', '.join(sorted(fields))}")
+        values[key] = yaml.safe_load(raw)
+    try:
+        return ServoParams(**values)
+    except (TypeError, ValueError) as exc:
+        raise SystemExit(f"trum servo: {exc}") from None
+
+
+def _print(metrics: dict, as_json: bool) -> None:
+    from trum_ros.servo.metrics import format_metrics
+
+    print(json.dumps(metrics, indent=2) if as_json else format_metrics(metrics))
+
+
+def run(args: argparse.Namespace, ros_args: list[str] | None = None) -> int:
+    from trum_ros.model.params import load_params
+
+    params = load_params(args.config, args.overrides)
+    sp = servo_params(args, params.rotor.arm_length_m)
+    if args.report is not None:
+        from trum_ros.servo.report import write_report
+        path = write_report(args.report, sp, args.seeks, args.dwell, max(args.revolutions, 2))
+        print(f"wrote {path}")
+        return 0
+    if args.in_process:
+        return _run_in_process(args, params, sp)
+    return _run_nodes(args, params, sp, ros_args)
+
+
+def _run_in_process(args, params, sp: ServoParams) -> int:
+    from trum_ros.model.averaged import AveragedStepper
+    from trum_ros.servo.log import write_servo_log
+    from trum_ros.servo.loop import evaluate, run_in_process, seek_script
+    from trum_ros.servo.metrics import metrics_dict
+
+    started = time.perf_counter()
+    record = run_in_process(AveragedStepper(params), sp, seek_script(args.seeks, sp, args.dwell, args.revolutions))
+    metrics = metrics_dict(*evaluate(record, sp, args.revolutions))
+    if args.out is not None:
+        write_servo_log(args.out, record.arrays(), metrics, "/" + args.namespace.strip("/"),
+                        {"config": str(args.config or "hdd_pull_spring.yaml (packaged)"),
+                         "servo_params": json.dumps(dataclasses.asdict(sp))})
+    _print(metrics, args.json)
+    if not args.json:
+        print(f"{record.t_s[-1] * 1e3:.1f} ms simulated (averaged model, in-process) in "
+              f"{time.perf_counter() - started:.1f} s wall" + (f"; log {args.out}" if args.out else ""))
+    return 0
+
+
+def _run_nodes(args, params, sp: ServoParams, ros_args: list[str] | None) -> int:
+    import rclpy
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.parameter import Parameter
+
+    from trum_ros.nodes.servo import ServoNode
+
+    overrides = [Parameter(f.name, value=getattr(sp, f.name)) for f in dataclasses.fields(ServoParams)]
+    overrides += [Parameter("timing", value=args.timing), Parameter("seeks", value=[float(s) for s in args.seeks]),
+                  Parameter("dwell_s", value=float(args.dwell)),
+                  Parameter("follow_revolutions", value=int(args.revolutions)),
+                  Parameter("idle_frequency_Hz", value=float(params.drive.frequency_Hz)),
+                  Parameter("record", value=str(args.out or ""))]
+    rclpy.init(args=ros_args)
+    executor = SingleThreadedExecutor()
+    nodes = []
+    try:
+        if args.with_sim:
+            from trum_ros.nodes.physics_params import override_parameters
+            from trum_ros.nodes.sim import SimNode, parameter_overrides
+            sim_params = parameter_overrides(
+                {"config": str(args.config) if args.config else None, "model": "averaged",
+                 "timing": "lockstep" if args.timing == "lockstep" else "realtime",
+                 "control_period_s": sp.sample_period_s, "publish_rate_Hz": sp.sample_rate_Hz},
+                override_parameters(args.overrides))
+            nodes.append(SimNode(namespace=args.namespace, parameter_overrides=sim_params))
+        servo = ServoNode(namespace=args.namespace, parameter_overrides=overrides)
+        nodes.append(servo)
+        for node in nodes:
+            executor.add_node(node)
+        started = time.perf_counter()
+        while rclpy.ok() and not servo.done:
+            executor.spin_once(timeout_sec=0.05)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        return 130
+    finally:
+        for node in nodes:
+            executor.remove_node(node)
+            node.destroy_node()
+        rclpy.try_shutdown()
+    _print(servo.metrics, args.json)
+    if not args.json:
+        print(f"{servo.record.t_s[-1] * 1e3:.1f} ms servo time ({args.timing}) in "
+              f"{time.perf_counter() - started:.1f} s wall" + (f"; log {args.out}" if args.out else ""))
+    return 0
+
+
+def main_ros(argv: list[str] | None = None) -> int:
+    """``ros2 run trum_ros servo [options] [--ros-args ...]``: as `trum servo`."""
+    from rclpy.utilities import remove_ros_args
+
+    from trum_ros.model.params import ParameterError
+
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = argparse.ArgumentParser(prog="servo", description=HELP, epilog=EPILOG,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_arguments(parser)
+    args = parser.parse_args(remove_ros_args(args=["servo", *argv])[1:])
+    try:
+        return run(args, ros_args=["servo", *argv])
+    except ParameterError as exc:
+        print(f"servo: {exc}", file=sys.stderr)
+        return 2

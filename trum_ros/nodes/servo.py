@@ -1,0 +1,209 @@
+"""The ``servo`` node: track seek and track following of the virtual TRUM's HDD arm.
+
+Interface (names relative to the node's namespace, ``/trum`` by default):
+
+=========================  ==============================  ====================================
+name                       type                            meaning
+=========================  ==============================  ====================================
+``joint_states`` (sub)     sensor_msgs/JointState          θz and ωz of ``trum_arm_joint``
+``arm_tip/position`` (sub) geometry_msgs/PointStamped      arm tip in ``trum_stator``
+``servo/target`` (sub)     std_msgs/Float64                seek to this track (from track 0)
+``cmd/drive`` (pub)        std_msgs/Float64MultiArray      [V_A, V_B, φ rad, f Hz]
+``servo/pes`` (pub)        std_msgs/Float64MultiArray      one per servo sample: [t s, PES
+                                                           track, target track, head track,
+                                                           effort, hold (1/0)]
+``/diagnostics`` (pub)     diagnostic_msgs/DiagnosticArray ``servo``: mode, target, PES; at
+                                                           the end of the script every metric
+=========================  ==============================  ====================================
+
+PES = head − target in tracks (track pitch ``track_pitch_m`` at ``arm_length_m``); track 0
+is the head position at the first sample. Timing: ``lockstep`` (with the ``sim`` node in
+lockstep: one ``cmd/drive`` per servo sample; the next sample is computed when the state
+stamped one servo period later has arrived, so the run is deterministic and gives the same
+samples as :func:`trum_ros.servo.loop.run_in_process`) or ``realtime`` (a timer at
+``sample_rate_Hz`` reads the latest state). The scripted seek list (``seeks``, tracks,
+each held ``dwell_s``, then ``follow_revolutions`` of track following) runs from the start;
+a ``servo/target`` message overrides the script's target from then on. At the end the node
+prints the metrics, publishes them on ``/diagnostics`` and, with ``record``, writes the PES
+and the metrics to an MCAP log.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from typing import Any
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import PointStamped
+from rclpy.node import Node
+from rclpy.qos import QoSProfile
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64, Float64MultiArray, MultiArrayDimension
+
+from trum_ros.servo.controller import Drive, Measurement, ServoParams, TrackServo
+from trum_ros.servo.log import PES_FIELDS, pes_values, write_servo_log
+from trum_ros.servo.loop import BENCHMARK_SEEKS, ScriptRunner, ServoRecord, evaluate, seek_script
+from trum_ros.servo.metrics import metrics_dict
+
+TIMINGS = ("lockstep", "realtime")
+
+NODE_PARAMS: dict[str, Any] = {
+    "timing": "lockstep",
+    "seeks": [float(s) for s in BENCHMARK_SEEKS],
+    "dwell_s": 5e-3,
+    "lead_s": 0.4e-3,
+    "follow_revolutions": 3,
+    "idle_frequency_Hz": 121e3,
+    "record": "",
+}
+
+
+def _stamp_s(msg: Any) -> float:
+    return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+
+
+def flat_metrics(metrics: dict) -> dict[str, str]:
+    """Metrics as ``/diagnostics`` key-values (one per figure)."""
+    out: dict[str, str] = {}
+    for seek in metrics["seeks"]:
+        name = f"seek_{seek['distance_track']:+g}"
+        for key in ("settle_write_s", "settle_read_s", "overshoot_track", "overshoot_percent"):
+            out[f"{name}.{key}"] = f"{seek[key]:.6g}"
+    for key, value in (metrics["following"] or {}).items():
+        out[f"following.{key}"] = f"{value:.6g}"
+    return out
+
+
+class ServoNode(Node):
+    """Seek / track-following servo on ``joint_states`` and ``arm_tip/position``.
+
+    Parameters
+    ----------
+    node_name, namespace : ROS names (the sim's namespace, ``trum`` by default).
+    parameter_overrides : ROS parameters (every :class:`ServoParams` field, plus
+        :data:`NODE_PARAMS`).
+    """
+
+    def __init__(self, *, node_name: str = "servo", namespace: str = "trum",
+                 parameter_overrides: list | None = None) -> None:
+        super().__init__(node_name, namespace=namespace, parameter_overrides=parameter_overrides)
+        for f in dataclasses.fields(ServoParams):
+            self.declare_parameter(f.name, f.default)
+        for name, value in NODE_PARAMS.items():
+            self.declare_parameter(name, value)
+        self.params = ServoParams(**{f.name: self.get_parameter(f.name).value
+                                     for f in dataclasses.fields(ServoParams)})
+        self.timing = self.get_parameter("timing").value
+        if self.timing not in TIMINGS:
+            raise ValueError(f"timing = {self.timing!r} is not one of {', '.join(TIMINGS)}")
+        self.follow_revolutions = int(self.get_parameter("follow_revolutions").value)
+        self.script = ScriptRunner(seek_script(
+            list(self.get_parameter("seeks").value), self.params, float(self.get_parameter("dwell_s").value),
+            self.follow_revolutions, float(self.get_parameter("lead_s").value)))
+        self.idle = Drive(0.0, 0.0, math.pi / 2, float(self.get_parameter("idle_frequency_Hz").value))
+        self.servo = TrackServo(self.params)
+        self.record = ServoRecord()
+        self.metrics: dict | None = None
+        self.override_target: float | None = None
+        self._joint: tuple[float, float, float] | None = None
+        self._tip: tuple[float, tuple[float, float, float]] | None = None
+        self._commands = 0
+        self._started = False
+        qos = QoSProfile(depth=100)
+        self.drive_pub = self.create_publisher(Float64MultiArray, "cmd/drive", qos)
+        self.pes_pub = self.create_publisher(Float64MultiArray, "servo/pes", qos)
+        self.diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self.create_subscription(JointState, "joint_states", self._on_joint, qos)
+        self.create_subscription(PointStamped, "arm_tip/position", self._on_tip, qos)
+        self.create_subscription(Float64, "servo/target", self._on_target, 10)
+        period = self.params.sample_period_s
+        if self.timing == "lockstep":
+            self._kick = self.create_timer(0.05, self._start_lockstep)
+        else:
+            self.create_timer(period, self._sample)
+        self.get_logger().info(
+            f"servo: {self.params.drive_mode} drive, {self.params.sample_rate_Hz:g} Hz, track pitch "
+            f"{self.params.track_pitch_m * 1e9:g} nm, {self.timing}; script of {self.script.total_samples} samples")
+
+    @property
+    def done(self) -> bool:
+        """The script has run to its end and the metrics are out."""
+        return self.metrics is not None
+
+    def _on_target(self, msg: Float64) -> None:
+        if math.isfinite(msg.data):
+            self.override_target = float(msg.data)
+        else:
+            self.get_logger().warning(f"servo/target {msg.data!r} rejected: not finite")
+
+    def _on_joint(self, msg: JointState) -> None:
+        if msg.position and msg.velocity:
+            self._joint = (_stamp_s(msg), float(msg.position[0]), float(msg.velocity[0]))
+            self._maybe_step()
+
+    def _on_tip(self, msg: PointStamped) -> None:
+        self._tip = (_stamp_s(msg), (msg.point.x, msg.point.y, msg.point.z))
+        self._maybe_step()
+
+    def _start_lockstep(self) -> None:
+        """Send the first (idle) command once the sim listens; it answers with a sample."""
+        if self._started or self.drive_pub.get_subscription_count() == 0:
+            return
+        self._started = True
+        self._kick.cancel()
+        self._publish_drive(self.idle)
+
+    def _publish_drive(self, drive: Drive) -> None:
+        self._commands += 1
+        self.drive_pub.publish(Float64MultiArray(data=drive.values()))
+
+    def _maybe_step(self) -> None:
+        if self.timing != "lockstep" or not self._started or self.done:
+            return
+        expected = self._commands * self.params.sample_period_s - 0.5e-6
+        if self._joint is None or self._tip is None or self._joint[0] < expected or self._tip[0] < expected:
+            return
+        self._sample()
+
+    def _sample(self) -> None:
+        """One servo sample: read, control, command, publish the PES."""
+        if self._joint is None or self._tip is None or self.done:
+            return
+        target = self.script.target()
+        if target is None:
+            self._finish()
+            return
+        self.servo.set_target(self.override_target if self.override_target is not None else target)
+        meas = Measurement(self._tip[0], self._joint[1], self._joint[2], self._tip[1])
+        drive = self.servo.step(meas)
+        self.record.append(self.servo, meas, drive)
+        self._publish_drive(drive)
+        s = self.servo.state
+        msg = Float64MultiArray(data=pes_values(meas.t_s, s.pes_track, s.target_track, s.head_track, s.effort,
+                                                s.mode == "hold"))
+        msg.layout.dim = [MultiArrayDimension(label="pes", size=len(PES_FIELDS), stride=len(PES_FIELDS))]
+        self.pes_pub.publish(msg)
+
+    def _finish(self) -> None:
+        seeks, following = evaluate(self.record, self.params, self.follow_revolutions)
+        self.metrics = metrics_dict(seeks, following)
+        self.get_logger().info("servo metrics: " + json.dumps(self.metrics))
+        status = DiagnosticStatus(name=f"{self.get_name()}: servo metrics", hardware_id="trum_servo",
+                                  level=DiagnosticStatus.OK, message="script done")
+        status.values = [KeyValue(key=k, value=v) for k, v in flat_metrics(self.metrics).items()]
+        diag = DiagnosticArray(status=[status])
+        diag.header.stamp = self.get_clock().now().to_msg()
+        self.diag_pub.publish(diag)
+        record = self.get_parameter("record").value
+        if record:
+            write_servo_log(record, self.record.arrays(), self.metrics, self.get_namespace(),
+                            {"servo_params": json.dumps(dataclasses.asdict(self.params))})
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of ``ros2 run trum_ros servo``; the options are those of ``trum servo``."""
+    from trum_ros.commands import servo as command
+
+    return command.main_ros(argv)

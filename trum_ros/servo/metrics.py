@@ -1,0 +1,156 @@
+"""Seek and track-following metrics of a servo run, as HDD servo benchmarks report them.
+
+* **seek**: time from the seek command until the PES enters a band around the target track
+  and stays there (±10 % of a track for a write, ±15 % for a read), and the overshoot past
+  the target in the direction of the seek.
+* **track following**: the PES 3σ over whole spindle revolutions, split as in the IEEJ HDD
+  servo benchmark into the repeatable part (RRO: the PES averaged over the revolutions at
+  each spindle angle) and the non-repeatable part (NRRO: what is left).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+#: settle bands (fraction of a track): write and read
+WRITE_BAND_TRACK = 0.10
+READ_BAND_TRACK = 0.15
+
+
+@dataclass
+class SeekMetrics:
+    """One seek.
+
+    Attributes
+    ----------
+    start_s : time of the first sample with the new target.
+    distance_track : target minus the previous target.
+    settle_write_s : time to enter ±10 % of a track and stay until the next seek (NaN: never).
+    settle_read_s : the same for ±15 %.
+    overshoot_track : largest excursion past the target in the seek's direction (≥ 0).
+    overshoot_percent : the same in % of the seek length.
+    final_pes_track : PES at the last sample before the next seek.
+    """
+
+    start_s: float
+    distance_track: float
+    settle_write_s: float
+    settle_read_s: float
+    overshoot_track: float
+    overshoot_percent: float
+    final_pes_track: float
+
+
+def settle_time(t_s: np.ndarray, pes_track: np.ndarray, band_track: float) -> float:
+    """Time from ``t_s[0]`` until ``|pes|`` is within ``band_track`` for good (NaN: not at the end).
+
+    Parameters
+    ----------
+    t_s, pes_track : samples of one seek, from its command to the next seek.
+    band_track : half width of the band.
+    """
+    outside = np.flatnonzero(np.abs(pes_track) > band_track)
+    if outside.size == 0:
+        return 0.0
+    last = int(outside[-1])
+    if last + 1 >= t_s.size:
+        return math.nan
+    return float(t_s[last + 1] - t_s[0])
+
+
+def seek_metrics(t_s: np.ndarray, pes_track: np.ndarray, target_track: np.ndarray) -> list[SeekMetrics]:
+    """Metrics of every seek of a run: a seek starts where the target changes.
+
+    Parameters
+    ----------
+    t_s, pes_track, target_track : servo samples (PES = head − target, tracks).
+    """
+    changes = np.flatnonzero(np.diff(target_track) != 0) + 1
+    bounds = list(changes) + [t_s.size]
+    out = []
+    for k0, k1 in zip(bounds[:-1], bounds[1:]):
+        distance = float(target_track[k0] - target_track[k0 - 1])
+        t, pes = t_s[k0:k1], pes_track[k0:k1]
+        over = max(0.0, float(np.max(pes * math.copysign(1.0, distance))))
+        out.append(SeekMetrics(float(t[0]), distance, settle_time(t, pes, WRITE_BAND_TRACK),
+                               settle_time(t, pes, READ_BAND_TRACK), over, 100.0 * over / abs(distance),
+                               float(pes[-1])))
+    return out
+
+
+@dataclass
+class FollowingMetrics:
+    """Track following over whole revolutions.
+
+    Attributes
+    ----------
+    revolutions : number of whole revolutions used.
+    pes_3sigma_track : 3σ of the PES (about its mean).
+    rro_3sigma_track : 3σ of the repeatable part (the revolution-averaged PES).
+    nrro_3sigma_track : 3σ of the non-repeatable part.
+    pes_mean_track : mean PES (a static offset, not in the 3σ figures).
+    pes_max_track : largest |PES|.
+    """
+
+    revolutions: int
+    pes_3sigma_track: float
+    rro_3sigma_track: float
+    nrro_3sigma_track: float
+    pes_mean_track: float
+    pes_max_track: float
+
+
+def following_metrics(t_s: np.ndarray, pes_track: np.ndarray, revolution_s: float,
+                      samples_per_revolution: int) -> FollowingMetrics:
+    """RRO / NRRO split of the PES over the whole revolutions in ``t_s``.
+
+    The PES is interpolated onto ``samples_per_revolution`` spindle angles per revolution
+    (the servo rate need not be a whole multiple of the spindle's), the RRO is the mean
+    over the revolutions at each angle, the NRRO the remainder.
+
+    Parameters
+    ----------
+    t_s, pes_track : track-following samples (one target).
+    revolution_s : spindle period.
+    samples_per_revolution : spindle angles per revolution.
+
+    Raises
+    ------
+    ValueError
+        Fewer than two whole revolutions.
+    """
+    revolutions = int(math.floor((t_s[-1] - t_s[0]) / revolution_s + 1e-6))
+    if revolutions < 2:
+        raise ValueError(f"track following needs two whole revolutions; got {(t_s[-1] - t_s[0]) / revolution_s:.2f}")
+    grid = t_s[0] + np.arange(revolutions * samples_per_revolution) * (revolution_s / samples_per_revolution)
+    pes = np.interp(grid, t_s, pes_track).reshape(revolutions, samples_per_revolution)
+    centred = pes - pes.mean()
+    rro = centred.mean(axis=0)
+    nrro = centred - rro
+    return FollowingMetrics(revolutions, 3.0 * float(centred.std()), 3.0 * float(rro.std()),
+                            3.0 * float(nrro.std()), float(pes.mean()), float(np.max(np.abs(pes_track))))
+
+
+def metrics_dict(seeks: list[SeekMetrics], following: FollowingMetrics | None) -> dict:
+    """Plain mapping of all metrics (for JSON, diagnostics and the report)."""
+    return {"seeks": [asdict(s) for s in seeks], "following": asdict(following) if following else None}
+
+
+def format_metrics(metrics: dict) -> str:
+    """The metrics as a text table (what ``trum servo`` prints)."""
+    def ms(value: float) -> str:
+        return "not settled" if math.isnan(value) else f"{value * 1e3:.3f} ms"
+
+    lines = [f"{'seek':>8}  {'settle ±10 % (write)':>20}  {'settle ±15 % (read)':>20}  {'overshoot':>18}"]
+    for s in metrics["seeks"]:
+        lines.append(f"{s['distance_track']:>+8g}  {ms(s['settle_write_s']):>20}  {ms(s['settle_read_s']):>20}  "
+                     f"{s['overshoot_track']:>7.3f} tr ({s['overshoot_percent']:5.1f} %)")
+    f = metrics["following"]
+    if f:
+        lines.append(f"track following over {f['revolutions']} revolutions: PES 3σ {f['pes_3sigma_track']:.4f} track "
+                     f"(RRO {f['rro_3sigma_track']:.4f}, NRRO {f['nrro_3sigma_track']:.4f}), mean "
+                     f"{f['pes_mean_track']:+.4f}, max |PES| {f['pes_max_track']:.4f}")
+    return "\n".join(lines)

@@ -1,0 +1,200 @@
+"""The servo report: seeks and track following for both springs, with and without the
+thesis's imperfections, beside the VCM figures (``trum servo --report DIR``).
+
+Writes ``DIR/servo_report.md`` (tables and assumptions), ``DIR/servo_seeks.png`` (seek
+profiles) and ``DIR/servo_pes.png`` (PES over the whole run and in track following).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from trum_ros.servo.controller import ServoParams
+from trum_ros.servo.loop import ScriptStep, evaluate, run_in_process, seek_script
+from trum_ros.servo.metrics import metrics_dict
+
+#: (label, config, imperfections) of the four runs
+CASES = (
+    ("pull spring", "hdd_pull_spring.yaml", "none"),
+    ("pull spring, case 3", "thesis_case3.yaml", "tilt 1e-5 rad + bias 2e-4 N·m about y"),
+    ("cylinder spring", "hdd_cylinder_spring.yaml", "none"),
+    ("cylinder spring, case 4", "thesis_case4.yaml", "tilt 1e-5 rad + bias 2e-4 N·m about y"),
+)
+#: model numerics of every run: the averaged model at 10 µs (its 20 µs default diverges
+#: after ~10 ms with the drive off; the servo itself keeps the drive on)
+OVERRIDES = ("averaged.time_step_s=1e-5", "solver.initial_spin_rad_s=0")
+#: an average seek: a third of a 2.5" drive's stroke (heads over r = 15–31 mm with a 20 mm
+#: arm: ≈ 0.8 rad; a third is 0.27 rad)
+AVERAGE_SEEK_RAD = 0.27
+
+
+def _run(job: tuple[str, ServoParams, list[ScriptStep], int]) -> tuple[dict, dict, float]:
+    """One in-process run (in a worker process): (metrics, arrays, wall s)."""
+    from trum_ros.model.averaged import AveragedStepper
+    from trum_ros.model.params import load_params
+    from trum_ros.resources import config_path
+
+    config, sp, steps, revolutions = job
+    started = time.perf_counter()
+    record = run_in_process(AveragedStepper(load_params(config_path(config), list(OVERRIDES))), sp, steps)
+    return metrics_dict(*evaluate(record, sp, revolutions)), record.arrays(), time.perf_counter() - started
+
+
+def _ms(value: float) -> str:
+    return "—" if math.isnan(value) else f"{value * 1e3:.2f}"
+
+
+def write_report(directory: str | Path, params: ServoParams, seeks: Sequence[float], dwell_s: float,
+                 revolutions: int, workers: int = 2) -> Path:
+    """Run the four cases plus an average seek and write the report; returns the .md path.
+
+    Parameters
+    ----------
+    directory : output folder (created).
+    params : servo parameters.
+    seeks : seek lengths (tracks).
+    dwell_s : time on each target.
+    revolutions : track-following revolutions at the end (≥ 2).
+    workers : parallel processes.
+    """
+    out = Path(directory)
+    out.mkdir(parents=True, exist_ok=True)
+    script = seek_script(seeks, params, dwell_s, revolutions)
+    average_tracks = round(AVERAGE_SEEK_RAD * params.track_per_rad)
+    jobs = [(config, params, script, revolutions) for _, config, _ in CASES]
+    jobs.append((CASES[0][1], params, seek_script([average_tracks], params, 40e-3), 0))
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        results = list(pool.map(_run, jobs))
+    _plot_seeks(out / "servo_seeks.png", results[:len(CASES)], seeks)
+    _plot_pes(out / "servo_pes.png", results[:len(CASES)], params, revolutions)
+    path = out / "servo_report.md"
+    path.write_text(_markdown(results, params, seeks, dwell_s, revolutions, average_tracks))
+    return path
+
+
+def _plot_seeks(path: Path, results: list, seeks: Sequence[float]) -> None:
+    fig = Figure(figsize=(11, 7), dpi=110)
+    axes = fig.subplots(2, (len(seeks) + 1) // 2, squeeze=False).ravel()
+    for (label, _, _), (metrics, a, _) in zip(CASES, results):
+        for ax, seek in zip(axes, metrics["seeks"]):
+            keep = (a["t_s"] >= seek["start_s"] - 0.2e-3) & (a["t_s"] < seek["start_s"] + 5e-3)
+            ax.plot((a["t_s"][keep] - seek["start_s"]) * 1e3, a["pes_track"][keep], label=label)
+    for ax, seek in zip(axes, results[0][0]["seeks"]):
+        ax.axhspan(-0.1, 0.1, color="0.85", zorder=0)
+        ax.set_title(f"{seek['distance_track']:+g}-track seek")
+        ax.set_xlabel("time from the seek command (ms)")
+        ax.set_ylabel("PES (track)")
+        ax.set_ylim(-1.2 * abs(seek["distance_track"]) - 0.2, 0.6 + 0.05 * abs(seek["distance_track"]))
+    axes[0].legend(fontsize=8)
+    fig.suptitle("Seek profiles (grey: ±0.1 track, the write window)")
+    fig.tight_layout()
+    fig.savefig(path)
+
+
+def _plot_pes(path: Path, results: list, params: ServoParams, revolutions: int) -> None:
+    fig = Figure(figsize=(11, 7), dpi=110)
+    whole, follow = fig.subplots(2, 1)
+    samples = int(math.ceil(revolutions * params.samples_per_revolution)) + 1
+    for (label, _, _), (_, a, _) in zip(CASES, results):
+        whole.semilogy(a["t_s"] * 1e3, np.abs(a["pes_track"]) + 1e-5, label=label, lw=0.8)
+        t = a["t_s"][-samples:]
+        follow.plot((t - t[0]) * params.spindle_rpm / 60.0, a["pes_track"][-samples:], label=label, lw=0.8)
+    whole.axhline(0.1, color="k", lw=0.6, ls="--")
+    whole.set_xlabel("time (ms)")
+    whole.set_ylabel("|PES| (track)")
+    whole.set_title("PES of the whole run (seeks, then track following)")
+    follow.set_xlabel("spindle revolutions")
+    follow.set_ylabel("PES (track)")
+    follow.set_title(f"Track following ({revolutions} revolutions at {params.spindle_rpm:g} rpm)")
+    whole.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path)
+
+
+def _markdown(results: list, p: ServoParams, seeks: Sequence[float], dwell_s: float, revolutions: int,
+              average_tracks: int) -> str:
+    nm = p.track_pitch_m * 1e9
+    head = "| case | imperfections | " + " | ".join(f"{s:g}-track settle write / read (ms)" for s in seeks)
+    head += " | max overshoot (track) | PES 3σ (track) | RRO 3σ | NRRO 3σ | PES 3σ (nm) |"
+    rows = [head, "|" + "---|" * (len(seeks) + 7)]
+    for (label, _, imperfections), (metrics, _, _) in zip(CASES, results):
+        f = metrics["following"]
+        cells = [f"{_ms(s['settle_write_s'])} / {_ms(s['settle_read_s'])}" for s in metrics["seeks"]]
+        over = max(s["overshoot_track"] for s in metrics["seeks"])
+        rows.append(f"| {label} | {imperfections} | " + " | ".join(cells)
+                    + f" | {over:.3f} | {f['pes_3sigma_track']:.4f} | {f['rro_3sigma_track']:.4f} | "
+                      f"{f['nrro_3sigma_track']:.4f} | {f['pes_3sigma_track'] * nm:.2f} |")
+    average = results[-1][0]["seeks"][0]
+    wall = sum(r[2] for r in results)
+    fields = "\n".join(f"| `{f.name}` | {getattr(p, f.name)} |" for f in dataclasses.fields(p))
+    return f"""# Closed-loop HDD servo on the virtual TRUM
+
+Generated by `trum servo --report DIR` (in-process, averaged model; {wall:.0f} s of worker
+wall time). Each run: track 0, then seeks of {', '.join(f'{s:g}' for s in seeks)} tracks,
+each followed for {dwell_s * 1e3:g} ms (twice that for 1000 tracks), then {revolutions}
+spindle revolutions of track following on the last track.
+Settle: from the seek command until the PES is within ±10 % (write) or ±15 % (read) of a
+track and stays there until the next seek (— : not within the dwell). Overshoot: past the
+target in the seek's direction. PES 3σ over the whole revolutions, split as in the IEEJ HDD
+servo benchmark into the repeatable part (the PES averaged over the revolutions at each
+spindle angle) and the non-repeatable rest.
+
+{chr(10).join(rows)}
+
+Average seek (a third of the stroke: {average_tracks} tracks = {AVERAGE_SEEK_RAD} rad,
+pull spring): settle write {_ms(average['settle_write_s'])} ms, read
+{_ms(average['settle_read_s'])} ms, overshoot {average['overshoot_track']:.3f} track.
+
+![seek profiles](servo_seeks.png)
+
+![PES](servo_pes.png)
+
+## Beside the VCM
+
+| | TRUM here | VCM |
+|---|---|---|
+| speed, torque | no-load ≈ 130 rad/s (1240 rpm), stall ≈ 1.8 mN·m | thesis reference: 900 rpm at 4 N·mm |
+| single-track seek | {_ms(results[0][0]['seeks'][0]['settle_write_s'])} ms (pull spring, write) | about 1 ms (typical drive) |
+| average seek | {_ms(average['settle_write_s'])} ms (write) | 8–12 ms (typical drive) |
+
+The TRUM gives less torque than the VCM (1.8 against 4 mN·m at the thesis's figures) but
+needs no current to hold; its speed is not the limit in any of these seeks (the average
+seek peaks near 20 rad/s). What limits the servo is the wave envelope: the stator answers
+a drive change with its mechanical time constant 2Q/ω ≈ 0.3 ms, and at full amplitude the
+rotor rides the standing part of the wave almost without friction, so the motor is a
+double integrator (effort to acceleration) behind that lag. A phase lead cancels part of
+it; the loop closes at ωn = 3000 rad/s (≈ 480 Hz), which sets the last-tracks settling
+(≈ 3–4 ms from 10 tracks). A VCM loop crosses over at 1–2 kHz.
+
+## Assumptions
+
+* Track pitch {nm:g} nm (≈ {25.4e-3 / p.track_pitch_m / 1e3:.0f} ktpi): a 2015-era 2.5" drive
+  (500 GB–1 TB per platter, 300–400 ktpi). Changing it scales every track figure.
+* Head = arm tip at {p.arm_length_m * 1e3:g} mm: its angle about the motor axis (from
+  `arm_tip/position`, so it carries the rotor's lateral motion and the arm's vibration)
+  times the arm length. No head-disk runout, no PES sensor noise: the RRO and NRRO here
+  are the motor's own (the rotor's rippling and the residual wave push); a disk adds its
+  own runout on top.
+* Servo rate {p.sample_rate_Hz / 1e3:g} kHz ({p.samples_per_revolution:.0f} servo sectors
+  at {p.spindle_rpm:g} rpm), zero computation delay, the state read at each sample.
+* Drive: {p.drive_mode} mode (the magnitude of the effort is sin φ at {p.max_voltage_V:g} V
+  per phase, its sign the sign of φ; {p.frequency_Hz / 1e3:g} kHz). The amplitude and
+  frequency modes are in `trum_ros.servo.controller.DriveMap`; the friction hold
+  (`hold_band_track`) is off, see the controller's docstring for why.
+* Model: the averaged integrator at a 10 µs step, `solver.initial_spin_rad_s=0`; the
+  motor's parameters are the configs' own (`config/*.yaml`).
+
+## Servo parameters
+
+| parameter | value |
+|---|---|
+{fields}
+"""
