@@ -187,7 +187,9 @@ def _contact_means(y, P, nodes, gauss_x, gauss_w, curved):
     return (F0, F1, F2, M0, M1, M2, QA, QB, FH0, FH1, FH2, MH0, MH1, MH2, contacts, elastic, d_fric, d_visc)
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+# fastmath "contract" only: a·b + c may fuse into one FMA (one rounding fewer); no reordering
+# of sums, so the perfect motor's symmetric cancellations stay at rounding level (~1e-14 N).
+@njit(cache=True, nogil=True, error_model="numpy", fastmath={"contract"})
 def rhs_averaged(y, P, nodes, gauss_x, gauss_w, dy, aux):
     """Evaluate the averaged model's dy/dt into ``dy`` and its period averages into ``aux``."""
     if P[P_CONE] != 0.0 or P[P_CURV] != 0.0:
