@@ -127,7 +127,7 @@ class _NodeParam:
 
 NODE_PARAMS = {
     "config": _NodeParam("", "parameter YAML (empty: the packaged hdd_pull_spring.yaml); read at start", read_only=True),
-    "model": _NodeParam("", "integrator: averaged (real time; the default when installed) or resolved; "
+    "model": _NodeParam(None, "integrator: averaged (real time; the default when installed) or resolved; "
                             "a change rebuilds the model (while paused)"),
     "timing": _NodeParam("realtime", "realtime, fast (publishes /clock) or lockstep (one control period per "
                                      "cmd/drive, publishes /clock); read at start", read_only=True),
@@ -256,13 +256,13 @@ class SimNode(Node):
     # ------------------------------------------------------------------ setup
 
     def _setup(self) -> None:
+        classes = stepper_classes()
         for name, spec in NODE_PARAMS.items():
-            self._declare(name, spec.default, spec.descriptor(name))
+            self._declare(name, next(iter(classes)) if name == "model" else spec.default, spec.descriptor(name))
         self.timing = self.get_parameter("timing").value
         if self.timing not in TIMINGS:
             raise ParameterError(f"timing = {self.timing!r} is not one of {', '.join(TIMINGS)}")
-        classes = stepper_classes()
-        self.model = self.get_parameter("model").value or next(iter(classes))
+        self.model = self.get_parameter("model").value
         if self.model not in classes:
             raise ParameterError(f"model = {self.model!r} is not one of {', '.join(classes)}")
         config = self.get_parameter("config").value or str(config_path("hdd_pull_spring.yaml"))
@@ -528,6 +528,16 @@ class SimNode(Node):
 
     def _loop(self) -> None:
         """realtime and fast: advance period after period until closed."""
+        try:
+            self._periods_until_stopped()
+        except Exception as exc:
+            if not self.context.ok():  # shut down (SIGINT) while publishing: the end
+                return
+            self.diverged = f"simulation thread failed: {exc!r}"
+            self.paused = True
+            self.get_logger().error(self.diverged)
+
+    def _periods_until_stopped(self) -> None:
         while not self._stop.is_set():
             self._run_requests()
             if self.paused:
@@ -679,7 +689,7 @@ class SimNode(Node):
 
     def _rebuild(self, changes: dict[str, Any]) -> None:
         classes = stepper_classes()
-        model = changes.get("model", self.model) or next(iter(classes))
+        model = changes.get("model", self.model)
         if model not in classes:
             raise ParameterError(f"model = {model!r} is not one of {', '.join(classes)}")
         params = self._model_params(changes)

@@ -1,0 +1,206 @@
+#!/usr/bin/env python3
+"""Benchmark of the ``sim`` node (a benchmark, not a test: it prints numbers).
+
+1. realtime: ``trum sim --no-demo`` in a process of its own for ``--duration`` s (60 by
+   default) driven at 50 V / 90° / 121 kHz; from its ``/diagnostics`` the mean and 1st
+   percentile of the real-time factor and the step-time p99; the achieved publish rate of
+   ``/trum/joint_states`` as received here; the sim process's CPU share of one core.
+2. lockstep: control periods per second with this process as the controller (one
+   ``cmd/drive``, wait for ``/clock``, repeat).
+3. baseline, same run, same machine: the model stepped offline (no ROS) — periods per
+   second, and the ratios of the node's figures to it.
+
+Example::
+
+    tools/bench_node.py --duration 60 --model averaged
+    tools/bench_node.py --duration 10 --model resolved --set contact.nodes_per_tooth=2
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+os.environ.setdefault("ROS_DOMAIN_ID", str(1 + os.getpid() % 200))
+os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+
+import numpy as np  # noqa: E402
+
+DRIVE = [50.0, 50.0, math.pi / 2, 121e3]
+
+
+def start_sim(timing: str, model: str | None, overrides: list[str], record: str | None = None) -> subprocess.Popen:
+    """``trum sim`` in a process of its own (no demo, no status line)."""
+    cmd = [sys.executable, "-m", "trum_ros.cli", "sim", "--no-demo", "--no-status", "--timing", timing]
+    cmd += ["--model", model] if model else []
+    cmd += ["--record", record] if record else ["--no-record"]
+    for text in overrides:
+        cmd += ["--set", text]
+    env = {**os.environ, "PYTHONPATH": str(REPO) + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    return subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+
+
+def stop(proc: subprocess.Popen) -> None:
+    proc.send_signal(signal.SIGINT)
+    try:
+        proc.wait(timeout=60)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+
+
+def cpu_seconds(pid: int) -> float:
+    """User + system CPU time of a process (s)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def rss_MB(pid: int) -> float:
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1]) / 1024
+    return float("nan")
+
+
+class Probe:
+    """A node here: drives the sim, counts joint states, collects diagnostics and /clock."""
+
+    def __init__(self) -> None:
+        import rclpy
+        from diagnostic_msgs.msg import DiagnosticArray
+        from rosgraph_msgs.msg import Clock
+        from sensor_msgs.msg import JointState
+        from std_msgs.msg import Float64MultiArray
+
+        rclpy.init()
+        self.rclpy = rclpy
+        self.node = rclpy.create_node("bench_probe")
+        self.Float64MultiArray = Float64MultiArray
+        self.drive = self.node.create_publisher(Float64MultiArray, "/trum/cmd/drive", 100)
+        self.joint_times: list[float] = []
+        self.diagnostics: list[dict[str, str]] = []
+        self.clock = 0
+        self.node.create_subscription(JointState, "/trum/joint_states",
+                                      lambda m: self.joint_times.append(time.perf_counter()), 1000)
+        self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics, 100)
+        self.node.create_subscription(Clock, "/clock", self._on_clock, 100)
+
+    def _on_diagnostics(self, msg) -> None:
+        for status in msg.status:
+            if status.name.startswith("trum_ros sim"):
+                self.diagnostics.append({kv.key: kv.value for kv in status.values})
+
+    def _on_clock(self, msg) -> None:
+        self.clock += 1
+
+    def spin_for(self, seconds: float) -> None:
+        end = time.perf_counter() + seconds
+        while time.perf_counter() < end:
+            self.rclpy.spin_once(self.node, timeout_sec=0.01)
+
+    def wait_matched(self, timeout_s: float = 120.0) -> None:
+        end = time.perf_counter() + timeout_s
+        while self.drive.get_subscription_count() == 0:
+            if time.perf_counter() > end:
+                raise SystemExit("the sim did not come up")
+            self.spin_for(0.1)
+
+    def publish_drive(self) -> None:
+        self.drive.publish(self.Float64MultiArray(data=DRIVE))
+
+    def close(self) -> None:
+        self.node.destroy_node()
+        self.rclpy.try_shutdown()
+
+
+def offline_periods_per_s(model: str | None, overrides: list[str], seconds: float = 5.0) -> float:
+    """Control periods of 1 ms per wall second of the stepper alone (no ROS)."""
+    from trum_ros.model.params import load_params
+    from trum_ros.nodes.sim import stepper_classes
+
+    classes = stepper_classes()
+    stepper = classes[model or next(iter(classes))](load_params(None, overrides))
+    stepper.set_drive(*DRIVE)
+    stepper.advance(1e-3)  # compile
+    count, start = 0, time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        stepper.advance(1e-3)
+        count += 1
+    return count / (time.perf_counter() - start)
+
+
+def bench_realtime(probe: Probe, args) -> dict[str, float]:
+    sim = start_sim("realtime", args.model, args.overrides)
+    try:
+        probe.wait_matched()
+        probe.publish_drive()
+        probe.spin_for(2.0)  # settle in
+        probe.joint_times.clear()
+        probe.diagnostics.clear()
+        cpu0, wall0 = cpu_seconds(sim.pid), time.perf_counter()
+        probe.spin_for(args.duration)
+        cpu = (cpu_seconds(sim.pid) - cpu0) / (time.perf_counter() - wall0)
+        rss = rss_MB(sim.pid)
+    finally:
+        stop(sim)
+    rtf = np.array([float(d["real_time_factor"]) for d in probe.diagnostics]) if probe.diagnostics else np.zeros(1)
+    p99 = max((float(d["step_time_p99_ms"]) for d in probe.diagnostics), default=float("nan"))
+    times = np.array(probe.joint_times)
+    rate = (len(times) - 1) / (times[-1] - times[0]) if len(times) > 1 else 0.0
+    return {"rtf_mean": float(rtf.mean()), "rtf_p1": float(np.percentile(rtf, 1)), "publish_rate_Hz": rate,
+            "step_p99_ms": p99, "cpu_share": cpu, "rss_MB": rss,
+            "overruns": float(probe.diagnostics[-1]["overruns"]) if probe.diagnostics else float("nan")}
+
+
+def bench_lockstep(probe: Probe, args) -> float:
+    sim = start_sim("lockstep", args.model, args.overrides)
+    try:
+        probe.wait_matched()
+        probe.spin_for(1.0)
+        count, start = 0, time.perf_counter()
+        while time.perf_counter() - start < args.lockstep_duration:
+            seen = probe.clock
+            probe.publish_drive()
+            while probe.clock == seen:
+                probe.rclpy.spin_once(probe.node, timeout_sec=1.0)
+            count += 1
+        return count / (time.perf_counter() - start)
+    finally:
+        stop(sim)
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--duration", type=float, default=60.0, help="realtime run, s (default 60)")
+    parser.add_argument("--lockstep-duration", type=float, default=10.0, help="lockstep run, s (default 10)")
+    parser.add_argument("--model", default=None, help="averaged (default when installed) or resolved")
+    parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
+    args = parser.parse_args()
+    offline = offline_periods_per_s(args.model, args.overrides)
+    probe = Probe()
+    try:
+        rt = bench_realtime(probe, args)
+        lockstep = bench_lockstep(probe, args)
+    finally:
+        probe.close()
+    print(f"model {args.model or 'default'} {' '.join(args.overrides)}; host {os.cpu_count()} cores, "
+          f"load average {os.getloadavg()[0]:.1f}")
+    print(f"baseline  offline stepper: {offline:9.1f} control periods/s (offline real-time factor {offline / 1e3:.3f})")
+    print(f"realtime  {args.duration:g} s: real-time factor mean {rt['rtf_mean']:.3f}, 1st percentile "
+          f"{rt['rtf_p1']:.3f} (ratio to offline {rt['rtf_mean'] / (offline / 1e3):.2f}); publish rate "
+          f"{rt['publish_rate_Hz']:.0f} Hz; step time p99 {rt['step_p99_ms']:.2f} ms; CPU {100 * rt['cpu_share']:.0f} % "
+          f"of one core; RSS {rt['rss_MB']:.0f} MB; overruns {rt['overruns']:.0f}")
+    print(f"lockstep  {args.lockstep_duration:g} s: {lockstep:9.1f} control periods/s "
+          f"(ratio to offline {lockstep / offline:.2f})")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,73 @@
+#!/usr/bin/env python3
+"""Endurance run of the ``sim`` node: realtime, recording on, RSS and real-time factor over time.
+
+The sim runs in a process of its own (``trum sim --no-demo --record ...``) driven at
+50 V / 90° / 121 kHz; every ``--every`` s this prints its resident memory, the real-time
+factor and the recording backlog from its ``/diagnostics``, and at the end the RSS growth
+between the first and the last quarter of the run (the baseline of the same run) and the
+log's size. The log is deleted unless ``--keep``.
+
+Example::
+
+    tools/soak_node.py --duration 600
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from bench_node import Probe, rss_MB, start_sim, stop  # noqa: E402
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--duration", type=float, required=True, metavar="S", help="soak length, s")
+    parser.add_argument("--every", type=float, default=10.0, metavar="S", help="sampling interval, s")
+    parser.add_argument("--model", default=None, help="averaged (default when installed) or resolved")
+    parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
+    parser.add_argument("--keep", action="store_true", help="keep the recorded log")
+    args = parser.parse_args()
+    folder = Path(tempfile.mkdtemp(prefix="trum_soak_"))
+    log = folder / "soak.mcap"
+    probe = Probe()
+    sim = start_sim("realtime", args.model, args.overrides, record=str(log))
+    samples = []
+    try:
+        probe.wait_matched()
+        probe.publish_drive()
+        start = time.perf_counter()
+        print(f"{'wall s':>8} {'sim s':>9} {'RSS MB':>8} {'RTF':>6} {'backlog':>8} {'log MB':>8}")
+        while time.perf_counter() - start < args.duration:
+            probe.spin_for(args.every)
+            if sim.poll() is not None:
+                raise SystemExit(f"the sim exited ({sim.returncode}): {sim.stderr.read()[-2000:]}")
+            diag = probe.diagnostics[-1] if probe.diagnostics else {}
+            row = (time.perf_counter() - start, float(diag.get("sim_time_s", "nan")), rss_MB(sim.pid),
+                   float(diag.get("real_time_factor", "nan")), diag.get("record_backlog_chunks", "?"),
+                   log.stat().st_size / 1e6 if log.exists() else 0.0)
+            samples.append(row)
+            print(f"{row[0]:8.0f} {row[1]:9.2f} {row[2]:8.1f} {row[3]:6.3f} {row[4]:>8} {row[5]:8.1f}", flush=True)
+    finally:
+        stop(sim)
+        probe.close()
+    if len(samples) >= 4:
+        quarter = len(samples) // 4
+        first = sum(r[2] for r in samples[:quarter]) / quarter
+        last = sum(r[2] for r in samples[-quarter:]) / quarter
+        print(f"RSS first quarter {first:.1f} MB, last quarter {last:.1f} MB: growth {last - first:+.1f} MB "
+              f"({100 * (last / first - 1):+.1f} %)")
+    print(f"log {log}: {log.stat().st_size / 1e6:.1f} MB" if log.exists() else "no log written")
+    if not args.keep and log.exists():
+        log.unlink()
+        folder.rmdir()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
