@@ -11,6 +11,7 @@ import functools
 import pytest
 
 from conftest import params
+from trum_ros.analysis.speed_torque import no_load_speed_rad_s
 from trum_ros.analysis.studies import speed_torque_study, thesis_cases_study, vibration_metrics, with_values
 from trum_ros.analysis.sweep import InProcessRunner
 
@@ -24,7 +25,7 @@ RUNNER = InProcessRunner()
 @functools.lru_cache(maxsize=None)
 def _preload_family() -> dict:
     return speed_torque_study(params("hdd_pull_spring", *TINY), "spring.preload_N", (1.0, 2.5, 3.5), RUNNER,
-                              speeds=5, guess_rad_s=(-130.0, -35.0, -8.0))
+                              speeds=5, guess_rad_s=(-130.0, -35.0, -8.0), tolerance_rad_s=0.5)
 
 
 def test_preload_up_lowers_no_load_speed_and_raises_stall_torque():
@@ -53,10 +54,9 @@ def test_efficiency_peaks_at_an_intermediate_preload_and_power_peaks_lower():
 
 
 def test_tooth_height_up_raises_no_load_speed():
-    family = speed_torque_study(params("hdd_pull_spring", *TINY), "teeth.height_m", (0.6e-3, 1.1e-3), RUNNER,
-                                speeds=2, guess_rad_s=(-100.0, -150.0))
-    short, tall = family["summary"]
-    assert abs(tall["no_load_speed_rad_s"]) > 1.2 * abs(short["no_load_speed_rad_s"])
+    short, tall = (no_load_speed_rad_s(params("hdd_pull_spring", *TINY, f"teeth.height_m={h}"), guess, 1.0)
+                   for h, guess in ((0.6e-3, -100.0), (1.1e-3, -150.0)))
+    assert abs(tall) > 1.2 * abs(short)
 
 
 @functools.lru_cache(maxsize=None)

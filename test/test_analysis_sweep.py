@@ -28,8 +28,12 @@ def test_two_worker_local_cluster_equals_in_process():
     with make_runner(workers=2) as runner:
         assert "2 workers" in runner.description
         distributed = monte_carlo_study(base, DISTS, runner=runner, **kwargs)
+        # a client of a running scheduler, as with --scheduler ADDRESS
+        with make_runner(scheduler=runner.client.scheduler.address) as remote:
+            remote_result = monte_carlo_study(base, DISTS, runner=remote, **kwargs)
     assert distributed["rows"] == local["rows"]  # bit for bit
     assert distributed["ranking"] == local["ranking"]
+    assert remote_result["rows"] == local["rows"]
 
 
 def test_draws_depend_only_on_the_seed():
@@ -104,6 +108,8 @@ def test_sweep_command_rejects_bad_input(tmp_path, capsys):
     assert main(["sweep", "monte-carlo", "--workers", "0", "--out", str(tmp_path), "--dist", "x=normal:0"]) == 2
     assert "KEY=normal" in capsys.readouterr().err
     assert main(["sweep", "cases", "--workers", "0", "--model", "nonexistent", "--out", str(tmp_path)]) == 2
+    assert main(["sweep", "cases", "--workers", "0", "--config", "x.yaml", "--out", str(tmp_path)]) == 2
+    assert "--set, not --config" in capsys.readouterr().err
 
 
 @pytest.mark.skipif("averaged" not in available_models(), reason="averaged model not installed")

@@ -110,7 +110,7 @@ def spectral_peaks(signal: np.ndarray, sample_rate_Hz: float, count: int, min_Hz
     list of Peak, largest first; each refined by :func:`peak_in_band` around its bin.
     """
     freq, spec = amplitude_spectrum(signal, sample_rate_Hz)
-    if freq.size < 3:
+    if np.count_nonzero(freq >= min_Hz) < 3:
         return []
     df = freq[1] - freq[0]
     index, _ = find_peaks(spec, distance=3, height=OTHER_PEAKS_FLOOR * spec[freq >= min_Hz].max())

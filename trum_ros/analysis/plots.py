@@ -21,6 +21,8 @@ from trum_ros.model.trajectory import Trajectory
 
 #: Most points drawn per time-signal line (longer records are strided).
 MAX_PLOT_POINTS = 20_000
+#: Most drive periods over which the modal coordinates themselves are drawn.
+MAX_DRAWN_PERIODS = 200
 DPI = 110
 
 
@@ -77,10 +79,11 @@ def plot_speed_and_stator(traj: Trajectory, path: Path) -> Path:
     speed, modal, height = fig.subplots(3, 1, sharex=True)
     speed.plot(t, traj.angular_velocity_rad_s[::s, 2], lw=0.8)
     speed.set(ylabel="ωz (rad/s)", title="rotor speed, stator amplitude and rotor height")
-    # The modal coordinates oscillate at the drive frequency: draw all samples thinly only
-    # when few, the envelope always.
+    # The modal coordinates oscillate at the drive frequency: draw them only where the
+    # record holds few enough periods to see them (start-up, Fig 7.1), the envelope always.
     amplitude = np.hypot(traj.modal_m[:, 0], traj.modal_m[:, 1]) * 1e6
-    if s == 1:
+    periods = (traj.t_s[-1] - traj.t_s[0]) * float(np.median(traj.drive_frequency_Hz))
+    if s == 1 and periods <= MAX_DRAWN_PERIODS:
         modal.plot(t, traj.modal_m[:, 0] * 1e6, lw=0.3, label="ξ_A")
         modal.plot(t, traj.modal_m[:, 1] * 1e6, lw=0.3, label="ξ_B")
     modal.plot(t, amplitude[::s], lw=1.0, color="k", label="|ξ|")

@@ -74,19 +74,20 @@ def with_values(params: ModelParams, values: Mapping[str, float | int | str]) ->
 NO_LOAD_MAX_POINTS = 24
 
 
-def _no_load_task(params: ModelParams, model: str, guess_rad_s: float) -> float:
-    return no_load_speed_rad_s(params, guess_rad_s, max_points=NO_LOAD_MAX_POINTS, model=model)
+def _no_load_task(params: ModelParams, model: str, guess_rad_s: float, tolerance_rad_s: float) -> float:
+    return no_load_speed_rad_s(params, guess_rad_s, tolerance_rad_s, NO_LOAD_MAX_POINTS, model=model)
 
 
 def speed_torque_study(params: ModelParams, key: str, values: Sequence[float], runner: Runner, model: str = "resolved",
-                       speeds: int = 6, guess_rad_s: float | Sequence[float] = -100.0,
+                       speeds: int = 6, guess_rad_s: float | Sequence[float] = -100.0, tolerance_rad_s: float = 0.05,
                        progress: ProgressFactory = lambda label: None) -> dict:
     """Speed–, efficiency– and power–torque curves for each value of one parameter.
 
     Phase 1 finds each value's no-load speed (a sequential root search per value, values
     in parallel); phase 2 evaluates held-spin points on ``speeds`` evenly spaced speeds
     from 0 (stall) to the no-load speed, all in parallel. ``guess_rad_s`` starts each
-    no-load search (one value for all, or one per value); its sign is the spin direction.
+    no-load search (one value for all, or one per value); its sign is the spin direction;
+    ``tolerance_rad_s`` ends it.
 
     Returns
     -------
@@ -98,7 +99,8 @@ def speed_torque_study(params: ModelParams, key: str, values: Sequence[float], r
     """
     variants = [with_values(params, {key: v}) for v in values]
     guesses = [guess_rad_s] * len(values) if isinstance(guess_rad_s, (int, float)) else list(guess_rad_s)
-    no_load = runner.map(_no_load_task, [(p, model, g) for p, g in zip(variants, guesses)], progress("no-load speeds"))
+    no_load = runner.map(_no_load_task, [(p, model, g, tolerance_rad_s) for p, g in zip(variants, guesses)],
+                         progress("no-load speeds"))
     grid = [(k, p, w0 * j / (speeds - 1)) for k, (p, w0) in enumerate(zip(variants, no_load)) for j in range(speeds)]
     results = runner.map(held_spin_point, [(p, w, model) for _, p, w in grid], progress("speed-torque points"))
     points = [dict(value=float(values[k]), **r) for (k, _, _), r in zip(grid, results)]

@@ -192,6 +192,8 @@ def run(args: argparse.Namespace) -> int:
         return 2
     if args.workers is not None and args.workers < 0:
         raise ParameterError(f"--workers {args.workers}: must be >= 0")
+    if args.study == "cases" and args.config is not None:
+        raise ParameterError("the cases study runs config/thesis_case1..4.yaml; change them with --set, not --config")
     base = load_params(args.config, args.overrides)
     args.out.mkdir(parents=True, exist_ok=True)
     with make_runner(args.workers, args.scheduler) as runner:
