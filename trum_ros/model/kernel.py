@@ -224,7 +224,7 @@ def rhs(y, P, nodes, dy, aux):
     tilt = math.sqrt(R02 * R02 + R12 * R12) * (1.0 + 1e-12)  # |R02 cos θ + R12 sin θ| ≤ tilt
     shift = R02 * X0 + R12 * X1 + R22 * X2
     scale = abs(shift) + abs(X0) + abs(X1) + abs(X2)   # rounding of a height is ~1e-16 of this and r
-    height = np.empty(block)
+    height, body_x, body_y = np.empty(block), np.empty(block), np.empty(block)
     for first in range(0, count, block):
         last = first + block - 1
         if bounded:
@@ -250,14 +250,18 @@ def rhs(y, P, nodes, dy, aux):
                    + R22 * rise0 + max(R22 * Rr0 * W_lo, R22 * Rr0 * W_hi) - shift)
             if top + 1e-10 * (scale + abs(r0) + abs(rise0) + abs(Rr0) * amp) <= lowest_face:
                 continue
-        # Pass 1, branch-free so it vectorises: the block's heights in the rotor body frame.
+        # Pass 1, branch-free so it vectorises: the block's nodes in the rotor body frame.
         for i in range(block):
             j = first + i
             W = xa * sin_n[j] + xb * cos_n[j]
             rad = radius[j] + lever_r[j] * W
             ut = lever_t[j] * (xa * cos_n[j] - xb * sin_n[j])
-            height[i] = (R02 * (rad * cos_t[j] - ut * sin_t[j] - X0) + R12 * (rad * sin_t[j] + ut * cos_t[j] - X1)
-                         + R22 * (rise[j] + shape[j] * W - X2))
+            px = rad * cos_t[j] - ut * sin_t[j] - X0
+            py = rad * sin_t[j] + ut * cos_t[j] - X1
+            pz = rise[j] + shape[j] * W - X2
+            height[i] = R02 * px + R12 * py + R22 * pz
+            body_x[i] = R00 * px + R10 * py + R20 * pz
+            body_y[i] = R01 * px + R11 * py + R21 * pz
         # Pass 2: nodes that may touch (the vertical pre-check), then the normal gap and forces.
         for i in range(block):
             qz = height[i]
@@ -267,14 +271,7 @@ def rhs(y, P, nodes, dy, aux):
             ct, st = cos_t[j], sin_t[j]
             sn, cn = sin_n[j], cos_n[j]
             Rr, lr, lt = shape[j], lever_r[j], lever_t[j]
-            W = xa * sn + xb * cn
-            rad = radius[j] + lr * W
-            ut = lt * (xa * cn - xb * sn)
-            px = rad * ct - ut * st - X0
-            py = rad * st + ut * ct - X1
-            pz = rise[j] + Rr * W - X2
-            qx = R00 * px + R10 * py + R20 * pz
-            qy = R01 * px + R11 * py + R21 * pz
+            qx, qy = body_x[i], body_y[i]
             Wd = xad * sn + xbd * cn
             vr = lr * Wd
             vt = lt * (xad * cn - xbd * sn)
