@@ -23,6 +23,7 @@ from std_srvs.srv import SetBool, Trigger  # noqa: E402
 from trum_ros.io.sample_log import read_samples  # noqa: E402
 from trum_ros.model.params import ParameterError, load_params  # noqa: E402
 from trum_ros.model.stepper import ResolvedStepper  # noqa: E402
+from trum_ros.nodes.demo import DemoDriver, Segment  # noqa: E402
 from trum_ros.nodes.sim import SimNode  # noqa: E402
 
 RUN = [50.0, 50.0, math.pi / 2, 121e3]
@@ -32,19 +33,23 @@ REVERSE = [50.0, 50.0, -math.pi / 2, 121e3]
 class Probe:
     """A test node: command publishers, state subscriptions, service clients."""
 
-    def __init__(self, ros: Ros, name: str = "probe") -> None:
+    def __init__(self, ros: Ros, name: str = "probe", ns: str = "/trum") -> None:
         self.node = node = ros.add(rclpy_node(name))
-        self.drive = node.create_publisher(Float64MultiArray, "/trum/cmd/drive", 100)
-        self.load = node.create_publisher(WrenchStamped, "/trum/cmd/load", 100)
+        self.drive = node.create_publisher(Float64MultiArray, f"{ns}/cmd/drive", 100)
+        self.load = node.create_publisher(WrenchStamped, f"{ns}/cmd/load", 100)
         self.joints: list[tuple[float, float]] = []
         self.clock: list[int] = []
-        node.create_subscription(JointState, "/trum/joint_states", self._on_joint, 100)
+        node.create_subscription(JointState, f"{ns}/joint_states", self._on_joint, 100)
         node.create_subscription(Clock, "/clock", lambda m: self.clock.append(
             m.clock.sec * 1_000_000_000 + m.clock.nanosec), 100)
-        self.reset = node.create_client(Trigger, "/trum/sim/reset")
-        self.pause = node.create_client(SetBool, "/trum/sim/pause")
-        self.step = node.create_client(Trigger, "/trum/sim/step")
-        self.set_params = node.create_client(SetParameters, "/trum/sim/set_parameters")
+        self.reset = node.create_client(Trigger, f"{ns}/sim/reset")
+        self.pause = node.create_client(SetBool, f"{ns}/sim/pause")
+        self.step = node.create_client(Trigger, f"{ns}/sim/step")
+        self.set_params = node.create_client(SetParameters, f"{ns}/sim/set_parameters")
+
+    def matched(self) -> bool:
+        """Whether both command publishers reach a subscriber."""
+        return self.drive.get_subscription_count() >= 1 and self.load.get_subscription_count() >= 1
 
     def _on_joint(self, msg: JointState) -> None:
         self.joints.append((msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec, msg.velocity[0]))
@@ -92,8 +97,7 @@ def fast(ros, tmp_path_factory):
     sim = ros.add(SimNode(parameter_overrides=TINY + [Parameter("timing", value="fast"),
                                                       Parameter("record", value=str(record))]))
     probe = Probe(ros)
-    wait_for(lambda: sim.count_subscribers("/trum/joint_states") >= 1 and
-             sim.count_publishers("/trum/cmd/drive") >= 1, 10, "discovery")
+    wait_for(lambda: sim.count_subscribers("/trum/joint_states") >= 1 and probe.matched(), 10, "discovery")
     yield sim, probe, record
     ros.remove(sim)
 
@@ -186,8 +190,35 @@ def test_garbage_rejected_and_counted(ros, fast):
     rclpy.shutdown(context=intruder.context)
 
 
+def test_command_timeout_and_demo_profile(ros, fast):
+    """Without a valid cmd/drive for command_timeout_s the drive drops to 0 V; the demo driver
+    plays a (shortened) profile through the topics and says when it is done."""
+    sim, probe, _ = fast
+    sim.set_parameters([Parameter("command_timeout_s", value=0.005)])
+    probe.drive.publish(Float64MultiArray(data=RUN))
+    wait_for(lambda: sim.drive.amplitude_A_V == 50.0, 10, "the drive")
+    wait_for(lambda: sim.drive.amplitude_A_V == 0.0, 60, "the command timeout")
+    assert int(diagnostic_values(sim)["command_timeouts"]) == 1
+    sim.set_parameters([Parameter("command_timeout_s", value=0.0)])
+
+    start = sim.stepper.t_s
+    profile = (Segment(start, "idle", (0.0, 0.0, 1.57, 121e3)), Segment(start + 0.005, "run", tuple(RUN), 1e-4),
+               Segment(start + 0.015, "stop", (0.0, 0.0, 1.57, 121e3)))
+    driver = ros.add(DemoDriver(lambda: (sim.stepper.t_s, sim.status()["omega_z_rad_s"]), profile=profile,
+                                end_s=start + 0.02))
+    wait_for(lambda: driver.done, 60, "the end of the profile")
+    assert [label for label, _ in driver.speeds] == ["idle", "run", "stop"]
+    assert abs(driver.speeds[1][1]) > abs(driver.speeds[0][1])
+    assert sim.drive.amplitude_A_V == 0.0
+    ros.remove(driver)
+
+
 def test_parameters_refused_while_running_taken_while_paused(ros, fast):
     sim, probe, record = fast
+    preload = sim.describe_parameter("spring.preload_N")
+    assert preload.floating_point_range[0].from_value == 0.0 and preload.floating_point_range[0].to_value == 100.0
+    assert "preload" in preload.description
+    assert sim.describe_parameter("contact.nodes_per_tooth").integer_range[0].to_value == 4000
     request = SetParameters.Request(parameters=[Parameter("spring.preload_N", value=1.5).to_parameter_msg()])
     result = ros.call(probe.set_params, request).results[0]
     assert not result.successful and result.reason.startswith("spring.preload_N: needs a reset: call ~/reset")
@@ -223,12 +254,10 @@ def test_bad_parameters_fail_at_start(ros):
 
 
 def _lockstep_run(ros, path) -> list[int]:
-    sim = ros.add(SimNode(parameter_overrides=TINY + [Parameter("timing", value="lockstep"),
-                                                      Parameter("record", value=str(path))]))
-    probe = Probe(ros, "lockstep_probe")
-    wait_for(lambda: sim.count_publishers("/trum/cmd/drive") >= 1 and
-             sim.count_publishers("/trum/cmd/load") >= 1 and sim.count_subscribers("/clock") >= 1,
-             10, "discovery")
+    sim = ros.add(SimNode(namespace="lockstep", parameter_overrides=TINY + [
+        Parameter("timing", value="lockstep"), Parameter("record", value=str(path))]))
+    probe = Probe(ros, "lockstep_probe", ns="/lockstep")
+    wait_for(lambda: probe.matched() and sim.count_subscribers("/clock") >= 1, 10, "discovery")
     sequence = [RUN] * 8 + [[50.0, 50.0, math.nan, 121e3]] + [[40.0, 50.0, 1.2, 120e3]] * 6 + [REVERSE] * 5
     for k, values in enumerate(sequence):
         if k == 10:
@@ -251,5 +280,5 @@ def test_lockstep_is_deterministic(ros, tmp_path):
     assert first == second and len(first) == 20
     assert np.allclose(np.diff(first), 1e6, atol=1e3), "one 1 ms control period per command"
     assert (tmp_path / "a" / "run.mcap").read_bytes() == (tmp_path / "b" / "run.mcap").read_bytes()
-    samples = read_samples(tmp_path / "a" / "run.mcap")
+    samples = read_samples(tmp_path / "a" / "run.mcap", namespace="/lockstep")
     assert samples.t_s[-1] == pytest.approx(first[-1] * 1e-9, abs=1e-9)

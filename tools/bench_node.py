@@ -195,7 +195,8 @@ def main() -> int:
     print(f"baseline  offline stepper: {offline:9.1f} control periods/s (offline real-time factor {offline / 1e3:.3f})")
     print(f"realtime  {args.duration:g} s: real-time factor mean {rt['rtf_mean']:.3f}, 1st percentile "
           f"{rt['rtf_p1']:.3f} (ratio to offline {rt['rtf_mean'] / (offline / 1e3):.2f}); publish rate "
-          f"{rt['publish_rate_Hz']:.0f} Hz; step time p99 {rt['step_p99_ms']:.2f} ms; CPU {100 * rt['cpu_share']:.0f} % "
+          f"{rt['publish_rate_Hz']:.0f} Hz; step time p99 {rt['step_p99_ms']:.2f} ms; "
+          f"CPU {100 * rt['cpu_share']:.0f} % "
           f"of one core; RSS {rt['rss_MB']:.0f} MB; overruns {rt['overruns']:.0f}")
     print(f"lockstep  {args.lockstep_duration:g} s: {lockstep:9.1f} control periods/s "
           f"(ratio to offline {lockstep / offline:.2f})")

@@ -145,7 +145,8 @@ class RecordNode(Node):
                 schema=schema, type_hash=str(publishers[0].topic_type_hash))
             self.counts[topic] = 0
             subscription = self.create_subscription(
-                cls, topic, lambda data, info, topic=topic, channel=channel: self._on_message(topic, channel, data, info),
+                cls, topic,
+                lambda data, info, topic=topic, channel=channel: self._on_message(topic, channel, data, info),
                 qos, raw=True)
             self._subs[topic] = (channel, subscription)
             self.get_logger().info(f"recording {topic} ({msgtype})")

@@ -126,7 +126,8 @@ class _NodeParam:
 
 
 NODE_PARAMS = {
-    "config": _NodeParam("", "parameter YAML (empty: the packaged hdd_pull_spring.yaml); read at start", read_only=True),
+    "config": _NodeParam("", "parameter YAML (empty: the packaged hdd_pull_spring.yaml); read at start",
+                         read_only=True),
     "model": _NodeParam(None, "integrator: averaged (real time; the default when installed) or resolved; "
                             "a change rebuilds the model (while paused)"),
     "timing": _NodeParam("realtime", "realtime, fast (publishes /clock) or lockstep (one control period per "
@@ -784,7 +785,8 @@ class SimNode(Node):
         if self.timing == "realtime" and not self.paused and 0 < rtf < 0.95:
             level, message = DiagnosticStatus.WARN, f"falling behind real time (real-time factor {rtf:.3g})"
         if self._wrong_type:
-            level, message = DiagnosticStatus.WARN, f"wrong-type publishers on the command topics: {sorted(self._wrong_type.values())}"
+            level = DiagnosticStatus.WARN
+            message = f"wrong-type publishers on the command topics: {sorted(self._wrong_type.values())}"
         if self._recorder is not None and self._recorder.error is not None:
             level, message = DiagnosticStatus.ERROR, f"recording failed: {self._recorder.error}"
         if self.diverged:
