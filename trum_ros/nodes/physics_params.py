@@ -10,6 +10,7 @@ gives the defaults; ``--ros-args -p spring.preload_N:=1.5`` overrides them.
 from __future__ import annotations
 
 import dataclasses
+from difflib import get_close_matches
 from typing import Any
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
@@ -97,7 +98,8 @@ def override_parameters(texts: list[str]) -> list[Parameter]:
         if path[0] in COMMAND_SECTIONS:
             raise ParameterError(f"{name}: drive and load are commands: publish on cmd/drive and cmd/load")
         if name not in known:
-            raise ParameterError(f"unknown parameter {name}")
+            close = get_close_matches(name, known, n=1)
+            raise ParameterError(f"unknown parameter {name}" + (f" (did you mean {close[0]}?)" if close else ""))
         default = _default(known[name][1])
         if isinstance(default, float) and isinstance(value, (int, float)) and not isinstance(value, bool):
             value = float(value)

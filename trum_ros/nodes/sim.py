@@ -177,7 +177,6 @@ class _Period:
     wall_s: float
     sim_s: float
     step_s: float
-    samples: int
     input_power_W: float
     output_power_W: float
     contact_fraction: float
@@ -193,9 +192,9 @@ class _Recorder:
     def __init__(self, writer: SampleLogWriter) -> None:
         self.writer = writer
         self._queue: queue.Queue = queue.Queue(maxsize=256)
+        self.error: BaseException | None = None
         self._thread = threading.Thread(target=self._run, name="trum-record", daemon=True)
         self._thread.start()
-        self.error: BaseException | None = None
 
     def _run(self) -> None:
         while True:
@@ -231,7 +230,7 @@ class SimNode(Node):
     node_name, namespace : str, optional
         Defaults ``sim`` in ``/trum`` (``--ros-args -r __ns:=/other`` overrides).
     parameter_overrides : list of rclpy.parameter.Parameter, optional
-        Parameter values (the command line's ``-p`` wins over none of these).
+        Parameter values; they take precedence over the command line's ``-p``.
     start : bool, optional
         Start the simulation thread (``realtime``, ``fast``); False leaves it to
         :meth:`start`.
@@ -491,7 +490,7 @@ class SimNode(Node):
             self.recorded_samples += len(traj)
         modal = np.hypot(traj.modal_m[:, 0], traj.modal_m[:, 1])
         self._periods.append(_Period(
-            finished, float(traj.t_s[-1]), finished - started, len(traj),
+            finished, float(traj.t_s[-1]), finished - started,
             float(traj.input_power_W.mean()), float(traj.output_power_W.mean()),
             float(traj.contact_fraction.mean()), float(modal.max()),
             np.mean(traj.arm_tip_vibration_m ** 2, axis=0), float(traj.angular_velocity_rad_s[-1, 2])))
