@@ -171,8 +171,9 @@ class RecordNode(Node):
         self._queue.put(None)
         self._thread.join()
         self._writer.close()
-        total = sum(self.counts.values())
-        self.get_logger().info(f"wrote {total} messages on {len(self.counts)} topics to {self.output}")
+        if self.context.ok():  # (after SIGINT/SIGTERM the context is gone, and /rosout with it)
+            total = sum(self.counts.values())
+            self.get_logger().info(f"wrote {total} messages on {len(self.counts)} topics to {self.output}")
 
     def destroy_node(self) -> None:
         self.close()
