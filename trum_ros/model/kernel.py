@@ -188,7 +188,9 @@ def node_contact(qx, qy, qz, vs0, vs1, vs2, dA, Rm, V0, V1, V2, w0, w1, w2, P, c
             (p - kc * delta) * ddot * dA, ff * slip2)
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+# fastmath "contract" only: a·b + c may fuse into one FMA (one rounding fewer); no reordering
+# of sums, so the perfect motor's symmetric cancellations stay at rounding level.
+@njit(cache=True, nogil=True, error_model="numpy", fastmath={"contract"})
 def rhs(y, P, nodes, dy, aux):
     """Evaluate dy/dt into ``dy`` and the contact resultants into ``aux``."""
     xa, xb = y[S_XI], y[S_XI + 1]
