@@ -93,3 +93,12 @@ def test_following_splits_repeatable_and_non_repeatable_parts():
     assert f.nrro_3sigma_track == pytest.approx(0.03 * np.sqrt(1 - 1 / revs), rel=0.1)
     with pytest.raises(ValueError, match="two whole revolutions"):
         following_metrics(t[:per_rev], rro[:per_rev], rev, per_rev)
+
+
+def test_the_optional_friction_hold_switches_the_drive_off_and_releases():
+    servo = TrackServo(ServoParams(hold_band_track=0.05))
+    held = servo.step(Measurement(0.0, 0.0, 0.0, (0.02, 0.0, 0.0)))
+    assert servo.state.mode == "hold" and held.amplitude_A_V == held.amplitude_B_V == 0.0
+    servo.set_target(0.2)
+    driven = servo.step(Measurement(4e-5, 0.0, 0.0, (0.02, 0.0, 0.0)))
+    assert servo.state.mode == "seek" and driven.amplitude_A_V > 0

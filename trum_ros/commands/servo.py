@@ -17,7 +17,9 @@ EPILOG = """examples:
   trum servo --in-process --seeks 1,10,100,1000 --revolutions 3 --out runs/servo.mcap
   trum servo --with-sim --seeks 10,100 --revolutions 2       # servo and sim nodes, lockstep
   trum servo --report docs                                    # docs/servo_report.md and plots
-  ros2 run trum_ros servo --ros-args -p seeks:="[10.0, 100.0]"   # against a running lockstep sim
+  # against a sim started on its own (in lockstep, one servo period per command):
+  ros2 run trum_ros sim --timing lockstep --ros-args -p control_period_s:=4e-05 -p publish_rate_Hz:=25000.0
+  ros2 run trum_ros servo --seeks 10,100 --revolutions 2
 """
 
 
@@ -158,7 +160,8 @@ def _run_nodes(args, params, sp: ServoParams, ros_args: list[str] | None) -> int
         rclpy.try_shutdown()
     _print(servo.metrics, args.json)
     if not args.json:
-        print(f"{servo.record.t_s[-1] * 1e3:.1f} ms servo time ({args.timing}) in "
+        span = servo.record.t_s[-1] - servo.record.t_s[0]
+        print(f"{span * 1e3:.1f} ms of servo samples ({args.timing}) in "
               f"{time.perf_counter() - started:.1f} s wall" + (f"; log {args.out}" if args.out else ""))
     return 0
 

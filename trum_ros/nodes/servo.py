@@ -12,8 +12,9 @@ name                       type                            meaning
 ``servo/pes`` (pub)        std_msgs/Float64MultiArray      one per servo sample: [t s, PES
                                                            track, target track, head track,
                                                            effort, hold (1/0)]
-``/diagnostics`` (pub)     diagnostic_msgs/DiagnosticArray ``servo``: mode, target, PES; at
-                                                           the end of the script every metric
+``/diagnostics`` (pub)     diagnostic_msgs/DiagnosticArray ``servo``: target, PES, mode (2 Hz);
+                                                           ``servo metrics``: every metric at
+                                                           the end of the script
 =========================  ==============================  ====================================
 
 PES = head − target in tracks (track pitch ``track_pitch_m`` at ``arm_length_m``); track 0
@@ -118,6 +119,7 @@ class ServoNode(Node):
         self.create_subscription(JointState, "joint_states", self._on_joint, qos)
         self.create_subscription(PointStamped, "arm_tip/position", self._on_tip, qos)
         self.create_subscription(Float64, "servo/target", self._on_target, 10)
+        self.create_timer(0.5, self._publish_status)
         period = self.params.sample_period_s
         if self.timing == "lockstep":
             self._kick = self.create_timer(0.05, self._start_lockstep)
@@ -186,20 +188,33 @@ class ServoNode(Node):
         msg.layout.dim = [MultiArrayDimension(label="pes", size=len(PES_FIELDS), stride=len(PES_FIELDS))]
         self.pes_pub.publish(msg)
 
-    def _finish(self) -> None:
-        seeks, following = evaluate(self.record, self.params, self.follow_revolutions)
-        self.metrics = metrics_dict(seeks, following)
-        self.get_logger().info("servo metrics: " + json.dumps(self.metrics))
-        status = DiagnosticStatus(name=f"{self.get_name()}: servo metrics", hardware_id="trum_servo",
-                                  level=DiagnosticStatus.OK, message="script done")
-        status.values = [KeyValue(key=k, value=v) for k, v in flat_metrics(self.metrics).items()]
+    def _publish_status(self) -> None:
+        """``/diagnostics`` while running: target, PES, mode and samples so far."""
+        s = self.servo.state
+        status = DiagnosticStatus(name=f"{self.get_name()}: servo", hardware_id="trum_servo",
+                                  level=DiagnosticStatus.OK, message="done" if self.done else s.mode)
+        status.values = [KeyValue(key="target_track", value=f"{s.target_track:g}"),
+                         KeyValue(key="pes_track", value=f"{s.pes_track:.6g}"),
+                         KeyValue(key="samples", value=str(len(self.record.t_s)))]
         diag = DiagnosticArray(status=[status])
         diag.header.stamp = self.get_clock().now().to_msg()
         self.diag_pub.publish(diag)
+
+    def _finish(self) -> None:
+        seeks, following = evaluate(self.record, self.params, self.follow_revolutions)
+        metrics = metrics_dict(seeks, following)
         record = self.get_parameter("record").value
         if record:
-            write_servo_log(record, self.record.arrays(), self.metrics, self.get_namespace(),
+            write_servo_log(record, self.record.arrays(), metrics, self.get_namespace(),
                             {"servo_params": json.dumps(dataclasses.asdict(self.params))})
+        self.get_logger().info("servo metrics: " + json.dumps(metrics))
+        status = DiagnosticStatus(name=f"{self.get_name()}: servo metrics", hardware_id="trum_servo",
+                                  level=DiagnosticStatus.OK, message="script done")
+        status.values = [KeyValue(key=k, value=v) for k, v in flat_metrics(metrics).items()]
+        diag = DiagnosticArray(status=[status])
+        diag.header.stamp = self.get_clock().now().to_msg()
+        self.diag_pub.publish(diag)
+        self.metrics = metrics  # done: the log is complete
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -4,8 +4,9 @@ Units: positions in tracks, speeds in tracks/s; positive tracks are positive θz
 phase φ = −90° turns the rotor that way). The controller is a mode-switching servo:
 
 * **seek and settle**: a proximate time-optimal servo (PTOS, Workman 1987): the speed
-  reference is √(2·α·a·|e|) minus a constant far from the target and linear near it,
-  and the effort is proportional to the speed error. a is the acceleration at full effort.
+  reference is √(2·a·|e|) − a/(2·k1) far from the target (a =
+  ``profile_acceleration_track_s2``) and k1·e near it, and the effort is proportional to
+  the speed error.
   Near the target a speed integral (``integral_band_track``) cancels the slow push of the
   standing wave, and a phase lead cancels the lag of the stator's wave envelope.
 * **hold** (optional, off by default): when the point where the rotor would stop with the
@@ -61,7 +62,8 @@ class ServoParams:
     position_gain_1_s : k1, the slope of the linear part of the speed reference.
     speed_gain_1_s : k2: the effort is k2·(speed reference − speed)/A. With
         k1 = ωn/(2ζ) and k2 = 2ζωn the linear zone is a double integrator closed at ωn
-        (3000 rad/s, ζ = 0.9 by default).
+        (5000 rad/s, ζ = 0.9 by default: 7000 rad/s overshoots a
+        10-track seek by half a track, 3000 rad/s settles it 0.8 ms later).
     speed_integral_gain_1_s2 : ki: the integral of ki·(speed reference − speed)/A is added
         to the effort; it cancels the small push of the standing wave (≈ 0.1 % effort)
         that would otherwise leave a static PES.
@@ -91,9 +93,9 @@ class ServoParams:
     min_sin_phase: float = 0.0
     acceleration_track_s2: float = 2.5e9
     profile_acceleration_track_s2: float = 4e8
-    position_gain_1_s: float = 1660.0
-    speed_gain_1_s: float = 5400.0
-    speed_integral_gain_1_s2: float = 1e7
+    position_gain_1_s: float = 2778.0
+    speed_gain_1_s: float = 9000.0
+    speed_integral_gain_1_s2: float = 1.67e7
     integral_band_track: float = 20.0
     lead_time_s: float = 0.3e-3
     coast_time_s: float = 0.5e-3

@@ -53,7 +53,7 @@ def _ms(value: float) -> str:
 
 
 def write_report(directory: str | Path, params: ServoParams, seeks: Sequence[float], dwell_s: float,
-                 revolutions: int, workers: int = 2) -> Path:
+                 revolutions: int, workers: int = 2, average_dwell_s: float = 40e-3) -> Path:
     """Run the four cases plus an average seek and write the report; returns the .md path.
 
     Parameters
@@ -63,16 +63,20 @@ def write_report(directory: str | Path, params: ServoParams, seeks: Sequence[flo
     seeks : seek lengths (tracks).
     dwell_s : time on each target.
     revolutions : track-following revolutions at the end (≥ 2).
-    workers : parallel processes.
+    workers : parallel processes (1: all in this process).
+    average_dwell_s : time given to the average seek (it takes ≈ 27 ms).
     """
     out = Path(directory)
     out.mkdir(parents=True, exist_ok=True)
     script = seek_script(seeks, params, dwell_s, revolutions)
     average_tracks = round(AVERAGE_SEEK_RAD * params.track_per_rad)
     jobs = [(config, params, script, revolutions) for _, config, _ in CASES]
-    jobs.append((CASES[0][1], params, seek_script([average_tracks], params, 40e-3), 0))
-    with ProcessPoolExecutor(max_workers=workers) as pool:
-        results = list(pool.map(_run, jobs))
+    jobs.append((CASES[0][1], params, seek_script([average_tracks], params, average_dwell_s), 0))
+    if workers > 1:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            results = list(pool.map(_run, jobs))
+    else:
+        results = [_run(job) for job in jobs]
     _plot_seeks(out / "servo_seeks.png", results[:len(CASES)], seeks)
     _plot_pes(out / "servo_pes.png", results[:len(CASES)], params, revolutions)
     path = out / "servo_report.md"
@@ -84,8 +88,10 @@ def _plot_seeks(path: Path, results: list, seeks: Sequence[float]) -> None:
     fig = Figure(figsize=(11, 7), dpi=110)
     axes = fig.subplots(2, (len(seeks) + 1) // 2, squeeze=False).ravel()
     for (label, _, _), (metrics, a, _) in zip(CASES, results):
-        for ax, seek in zip(axes, metrics["seeks"]):
-            keep = (a["t_s"] >= seek["start_s"] - 0.2e-3) & (a["t_s"] < seek["start_s"] + 5e-3)
+        segment = np.cumsum(np.diff(a["target_track"], prepend=a["target_track"][0]) != 0)
+        for k, (ax, seek) in enumerate(zip(axes, metrics["seeks"])):
+            near = (a["t_s"] >= seek["start_s"] - 0.2e-3) & (a["t_s"] < seek["start_s"] + 5e-3)
+            keep = near & ((segment == k + 1) | (a["t_s"] < seek["start_s"]))
             ax.plot((a["t_s"][keep] - seek["start_s"]) * 1e3, a["pes_track"][keep], label=label)
     for ax, seek in zip(axes, results[0][0]["seeks"]):
         ax.axhspan(-0.1, 0.1, color="0.85", zorder=0)
@@ -133,7 +139,10 @@ def _markdown(results: list, p: ServoParams, seeks: Sequence[float], dwell_s: fl
                     + f" | {over:.3f} | {f['pes_3sigma_track']:.4f} | {f['rro_3sigma_track']:.4f} | "
                       f"{f['nrro_3sigma_track']:.4f} | {f['pes_3sigma_track'] * nm:.2f} |")
     average = results[-1][0]["seeks"][0]
+    peak_speed = float(np.max(np.abs(results[-1][1]["omega_z_rad_s"])))
     wall = sum(r[2] for r in results)
+    omega_n = math.sqrt(p.position_gain_1_s * p.speed_gain_1_s)
+    zeta = math.sqrt(p.speed_gain_1_s / (4.0 * p.position_gain_1_s))
     fields = "\n".join(f"| `{f.name}` | {getattr(p, f.name)} |" for f in dataclasses.fields(p))
     return f"""# Closed-loop HDD servo on the virtual TRUM
 
@@ -148,6 +157,14 @@ servo benchmark into the repeatable part (the PES averaged over the revolutions 
 spindle angle) and the non-repeatable rest.
 
 {chr(10).join(rows)}
+
+The two springs give the same figures without imperfections: the perfect motor has no
+lateral force or moment, so the spring's radial and tilt modes are not excited. With the
+tilt and the bias torque (cases 3 and 4) the rotor's lateral motion on the spring moves the
+head across the tracks: the ≈ 1 kHz radial mode of the pull spring leaves a few
+hundredths of a track, the softer cylinder spring's ≈ 330 Hz mode (damping ratio 0.02)
+is rung by the seeks' accelerations and near the loop's bandwidth: after the 1000-track
+seek it rings for about two revolutions.
 
 Average seek (a third of the stroke: {average_tracks} tracks = {AVERAGE_SEEK_RAD} rad,
 pull spring): settle write {_ms(average['settle_write_s'])} ms, read
@@ -165,14 +182,18 @@ pull spring): settle write {_ms(average['settle_write_s'])} ms, read
 | single-track seek | {_ms(results[0][0]['seeks'][0]['settle_write_s'])} ms (pull spring, write) | about 1 ms (typical drive) |
 | average seek | {_ms(average['settle_write_s'])} ms (write) | 8–12 ms (typical drive) |
 
-The TRUM gives less torque than the VCM (1.8 against 4 mN·m at the thesis's figures) but
-needs no current to hold; its speed is not the limit in any of these seeks (the average
-seek peaks near 20 rad/s). What limits the servo is the wave envelope: the stator answers
+The TRUM gives less torque than the VCM (1.8 against 4 mN·m at the thesis's figures); its
+speed is not the limit in any of these seeks (the average seek peaks at
+{peak_speed:.0f} rad/s of its 130). A long seek follows the PTOS profile at
+{p.profile_acceleration_track_s2 / p.track_per_rad:.0f} rad/s², half of the ≈ 3000 rad/s² the motor gives
+at full effort: at full effort the average seek would still take ≈ 2·√(θ/a) ≈ 19 ms, twice
+the VCM's. Short seeks are the TRUM's strength: the single-track seek settles in well
+under the VCM's millisecond. What limits the servo is the wave envelope: the stator answers
 a drive change with its mechanical time constant 2Q/ω ≈ 0.3 ms, and at full amplitude the
 rotor rides the standing part of the wave almost without friction, so the motor is a
 double integrator (effort to acceleration) behind that lag. A phase lead cancels part of
-it; the loop closes at ωn = 3000 rad/s (≈ 480 Hz), which sets the last-tracks settling
-(≈ 3–4 ms from 10 tracks). A VCM loop crosses over at 1–2 kHz.
+it; the loop closes at ωn = {omega_n:.0f} rad/s (≈ {omega_n / (2 * math.pi):.0f} Hz, ζ = {zeta:.2f}), which
+sets the settling over the last tracks. A VCM loop crosses over at 1–2 kHz.
 
 ## Assumptions
 
@@ -187,8 +208,13 @@ it; the loop closes at ωn = 3000 rad/s (≈ 480 Hz), which sets the last-tracks
   at {p.spindle_rpm:g} rpm), zero computation delay, the state read at each sample.
 * Drive: {p.drive_mode} mode (the magnitude of the effort is sin φ at {p.max_voltage_V:g} V
   per phase, its sign the sign of φ; {p.frequency_Hz / 1e3:g} kHz). The amplitude and
-  frequency modes are in `trum_ros.servo.controller.DriveMap`; the friction hold
-  (`hold_band_track`) is off, see the controller's docstring for why.
+  frequency modes are in `trum_ros.servo.controller.DriveMap` but not tuned: with these
+  gains neither settles a 10-track seek within 5 ms (measured overshoot 5.5 tracks in
+  amplitude mode, whose dead zone below ≈ 4 V leaves the rotor stuck on friction and then
+  jumping, and 15 tracks in frequency mode); in phase mode the standing part of the wave
+  lifts the rotor and the travelling part pushes it in proportion to sin φ, with no dead
+  zone. The friction hold (`hold_band_track`) is off, see the controller's docstring for
+  why.
 * Model: the averaged integrator at a 10 µs step, `solver.initial_spin_rad_s=0`; the
   motor's parameters are the configs' own (`config/*.yaml`).
 
