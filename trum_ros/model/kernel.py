@@ -219,9 +219,9 @@ def rhs(y, P, nodes, dy, aux):
     # exact for the wave and the tilt (sinusoids in the angle, extremes from the end nodes)
     # plus a rounding margin, so a skipped node is one the vertical pre-check would skip.
     block = int(P[P_NODE_BLOCK])
-    bounded = block >= 2
+    bounded = block >= 2 and count % block == 0
     if not bounded:
-        block = count
+        block = max(count, 1)
     amp = math.sqrt(xa * xa + xb * xb) * (1.0 + 1e-12)       # |W| ≤ |ξ|
     tilt = math.sqrt(R02 * R02 + R12 * R12) * (1.0 + 1e-12)  # |R02 cos θ + R12 sin θ| ≤ tilt
     shift = R02 * X0 + R12 * X1 + R22 * X2
