@@ -145,3 +145,18 @@ def test_detuning_has_the_resonance_shape_and_never_blows_up():
     assert 119e3 <= freqs[peak] <= 123e3
     assert all(np.diff(amps[:peak + 1]) > 0) and all(np.diff(amps[peak:]) < 0)
     assert amps[0] < 0.1 * amps[peak] and amps[-1] < 0.1 * amps[peak]
+
+
+@pytest.mark.parametrize("step_s", [1e-5, 4e-5])
+def test_drive_off_rotor_rests_on_still_teeth(step_s):
+    """0 V from rest: the rotor sinks into the friction layer until it carries the preload
+    and stays there; a requested step too long for the full-contact axial mode is capped."""
+    stepper = AveragedStepper(params("hdd_pull_spring", "drive.amplitude_A_V=0", "drive.amplitude_B_V=0",
+                                     f"averaged.time_step_s={step_s}"))
+    assert stepper.time_step_s <= 1.1e-5
+    tr = stepper.advance(0.02)
+    assert np.abs(tr.angular_velocity_rad_s[:, 2]).max() < 1e-20
+    p = stepper.params
+    area = stepper.system.nodes.row("area").sum()
+    sink = p.spring.preload_N / (p.contact.stiffness_N_m3 * area)
+    assert p.rotor.com_height_m - tr.position_m[-1, 2] == pytest.approx(sink, rel=1e-3)

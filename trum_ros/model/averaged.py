@@ -77,13 +77,17 @@ class AveragedStepper:
 
     @property
     def time_step_s(self) -> float:
-        """``averaged.time_step_s``, shortened when the drive is far off resonance: there the
-        envelopes turn at the detuning rate |k − mω²|/(2mω), which the step must resolve
-        (RK4 is stable up to |λ|·dt ≈ 2.8; this keeps |λ|·dt ≤ 1)."""
+        """``averaged.time_step_s``, capped by the two fastest rates the step must resolve
+        (RK4 is stable up to |λ|·dt ≈ 2.8): the rotor's axial mode on a fully touching
+        contact layer (drive off, the rotor resting on still teeth: √(k_R·A/m), ≈ 25 kHz
+        for the default motor; cap |λ|·dt ≤ 1.6), and the detuning rate |k − mω²|/(2mω) at
+        which the envelopes turn far off resonance (cap |λ|·dt ≤ 1)."""
         P = self.system.packed
         m, omega = P[L.P_MODAL_M], P[L.P_OMEGA]
-        rate = abs(P[L.P_MODAL_K] - m * omega ** 2) / (2 * m * omega) + P[L.P_MODAL_C] / (2 * m)
-        return min(self.params.averaged.time_step_s, 1.0 / rate)
+        detuning = abs(P[L.P_MODAL_K] - m * omega ** 2) / (2 * m * omega) + P[L.P_MODAL_C] / (2 * m)
+        contact_area = float(self.system.nodes.row("area").sum())
+        axial = math.sqrt(P[L.P_K_CONTACT] * contact_area / P[L.P_MASS])
+        return min(self.params.averaged.time_step_s, 1.0 / detuning, 1.6 / axial)
 
     @property
     def sample_period_s(self) -> float:
