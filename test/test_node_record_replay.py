@@ -74,6 +74,8 @@ def test_record_all_topics_types_and_counts(ros, tmp_path):
         wait_for(lambda: sim.stepper.t_s > (k + 0.5) * 1e-3, 30, f"step {k}")
     for _ in range(5):
         diag.publish(DiagnosticArray())
+    # /clock goes out last in a period: once the last one is in, the sim's counts are final.
+    wait_for(lambda: record.counts["/clock"] >= steps, 30, "the last /clock")
     published = {"/trum/cmd/drive": steps, "/trum/test/counter": steps, "/clock": steps,
                  "/trum/arm_tip/waveform": steps, "/trum/joint_states": sim._published}
     for topic in ("/trum/rotor/pose", "/trum/rotor/twist", "/trum/arm_tip/position", "/trum/arm_tip/vibration"):
