@@ -17,8 +17,8 @@ from trum_ros.model.system import MotorSystem
 
 HELP = "benchmark the resolved integrator against scipy.integrate.solve_ivp on the NumPy reference"
 EPILOG = """example:
-  trum bench resolved                 # 40,000 contact nodes, as in the thesis
-  trum bench resolved --nodes-per-tooth 8 --nodes-radial 3 --scipy-ms 0.1 --json
+  trum bench resolved                 # 40,000 contact nodes, as in the thesis; solve_ivp at 864
+  trum bench resolved --numba-ms 0.2 --scipy-ms 0.002 --json
 """
 
 
@@ -29,8 +29,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--nodes-per-tooth", type=int, default=111,
                         help="circumferential nodes per tooth (default 111: 36·10·111 = 39,960 nodes)")
     parser.add_argument("--numba-ms", type=float, default=0.5, help="simulated ms for the numba run (default 0.5)")
-    parser.add_argument("--scipy-ms", type=float, default=0.02,
-                        help="simulated ms for both solvers in the head-to-head (default 0.02)")
+    parser.add_argument("--scipy-ms", type=float, default=0.005,
+                        help="simulated ms for both solvers in the head-to-head (default 0.005)")
+    parser.add_argument("--scipy-nodes", choices=("default", "bench"), default="default",
+                        help="node grid of the head-to-head: the config's (default, 864 nodes) or the "
+                             "benchmark's (solve_ivp then takes about an hour)")
     parser.add_argument("--method", default="LSODA", choices=("LSODA", "BDF", "RK45"),
                         help="solve_ivp method of the baseline (default LSODA)")
     parser.add_argument("--json", action="store_true", help="print the figures as JSON")
@@ -71,10 +74,12 @@ def run(args: argparse.Namespace) -> int:
     system = MotorSystem.from_params(params)
     ns_node = ns_per_node_evaluation(system, y0, repeats=max(3, int(2e7 / system.nodes.count)))
     numba_run = simulate_resolved(system, args.numba_ms * 1e-3, state=y0.copy(), chunk_s=1.0)
-    head_to_head = simulate_resolved(system, args.scipy_ms * 1e-3, state=y0.copy(), chunk_s=1.0)
-    scipy_s, nfev = scipy_wall_s(system, y0.copy(), args.scipy_ms * 1e-3, args.method)
+    rival = system if args.scipy_nodes == "bench" else MotorSystem.from_params(load_params(args.config))
+    head_to_head = simulate_resolved(rival, args.scipy_ms * 1e-3, state=y0.copy(), chunk_s=1.0)
+    scipy_s, nfev = scipy_wall_s(rival, y0.copy(), args.scipy_ms * 1e-3, args.method)
     figures = {
         "contact_nodes": system.nodes.count,
+        "head_to_head_contact_nodes": rival.nodes.count,
         "steps_per_period": params.solver.steps_per_period,
         "ns_per_node_evaluation": ns_node,
         "numba_wall_s_per_simulated_ms": numba_run.wall_s / args.numba_ms,
@@ -90,7 +95,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"contact nodes                      {system.nodes.count}")
         print(f"ns per contact-node evaluation     {ns_node:.2f}")
         print(f"wall s per simulated ms (numba)    {figures['numba_wall_s_per_simulated_ms']:.3f}")
-        print(f"head-to-head over {args.scipy_ms} ms: numba {head_to_head.wall_s:.3f} s, "
+        print(f"head-to-head over {args.scipy_ms} ms at {rival.nodes.count} nodes: numba {head_to_head.wall_s:.3f} s, "
               f"solve_ivp {args.method} {scipy_s:.3f} s ({nfev} RHS evaluations)")
         print(f"speed-up over solve_ivp            {figures['speedup_over_scipy']:.1f}x")
     return 0
