@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable
 
 import numpy as np
 
@@ -43,24 +42,20 @@ def stall_torque_Nm(params: ModelParams, model: str = "resolved") -> float:
 
 
 def no_load_speed_rad_s(params: ModelParams, guess_rad_s: float, tolerance_rad_s: float = 0.05,
-                        max_points: int = 12, point: Callable[[ModelParams, float], dict] | None = None,
-                        model: str = "resolved") -> float:
+                        max_points: int = 12, model: str = "resolved") -> float:
     """Speed at which the contact torque vanishes (:func:`steady_speed_rad_s` at no load)."""
-    return steady_speed_rad_s(params, 0.0, guess_rad_s, tolerance_rad_s, max_points, point, model)
+    return steady_speed_rad_s(params, 0.0, guess_rad_s, tolerance_rad_s, max_points, model)
 
 
 def steady_speed_rad_s(params: ModelParams, load_torque_Nm: float, guess_rad_s: float,
-                       tolerance_rad_s: float = 0.05, max_points: int = 12,
-                       point: Callable[[ModelParams, float], dict] | None = None,
-                       model: str = "resolved") -> float:
+                       tolerance_rad_s: float = 0.05, max_points: int = 12, model: str = "resolved") -> float:
     """Speed at which the contact torque balances a load torque about z.
 
     Below that speed the net torque pushes the rotor along the spin direction (the sign
     of ``guess_rad_s``, set by the drive's phase), above it the net torque brakes. The
     search steps the speed by 30 % from ``guess_rad_s`` until the net torque changes sign,
-    then closes the bracket by the Illinois variant of regula falsi. ``point(params,
-    omega)`` evaluates a held-spin point returning ``torque_Nm`` (default
-    :func:`torque_at_speed` with ``model``).
+    then closes the bracket by the Illinois variant of regula falsi; each evaluation is a
+    held-spin point of ``model`` (:func:`torque_at_speed`).
 
     Raises
     ------
@@ -68,8 +63,8 @@ def steady_speed_rad_s(params: ModelParams, load_torque_Nm: float, guess_rad_s: 
         No sign change or no convergence within ``max_points`` torque evaluations.
     """
     sign = math.copysign(1.0, guess_rad_s)
-    evaluate = point or (lambda p, w: torque_at_speed(p, w, model=model))
-    drive = lambda w: sign * (evaluate(params, w)["torque_Nm"] + load_torque_Nm)  # > 0 below the steady speed
+    # > 0 below the steady speed
+    drive = lambda w: sign * (torque_at_speed(params, w, model=model)["torque_Nm"] + load_torque_Nm)
     a, fa = guess_rad_s, drive(guess_rad_s)
     factor = 1.3 if fa > 0 else 1 / 1.3
     b, fb = a * factor, drive(a * factor)
