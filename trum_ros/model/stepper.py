@@ -6,12 +6,29 @@ runs the resolved model; the averaged model provides the same methods.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from trum_ros.model.params import ModelParams
 from trum_ros.model.resolved import simulate_resolved
 from trum_ros.model.system import MotorSystem
 from trum_ros.model.trajectory import Trajectory
+
+
+@dataclass(frozen=True)
+class DriveCommand:
+    """Phase voltages v_A = V_A cos ψ, v_B = V_B cos(ψ + φ), ψ̇ = 2π f: what ``set_drive``
+    and the ``cmd/drive`` topic ([V_A, V_B, φ, f]) take."""
+
+    amplitude_A_V: float
+    amplitude_B_V: float
+    phase_rad: float
+    frequency_Hz: float
+
+    def values(self) -> list[float]:
+        """[V_A, V_B, phase, frequency], the ``cmd/drive`` layout."""
+        return [self.amplitude_A_V, self.amplitude_B_V, self.phase_rad, self.frequency_Hz]
 
 
 class ResolvedStepper:

@@ -11,6 +11,8 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+from trum_ros.model.stepper import DriveCommand
+
 #: Rejection reason keys, in the order the diagnostics list them.
 REASONS = ("malformed", "length", "non_finite", "voltage", "phase", "frequency", "torque", "force")
 
@@ -40,20 +42,6 @@ class CommandLimits:
     max_frequency_Hz: float = 150e3
     max_torque_Nm: float = 0.01
     max_force_N: float = 10.0
-
-
-@dataclass(frozen=True)
-class DriveCommand:
-    """Phase voltages v_A = V_A cos ψ, v_B = V_B cos(ψ + φ), ψ̇ = 2π f."""
-
-    amplitude_A_V: float
-    amplitude_B_V: float
-    phase_rad: float
-    frequency_Hz: float
-
-    def values(self) -> list[float]:
-        """[V_A, V_B, phase, frequency], the ``cmd/drive`` layout."""
-        return [self.amplitude_A_V, self.amplitude_B_V, self.phase_rad, self.frequency_Hz]
 
 
 @dataclass(frozen=True)

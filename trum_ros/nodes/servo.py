@@ -43,7 +43,8 @@ from rclpy.qos import QoSProfile
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, Float64MultiArray, MultiArrayDimension
 
-from trum_ros.servo.controller import Drive, Measurement, ServoParams, TrackServo
+from trum_ros.model.stepper import DriveCommand
+from trum_ros.servo.controller import Measurement, ServoParams, TrackServo
 from trum_ros.servo.log import PES_FIELDS, pes_values, write_servo_log
 from trum_ros.servo.loop import BENCHMARK_SEEKS, ScriptRunner, ServoRecord, evaluate, seek_script
 from trum_ros.servo.metrics import metrics_dict
@@ -103,7 +104,7 @@ class ServoNode(Node):
         self.script = ScriptRunner(seek_script(
             list(self.get_parameter("seeks").value), self.params, float(self.get_parameter("dwell_s").value),
             self.follow_revolutions, float(self.get_parameter("lead_s").value)))
-        self.idle = Drive(0.0, 0.0, math.pi / 2, float(self.get_parameter("idle_frequency_Hz").value))
+        self.idle = DriveCommand(0.0, 0.0, math.pi / 2, float(self.get_parameter("idle_frequency_Hz").value))
         self.servo = TrackServo(self.params)
         self.record = ServoRecord()
         self.metrics: dict | None = None
@@ -157,7 +158,7 @@ class ServoNode(Node):
         self._kick.cancel()
         self._publish_drive(self.idle)
 
-    def _publish_drive(self, drive: Drive) -> None:
+    def _publish_drive(self, drive: DriveCommand) -> None:
         self._commands += 1
         self.drive_pub.publish(Float64MultiArray(data=drive.values()))
 

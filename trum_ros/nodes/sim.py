@@ -84,10 +84,10 @@ from trum_ros.io.ros2_messages import (FLOAT64_MULTI_ARRAY, encode_clock,
 from trum_ros.io.sample_log import SampleLogWriter
 from trum_ros.io.trajectory_log import ARM_JOINT, ARM_TIP_FRAME, STATOR_FRAME
 from trum_ros.model.params import ModelParams, ParameterError, load_params, params_from_dict, params_to_dict
-from trum_ros.model.stepper import ResolvedStepper
+from trum_ros.model.stepper import DriveCommand, ResolvedStepper
 from trum_ros.model.trajectory import Trajectory
-from trum_ros.nodes.commands import (REASONS, CommandLimits, CommandRejected, DriveCommand,
-                                     LoadCommand, check_drive, check_load)
+from trum_ros.nodes.commands import (REASONS, CommandLimits, CommandRejected, LoadCommand, check_drive,
+                                     check_load)
 from trum_ros.nodes.physics_params import (declared_value, descriptor, physics_fields,
                                            ros_value)
 from trum_ros.resources import config_path

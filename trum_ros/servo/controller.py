@@ -30,6 +30,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from trum_ros.model.stepper import DriveCommand
+
 DRIVE_MODES = ("amplitude", "phase", "frequency")
 
 
@@ -141,20 +143,6 @@ class ServoParams:
         return self.arm_length_m / self.track_pitch_m
 
 
-@dataclass(frozen=True)
-class Drive:
-    """One drive command: [V_A, V_B, phase of B rad, frequency Hz] as ``cmd/drive`` takes it."""
-
-    amplitude_A_V: float
-    amplitude_B_V: float
-    phase_rad: float
-    frequency_Hz: float
-
-    def values(self) -> list[float]:
-        """The four numbers of ``cmd/drive``."""
-        return [self.amplitude_A_V, self.amplitude_B_V, self.phase_rad, self.frequency_Hz]
-
-
 class DriveMap:
     """Effort u ∈ [−1, 1] to a drive command; u = 0 switches the drive off (0 V).
 
@@ -166,20 +154,20 @@ class DriveMap:
     def __init__(self, params: ServoParams) -> None:
         self.params = params
 
-    def __call__(self, effort: float) -> Drive:
+    def __call__(self, effort: float) -> DriveCommand:
         p = self.params
         magnitude = min(1.0, abs(effort))
         if magnitude == 0.0:
-            return Drive(0.0, 0.0, -math.pi / 2, p.frequency_Hz)
+            return DriveCommand(0.0, 0.0, -math.pi / 2, p.frequency_Hz)
         direction = -math.copysign(1.0, effort)  # φ = −90° turns the rotor in +z
         if p.drive_mode == "amplitude":
             volts = p.dead_voltage_V + (p.max_voltage_V - p.dead_voltage_V) * magnitude
-            return Drive(volts, volts, direction * math.pi / 2, p.frequency_Hz)
+            return DriveCommand(volts, volts, direction * math.pi / 2, p.frequency_Hz)
         if p.drive_mode == "phase":
             sin_phi = p.min_sin_phase + (1.0 - p.min_sin_phase) * magnitude
-            return Drive(p.max_voltage_V, p.max_voltage_V, direction * math.asin(sin_phi), p.frequency_Hz)
+            return DriveCommand(p.max_voltage_V, p.max_voltage_V, direction * math.asin(sin_phi), p.frequency_Hz)
         frequency = p.far_frequency_Hz + (p.frequency_Hz - p.far_frequency_Hz) * magnitude
-        return Drive(p.max_voltage_V, p.max_voltage_V, direction * math.pi / 2, frequency)
+        return DriveCommand(p.max_voltage_V, p.max_voltage_V, direction * math.pi / 2, frequency)
 
 
 @dataclass(frozen=True)
@@ -257,7 +245,7 @@ class TrackServo:
             return k1 * error_track
         return math.copysign(math.sqrt(2.0 * a * abs(error_track)) - a / (2.0 * k1), error_track)
 
-    def step(self, meas: Measurement) -> Drive:
+    def step(self, meas: Measurement) -> DriveCommand:
         """Read one sample and return the drive for the next servo period."""
         p, s = self.params, self.state
         angle = head_angle_rad(meas.theta_z_rad, meas.tip_m[0], meas.tip_m[1])

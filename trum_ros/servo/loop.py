@@ -15,8 +15,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from trum_ros.model.stepper import DriveCommand
 from trum_ros.model.trajectory import Trajectory
-from trum_ros.servo.controller import Drive, Measurement, ServoParams, TrackServo
+from trum_ros.servo.controller import Measurement, ServoParams, TrackServo
 from trum_ros.servo.metrics import FollowingMetrics, SeekMetrics, following_metrics, seek_metrics
 
 #: the seek lengths the benchmark reports (tracks)
@@ -101,7 +102,7 @@ class ServoRecord:
     hold: list[bool] = field(default_factory=list)
     drive: list[list[float]] = field(default_factory=list)
 
-    def append(self, servo: TrackServo, meas: Measurement, drive: Drive) -> None:
+    def append(self, servo: TrackServo, meas: Measurement, drive: DriveCommand) -> None:
         """Add the controller's view of one sample."""
         s = servo.state
         self.t_s.append(meas.t_s)
