@@ -11,7 +11,8 @@ from conftest import params
 from trum_ros.analysis import studies
 from trum_ros.analysis.speed_torque import torque_at_speed
 from trum_ros.analysis.studies import Distribution, draw_samples, monte_carlo_study, rank_correlations
-from trum_ros.analysis.sweep import InProcessRunner, available_models, held_spin_point, make_runner
+from trum_ros.analysis.sweep import InProcessRunner, held_spin_point, make_runner
+from trum_ros.model.runs import MODELS
 from trum_ros.cli import main
 from trum_ros.model.params import ParameterError
 
@@ -80,7 +81,7 @@ def test_held_spin_point_is_the_speed_torque_point():
 
 
 def test_models():
-    assert "resolved" in available_models()
+    assert "resolved" in MODELS
     with pytest.raises(ValueError, match="nonexistent"):
         held_spin_point(params(), -80.0, "nonexistent")
 
@@ -112,7 +113,6 @@ def test_sweep_command_rejects_bad_input(tmp_path, capsys):
     assert "--set, not --config" in capsys.readouterr().err
 
 
-@pytest.mark.skipif("averaged" not in available_models(), reason="averaged model not installed")
 def test_either_model_evaluates_a_study_point():
     p = params("hdd_pull_spring", "contact.nodes_per_tooth=2", "contact.nodes_radial=1")
     resolved, averaged = held_spin_point(p, -80.0, "resolved"), held_spin_point(p, -80.0, "averaged")

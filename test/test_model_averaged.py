@@ -6,7 +6,6 @@ under which that speed is steady, so agreeing speed–torque curves mean agreein
 speeds under load.
 """
 
-import functools
 
 import numpy as np
 import pytest

@@ -180,7 +180,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--duration", type=float, default=60.0, help="realtime run, s (default 60)")
     parser.add_argument("--lockstep-duration", type=float, default=10.0, help="lockstep run, s (default 10)")
-    parser.add_argument("--model", default=None, help="averaged (default when installed) or resolved")
+    parser.add_argument("--model", default=None, help="averaged (default) or resolved")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
     args = parser.parse_args()
     offline = offline_periods_per_s(args.model, args.overrides)

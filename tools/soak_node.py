@@ -29,7 +29,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--duration", type=float, required=True, metavar="S", help="soak length, s")
     parser.add_argument("--every", type=float, default=10.0, metavar="S", help="sampling interval, s")
-    parser.add_argument("--model", default=None, help="averaged (default when installed) or resolved")
+    parser.add_argument("--model", default=None, help="averaged (default) or resolved")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
     parser.add_argument("--keep", action="store_true", help="keep the recorded log")
     args = parser.parse_args()

@@ -10,28 +10,14 @@ task order. Either integrator evaluates a task (:func:`trum_ros.model.runs.run_m
 from __future__ import annotations
 
 import contextlib
-import importlib
 import os
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
 from trum_ros.analysis.speed_torque import AVERAGE_S, SETTLE_S, torque_at_speed
 from trum_ros.model.params import ModelParams
-from trum_ros.model.runs import MODELS
 
 Progress = Callable[[float, float], None]
-
-
-def available_models() -> tuple[str, ...]:
-    """The integrators of :data:`trum_ros.model.runs.MODELS` whose module imports here."""
-    available = []
-    for model in MODELS:
-        try:
-            importlib.import_module(f"trum_ros.model.{model}")
-        except ImportError:
-            continue
-        available.append(model)
-    return tuple(available)
 
 
 def held_spin_point(params: ModelParams, omega_rad_s: float, model: str = "resolved",

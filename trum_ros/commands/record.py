@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 
 HELP = "record ROS 2 topics (default: /trum, /diagnostics, /clock) into an MCAP log"
@@ -51,14 +50,3 @@ def run(args: argparse.Namespace, ros_args: list[str] | None = None) -> int:
         node.destroy_node()
         rclpy.try_shutdown()
     return 0
-
-
-def main_ros(argv: list[str] | None = None) -> int:
-    """``ros2 run trum_ros record [options] [TOPIC ...] [--ros-args ...]``."""
-    from rclpy.utilities import remove_ros_args
-
-    argv = sys.argv[1:] if argv is None else list(argv)
-    parser = argparse.ArgumentParser(prog="record", description=HELP, epilog=EPILOG,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
-    add_arguments(parser)
-    return run(parser.parse_args(remove_ros_args(args=["record", *argv])[1:]), ros_args=["record", *argv])

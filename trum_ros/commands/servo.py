@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import sys
 import time
 from pathlib import Path
 
@@ -164,21 +163,3 @@ def _run_nodes(args, params, sp: ServoParams, ros_args: list[str] | None) -> int
         print(f"{span * 1e3:.1f} ms of servo samples ({args.timing}) in "
               f"{time.perf_counter() - started:.1f} s wall" + (f"; log {args.out}" if args.out else ""))
     return 0
-
-
-def main_ros(argv: list[str] | None = None) -> int:
-    """``ros2 run trum_ros servo [options] [--ros-args ...]``: as `trum servo`."""
-    from rclpy.utilities import remove_ros_args
-
-    from trum_ros.model.params import ParameterError
-
-    argv = sys.argv[1:] if argv is None else list(argv)
-    parser = argparse.ArgumentParser(prog="servo", description=HELP, epilog=EPILOG,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
-    add_arguments(parser)
-    args = parser.parse_args(remove_ros_args(args=["servo", *argv])[1:])
-    try:
-        return run(args, ros_args=["servo", *argv])
-    except ParameterError as exc:
-        print(f"servo: {exc}", file=sys.stderr)
-        return 2

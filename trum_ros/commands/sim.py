@@ -21,7 +21,7 @@ def add_arguments(parser: argparse.ArgumentParser, *, demo_default: bool = True)
                         help="parameter YAML (default: the packaged hdd_pull_spring.yaml)")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                         help="override one physics parameter, e.g. --set spring.preload_N=1.5 (repeatable)")
-    parser.add_argument("--model", default=None, help="averaged (default when installed) or resolved")
+    parser.add_argument("--model", default=None, help="averaged (default) or resolved")
     parser.add_argument("--timing", choices=("realtime", "fast", "lockstep"), default=None,
                         help="pacing (default realtime)")
     parser.add_argument("--record", default=None, metavar="FILE.mcap",
@@ -125,21 +125,3 @@ def _print_summary(driver, node, sim_s: float, wall_s: float, status: dict) -> N
         size = node.record_path.stat().st_size / 1e6 if node.record_path.exists() else 0.0
         print(f"log: {node.record_path} ({size:.1f} MB; read it with "
               f"trum_ros.io.sample_log.read_samples or `ros2 bag info`)")
-
-
-def main_ros(argv: list[str] | None = None) -> int:
-    """``ros2 run trum_ros sim [options] [--ros-args ...]``: as `trum sim`, without the demo."""
-    from rclpy.utilities import remove_ros_args
-
-    from trum_ros.model.params import ParameterError
-
-    argv = sys.argv[1:] if argv is None else list(argv)
-    parser = argparse.ArgumentParser(prog="sim", description=HELP, epilog=EPILOG,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
-    add_arguments(parser, demo_default=False)
-    args = parser.parse_args(remove_ros_args(args=["sim", *argv])[1:])
-    try:
-        return run(args, ros_args=["sim", *argv])
-    except ParameterError as exc:
-        print(f"sim: {exc}", file=sys.stderr)
-        return 2

@@ -12,8 +12,9 @@ import numpy as np
 from trum_ros.analysis import plots, report, studies
 from trum_ros.analysis.studies import (DEFAULT_DISTRIBUTIONS, SPEED_TORQUE_PARAMETERS, THESIS_CASES,
                                        VIBRATION_OUTPUTS, Distribution)
-from trum_ros.analysis.sweep import available_models, make_runner
+from trum_ros.analysis.sweep import make_runner
 from trum_ros.model.params import ModelParams, ParameterError, load_params
+from trum_ros.model.runs import MODELS
 from trum_ros.progress import ProgressLine
 from trum_ros.resources import config_path
 
@@ -40,7 +41,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "the thesis_case1..4 configs)")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                         help="override one parameter of every run (repeatable)")
-    parser.add_argument("--model", default="resolved", help=f"integrator ({', '.join(available_models())})")
+    parser.add_argument("--model", default="resolved", help=f"integrator ({', '.join(MODELS)}; default resolved)")
     parser.add_argument("--workers", type=int, default=None, metavar="N",
                         help="LocalCluster worker processes (default: CPU count; 0: in process)")
     parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
@@ -186,8 +187,8 @@ _INTROS = {
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.model not in available_models():
-        print(f"trum sweep: model {args.model!r} is not available (available: {', '.join(available_models())})",
+    if args.model not in MODELS:
+        print(f"trum sweep: model {args.model!r} is not available (available: {', '.join(MODELS)})",
               file=sys.stderr)
         return 2
     if args.workers is not None and args.workers < 0:

@@ -21,7 +21,7 @@ from numba import njit
 
 from trum_ros.model.layout import (
     A_CONTACTS, A_ELASTIC, A_FORCE, A_HOLD_TORQUE, A_MOMENT, A_QMODAL, N_AUX, N_STATE,
-    P_BIAS_X, P_BIAS_Y, P_C_CONTACT, P_CA, P_CAP, P_CLEARANCE, P_CONE, P_COUPLING, P_CR, P_CURV, P_CZ,
+    P_BIAS_X, P_BIAS_Y, P_C_CONTACT, P_CA, P_CLEARANCE, P_CONE, P_COUPLING, P_CR, P_CURV, P_CZ,
     P_FACE_FLOOR, P_NODE_BLOCK,
     P_FORCE_X, P_FORCE_Y, P_H_COM, P_HOLD_SPIN, P_I_AXIAL, P_I_TILT, P_K_CONTACT, P_KA, P_KR, P_KZ,
     P_LOAD_TZ, P_MASS, P_MISALIGN, P_MODAL_C, P_MODAL_K, P_MODAL_M, P_MU, P_OMEGA, P_PHI,
@@ -201,7 +201,6 @@ def rhs(y, P, nodes, dy, aux):
     Rm, w0, w1, w2 = rotor_pose(y)
     R00, R01, R02, R10, R11, R12, R20, R21, R22 = Rm
 
-    h = P[P_H_COM]
     curved = P[P_CONE] != 0.0 or P[P_CURV] != 0.0
 
     F0 = F1 = F2 = 0.0

@@ -8,6 +8,17 @@ from trum_ros.model.trajectory import Trajectory
 MODELS = ("resolved", "averaged")
 
 
+def stepper_class(model: str) -> type:
+    """The streaming stepper of ``model`` (same methods for both integrators)."""
+    if model == "resolved":
+        from trum_ros.model.stepper import ResolvedStepper
+        return ResolvedStepper
+    if model == "averaged":
+        from trum_ros.model.averaged import AveragedStepper
+        return AveragedStepper
+    raise ValueError(f"model = {model!r} is not one of {', '.join(MODELS)}")
+
+
 def run_model(model: str, params: ModelParams, duration_s: float, progress=None) -> tuple[Trajectory, float]:
     """Integrate ``params`` from its initial state for ``duration_s`` with ``model``.
 

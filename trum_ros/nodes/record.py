@@ -183,5 +183,6 @@ class RecordNode(Node):
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``ros2 run trum_ros record [-o FILE] [TOPIC ...]``."""
     from trum_ros.commands import record as command
+    from trum_ros.commands.ros_entry import ros_main
 
-    return command.main_ros(argv)
+    return ros_main("record", command, argv)

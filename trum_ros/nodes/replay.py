@@ -180,5 +180,6 @@ class ReplayNode(Node):
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``ros2 run trum_ros replay FILE.mcap [--rate R] [--loop] [--clock HZ]``."""
     from trum_ros.commands import replay as command
+    from trum_ros.commands.ros_entry import ros_main
 
-    return command.main_ros(argv)
+    return ros_main("replay", command, argv)

@@ -221,5 +221,6 @@ class ServoNode(Node):
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``ros2 run trum_ros servo``; the options are those of ``trum servo``."""
     from trum_ros.commands import servo as command
+    from trum_ros.commands.ros_entry import ros_main
 
-    return command.main_ros(argv)
+    return ros_main("servo", command, argv)

@@ -84,7 +84,8 @@ from trum_ros.io.ros2_messages import (FLOAT64_MULTI_ARRAY, encode_clock,
 from trum_ros.io.sample_log import SampleLogWriter
 from trum_ros.io.trajectory_log import ARM_JOINT, ARM_TIP_FRAME, STATOR_FRAME
 from trum_ros.model.params import ModelParams, ParameterError, load_params, params_from_dict, params_to_dict
-from trum_ros.model.stepper import DriveCommand, ResolvedStepper
+from trum_ros.model.runs import MODELS, stepper_class
+from trum_ros.model.stepper import DriveCommand
 from trum_ros.model.trajectory import Trajectory
 from trum_ros.nodes.commands import (REASONS, CommandLimits, CommandRejected, LoadCommand, check_drive,
                                      check_load)
@@ -94,16 +95,6 @@ from trum_ros.resources import config_path
 
 TIMINGS = ("realtime", "fast", "lockstep")
 NEEDS_RESET = "needs a reset: call ~/reset (physics parameters are taken while the sim is paused: ~/pause first)"
-
-
-def stepper_classes() -> dict[str, type]:
-    """The integrators the node can run, by ``model`` name (``averaged`` when available)."""
-    classes: dict[str, type] = {"resolved": ResolvedStepper}
-    try:
-        from trum_ros.model.averaged import AveragedStepper
-    except ImportError:
-        return classes
-    return {"averaged": AveragedStepper, **classes}
 
 
 @dataclass(frozen=True)
@@ -128,7 +119,7 @@ class _NodeParam:
 NODE_PARAMS = {
     "config": _NodeParam("", "parameter YAML (empty: the packaged hdd_pull_spring.yaml); read at start",
                          read_only=True),
-    "model": _NodeParam(None, "integrator: averaged (real time; the default when installed) or resolved; "
+    "model": _NodeParam("averaged", "integrator: averaged (the default) or resolved; "
                             "a change rebuilds the model (while paused)"),
     "timing": _NodeParam("realtime", "realtime, fast (publishes /clock) or lockstep (one control period per "
                                      "cmd/drive, publishes /clock); read at start", read_only=True),
@@ -256,15 +247,14 @@ class SimNode(Node):
     # ------------------------------------------------------------------ setup
 
     def _setup(self) -> None:
-        classes = stepper_classes()
         for name, spec in NODE_PARAMS.items():
-            self._declare(name, next(iter(classes)) if name == "model" else spec.default, spec.descriptor(name))
+            self._declare(name, spec.default, spec.descriptor(name))
         self.timing = self.get_parameter("timing").value
         if self.timing not in TIMINGS:
             raise ParameterError(f"timing = {self.timing!r} is not one of {', '.join(TIMINGS)}")
         self.model = self.get_parameter("model").value
-        if self.model not in classes:
-            raise ParameterError(f"model = {self.model!r} is not one of {', '.join(classes)}")
+        if self.model not in MODELS:
+            raise ParameterError(f"model = {self.model!r} is not one of {', '.join(MODELS)}")
         config = self.get_parameter("config").value or str(config_path("hdd_pull_spring.yaml"))
         self.config = config
         base = params_to_dict(load_params(config))
@@ -281,7 +271,7 @@ class SimNode(Node):
         self._limits = self._read_limits({})
         self.drive = replace(IDLE, frequency_Hz=self.params.drive.frequency_Hz)
         self.load = LoadCommand()
-        self.stepper = classes[self.model](self.params)
+        self.stepper = stepper_class(self.model)(self.params)
         self.paused = False
         self.diverged = ""
         self._counts = {"drive_received": 0, "drive_accepted": 0, "load_received": 0, "load_accepted": 0,
@@ -688,13 +678,12 @@ class SimNode(Node):
         return SetParametersResult(successful=True)
 
     def _rebuild(self, changes: dict[str, Any]) -> None:
-        classes = stepper_classes()
         model = changes.get("model", self.model)
-        if model not in classes:
-            raise ParameterError(f"model = {model!r} is not one of {', '.join(classes)}")
+        if model not in MODELS:
+            raise ParameterError(f"model = {model!r} is not one of {', '.join(MODELS)}")
         params = self._model_params(changes)
         try:
-            stepper = classes[model](params)
+            stepper = stepper_class(model)(params)
         except Exception as exc:
             raise ParameterError(f"cannot build the {model} model: {exc}") from None
         stepper.t_s = self.stepper.t_s
@@ -810,5 +799,6 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of ``ros2 run trum_ros sim`` (runs until stopped; ``--demo`` plays the
     demo profile); the options are those of ``trum sim``."""
     from trum_ros.commands import sim as command
+    from trum_ros.commands.ros_entry import ros_main
 
-    return command.main_ros(argv)
+    return ros_main("sim", command, argv, demo_default=False)
