@@ -14,6 +14,7 @@ from conftest import params, run
 from trum_ros.analysis.spectrum import line_amplitude, peak_in_band
 from trum_ros.analysis.speed_torque import no_load_speed_rad_s, torque_at_speed
 from trum_ros.model.averaged import AveragedStepper, simulate_averaged
+from trum_ros.model.layout import S_POS
 from trum_ros.model.stepper import ResolvedStepper
 
 CONFIGS = ["hdd_pull_spring", "hdd_cylinder_spring", "thesis_case1", "thesis_case2", "thesis_case3", "thesis_case4"]
@@ -146,16 +147,19 @@ def test_detuning_has_the_resonance_shape_and_never_blows_up():
     assert amps[0] < 0.1 * amps[peak] and amps[-1] < 0.1 * amps[peak]
 
 
-@pytest.mark.parametrize("step_s", [1e-5, 4e-5])
+@pytest.mark.parametrize("step_s", [1e-5, 1e-4])
 def test_drive_off_rotor_rests_on_still_teeth(step_s):
     """0 V from rest: the rotor sinks into the friction layer until it carries the preload
-    and stays there; a requested step too long for the full-contact axial mode is capped."""
+    and stays there, also at a largest step far beyond the ≈ 25 kHz full-contact axial
+    mode (0.1 ms: ω·h ≈ 16), which the Rosenbrock-W step takes implicitly."""
     stepper = AveragedStepper(params("hdd_pull_spring", "drive.amplitude_A_V=0", "drive.amplitude_B_V=0",
                                      f"averaged.time_step_s={step_s}"))
-    assert stepper.time_step_s <= 1.1e-5
     tr = stepper.advance(0.02)
+    steps = stepper.integrate(0.01)[0].size
+    assert steps == pytest.approx(0.01 / step_s, abs=2)  # at rest the step-size control takes the largest step
     assert np.abs(tr.angular_velocity_rad_s[:, 2]).max() < 1e-20
     p = stepper.params
     area = stepper.system.nodes.row("area").sum()
     sink = p.spring.preload_N / (p.contact.stiffness_N_m3 * area)
     assert p.rotor.com_height_m - tr.position_m[-1, 2] == pytest.approx(sink, rel=1e-3)
+    assert p.rotor.com_height_m - stepper.state[S_POS + 2] == pytest.approx(sink, rel=1e-3)

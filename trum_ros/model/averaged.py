@@ -19,7 +19,7 @@ import time
 import numpy as np
 
 from trum_ros.model import layout as L
-from trum_ros.model.averaged_kernel import integrate_averaged
+from trum_ros.model.averaged_kernel import N_STIFF, integrate_averaged, rhs_averaged
 from trum_ros.model.params import ModelParams
 from trum_ros.model.resolved import DivergenceError
 from trum_ros.model.system import DIVERGENCE_LIMITS, MotorSystem
@@ -61,6 +61,7 @@ class AveragedStepper:
         """Back to the initial state at t = 0 (commands keep their current values)."""
         self.state = self.system.initial_state()
         self.t_s = 0.0
+        self._next_dt = self.params.averaged.time_step_s / 100.0  # the controller grows it in a few steps
         self._last = None  # (t, state, aux) of the last step, the left end for interpolation
 
     def set_drive(self, amplitude_A_V: float, amplitude_B_V: float, phase_rad: float, frequency_Hz: float) -> None:
@@ -77,39 +78,41 @@ class AveragedStepper:
 
     @property
     def time_step_s(self) -> float:
-        """``averaged.time_step_s``, capped by the two fastest rates the step must resolve
-        (RK4 is stable up to |λ|·dt ≈ 2.8): the rotor's axial mode on a fully touching
-        contact layer (drive off, the rotor resting on still teeth: √(k_R·A/m), ≈ 25 kHz
-        for the default motor; cap |λ|·dt ≤ 1.6), and the detuning rate |k − mω²|/(2mω) at
-        which the envelopes turn far off resonance (cap |λ|·dt ≤ 1)."""
-        P = self.system.packed
-        m, omega = P[L.P_MODAL_M], P[L.P_OMEGA]
-        detuning = abs(P[L.P_MODAL_K] - m * omega ** 2) / (2 * m * omega) + P[L.P_MODAL_C] / (2 * m)
-        contact_area = float(self.system.nodes.row("area").sum())
-        axial = math.sqrt(P[L.P_K_CONTACT] * contact_area / P[L.P_MASS])
-        return min(self.params.averaged.time_step_s, 1.0 / detuning, 1.6 / axial)
+        """``averaged.time_step_s``: the Rosenbrock-W step takes the fast linear rates (the
+        rotor's axial and tilt modes on the contact layer, ≈ 25 kHz with the drive off; the
+        envelopes' detuning) implicitly, so no stability cap applies."""
+        return self.params.averaged.time_step_s
 
     @property
     def sample_period_s(self) -> float:
         return 1.0 / self.params.averaged.output_rate_Hz
 
     def integrate(self, duration_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
-        """Raw RK4 steps: (times, states, period averages, wall seconds); advances the state."""
-        steps = max(1, int(round(duration_s / self.time_step_s)))
-        states = np.empty((steps, L.N_STATE))
-        aux = np.empty((steps, L.N_AUX_AVERAGED))
+        """Accepted steps up to ``t_s + duration_s``: (times, states, period averages, wall
+        seconds); advances the state."""
+        a = self.params.averaged
+        t_end = self.t_s + duration_s
+        parts = []
         start = time.perf_counter()
         y = self.state.copy()
-        written = integrate_averaged(y, self.system.packed, self.system.nodes.table, self.gauss_x, self.gauss_w,
-                                     self.time_step_s, states, aux, DIVERGENCE_LIMITS[1], DIVERGENCE_LIMITS[2])
+        t = self.t_s
+        while t < t_end:
+            rows = int(math.ceil((t_end - t) / a.time_step_s)) * 2 + 16
+            times, states, aux = np.empty(rows), np.empty((rows, L.N_STATE)), np.empty((rows, L.N_AUX_AVERAGED))
+            written, self._next_dt, sound = integrate_averaged(
+                y, self.system.packed, self.system.nodes.table, self.gauss_x, self.gauss_w, t, t_end,
+                self._next_dt, a.time_step_s, a.tolerance, times, states, aux, DIVERGENCE_LIMITS[1],
+                DIVERGENCE_LIMITS[2])
+            if not sound:
+                raise DivergenceError(f"averaged integration diverged at t = {times[written]:.9g} s: state "
+                                      f"{np.array2string(states[written, :16], precision=4)}")
+            parts.append((times[:written], states[:written], aux[:written]))
+            t = float(times[written - 1]) if written else t
         wall = time.perf_counter() - start
-        t = self.t_s + (np.arange(steps) + 1) * self.time_step_s
-        if written < steps:
-            raise DivergenceError(f"averaged integration diverged at t = {t[written]:.9g} s: state "
-                                  f"{np.array2string(states[written, :16], precision=4)}")
         self.state = y
-        self.t_s = float(t[-1])
-        return t, states, aux, wall
+        self.t_s = t_end
+        times, states, aux = (np.concatenate([part[k] for part in parts]) for k in range(3))
+        return times, states, aux, wall
 
     def advance(self, duration_s: float) -> Trajectory:
         """Integrate ``duration_s`` and return output samples at ``averaged.output_rate_Hz``."""
@@ -117,9 +120,8 @@ class AveragedStepper:
         if self._last is None:
             y0 = self.state.copy()
             aux0 = np.empty(L.N_AUX_AVERAGED)
-            from trum_ros.model.averaged_kernel import rhs_averaged
             rhs_averaged(y0, self.system.packed, self.system.nodes.table, self.gauss_x, self.gauss_w,
-                         np.empty(L.N_STATE), aux0)
+                         np.empty(L.N_STATE), aux0, np.empty(N_STIFF))
             self._last = (t0, y0, aux0)
         t, states, aux, wall = self.integrate(duration_s)
         t_all = np.concatenate([[self._last[0]], t])

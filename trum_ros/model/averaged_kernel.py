@@ -26,17 +26,73 @@ from numba import njit
 from trum_ros.model.kernel import node_contact, rotor_pose, rotor_rates
 from trum_ros.model.layout import (
     AA_CONTACTS, AA_ELASTIC, AA_FORCE, AA_FORCE_H1, AA_HOLD_TORQUE, AA_MOMENT, AA_MOMENT_H1, AA_QMODAL,
-    N_AUX_AVERAGED, P_CONE, P_COUPLING, P_CURV, P_H_COM, P_MODAL_C, P_MODAL_K, P_MODAL_M, P_OMEGA,
-    P_PHI, P_RHO_REF, P_VA, P_VB, S_ANG, S_D_CONTACT, S_D_FRICTION, S_D_MODAL, S_E_DRIVE, S_PHASE, S_POS, S_VEL,
-    S_XI, S_XID,
+    N_AUX_AVERAGED, P_C_CONTACT, P_CA, P_CONE, P_COUPLING, P_CR, P_CURV, P_CZ, P_H_COM, P_HOLD_SPIN,
+    P_I_AXIAL, P_I_TILT, P_K_CONTACT, P_KA, P_KR, P_KZ, P_MASS, P_MODAL_C, P_MODAL_K, P_MODAL_M, P_OMEGA,
+    P_PHI, P_RHO_REF, P_VA, P_VB, S_ANG, S_D_CONTACT, S_D_FRICTION, S_D_MODAL, S_E_DRIVE, S_OMB, S_PHASE,
+    S_POS, S_VEL, S_XI, S_XID,
 )
 
 
+#: The contact's linearisation (``stiff``), which the implicit step uses: a 10×10 stiffness
+#: (row-major, upper triangle filled) over the rotor's rigid-body displacement (x, y, z, θx,
+#: θy, θz; stator frame, about the centre of mass) and the envelopes (Re X_A, Im X_A, Re X_B,
+#: Im X_B), the period-mean ⟨k·g·gᵀ⟩ of the normal contact with g the gradient of the
+#: penetration; then the friction's damping per unit slip speed (in stick, the regularised
+#: friction is a stiff viscous damper): laterally, in spin, and of the modal coordinates
+#: (AA, AB, BB; its part that does not rotate with the wave phase).
+N_COORDS = 10
+STIFF_SLIP_LATERAL = 100
+STIFF_SLIP_SPIN = 101
+STIFF_MODAL_SLIP = 102
+N_STIFF = 105
+
+
 @njit(nogil=True, error_model="numpy", inline="always")
-def _contact_means(y, P, nodes, gauss_x, gauss_w, curved):
+def _linearise_node(stiff, top, s0, sc, ss, scc, scs, sss, slip, n0, n1, n2, l0, l1, l2,
+                    aAx, aAy, aAz, aBx, aBy, aBz):
+    """Add one node to the linearisation (see :data:`N_STIFF`).
+
+    ``s0 … sss`` are the node's moments Σ w·k·dA·(1, cos θ, sin θ, cos², cos·sin, sin²) over
+    its arc (θ from the top of the ellipse, e^{iψ} = top·e^{iθ}), ``slip`` is Σ w·c_slip, n
+    and l the contact normal and lever (they change by µm over the period: one per node).
+    The penetration changes by n·(dX + dθ × l) − (n·a_A)·dξ_A − (n·a_B)·dξ_B, with
+    ξ = Re X·cos ψ − Im X·sin ψ.
+    """
+    tr, ti = top.real, top.imag
+    c1, s1 = tr * sc - ti * ss, ti * sc + tr * ss            # Σ k·cos ψ, Σ k·sin ψ
+    cc = tr * tr * scc - 2.0 * tr * ti * scs + ti * ti * sss  # Σ k·cos² ψ
+    cs = tr * ti * scc + (tr * tr - ti * ti) * scs - tr * ti * sss
+    s2 = ti * ti * scc + 2.0 * tr * ti * scs + tr * tr * sss
+    gA = n0 * aAx + n1 * aAy + n2 * aAz
+    gB = n0 * aBx + n1 * aBy + n2 * aBz
+    g = (n0, n1, n2, l1 * n2 - l2 * n1, l2 * n0 - l0 * n2, l0 * n1 - l1 * n0)
+    # the envelope gradient is (−gA cos ψ, gA sin ψ, −gB cos ψ, gB sin ψ)
+    mode_g = (-gA, gA, -gB, gB)
+    first = (c1, s1, c1, s1)
+    for a in range(6):
+        for b in range(a, 6):
+            stiff[a * N_COORDS + b] += s0 * g[a] * g[b]
+        for b in range(4):
+            stiff[a * N_COORDS + 6 + b] += g[a] * mode_g[b] * first[b]
+    second = ((cc, cs), (cs, s2))
+    for a in range(4):
+        for b in range(a, 4):
+            stiff[(6 + a) * N_COORDS + 6 + b] += mode_g[a] * mode_g[b] * second[a % 2][b % 2]
+    stiff[STIFF_SLIP_LATERAL] += slip
+    stiff[STIFF_SLIP_SPIN] += slip * (l0 * l0 + l1 * l1)
+    # tangential parts of the modal displacements: a·b − (a·n)(b·n)
+    stiff[STIFF_MODAL_SLIP] += slip * (aAx * aAx + aAy * aAy + aAz * aAz - gA * gA)
+    stiff[STIFF_MODAL_SLIP + 1] += slip * (aAx * aBx + aAy * aBy + aAz * aBz - gA * gB)
+    stiff[STIFF_MODAL_SLIP + 2] += slip * (aBx * aBx + aBy * aBy + aBz * aBz - gB * gB)
+
+
+@njit(nogil=True, error_model="numpy", inline="always")
+def _contact_means(y, P, nodes, gauss_x, gauss_w, curved, stiff):
     """Period means and first harmonics of the contact of every node, by quadrature over its
     contact arc. ``curved`` is a constant at each call site, so the flat face compiles
-    without the curved-face branches."""
+    without the curved-face branches. A non-empty ``stiff`` asks for everything: the
+    contact's linearisation into it (see :data:`N_STIFF`) and the first harmonics of the
+    rotor force and moment; without it (an inner stage of the step) they are left at 0."""
     xar, xai = y[S_XI], y[S_XID]           # X_A = xar + i·xai
     xbr, xbi = y[S_XI + 1], y[S_XID + 1]
     omega = P[P_OMEGA]
@@ -65,6 +121,9 @@ def _contact_means(y, P, nodes, gauss_x, gauss_w, curved):
     FH0 = FH1 = FH2 = 0j
     MH0 = MH1 = MH2 = 0j
     contacts = elastic = d_fric = d_visc = 0.0
+    linearise = stiff.shape[0] > 0
+    if linearise:
+        stiff[:] = 0.0
     for j in range(nodes.shape[1]):
         r, ct, st, sn, cn = nodes[0, j], nodes[1, j], nodes[2, j], nodes[3, j], nodes[4, j]
         Rr, lr, lt, dA, rise = nodes[5, j], nodes[6, j], nodes[7, j], nodes[8, j], nodes[9, j]
@@ -89,8 +148,11 @@ def _contact_means(y, P, nodes, gauss_x, gauss_w, curved):
         if q0z + amplitude <= face:
             continue  # never reaches the face during the period
         full = q0z - amplitude > face
+        # e^{iψ} at the highest point of the ellipse: θ counts from there on the arc and over
+        # the whole period alike
+        top = complex(Qzr / amplitude, -Qzi / amplitude) if amplitude > 0.0 else complex(1.0, 0.0)
         if full:
-            points, top = n_full, complex(1.0, 0.0)
+            points = n_full
             if not full_ready:
                 for g in range(n_full):
                     offset = 2.0 * math.pi * g / n_full
@@ -99,7 +161,6 @@ def _contact_means(y, P, nodes, gauss_x, gauss_w, curved):
             cos_off, sin_off = full_cos, full_sin
         else:
             points, half_arc = n_gauss, math.acos((face - q0z) / amplitude)
-            top = complex(Qzr / amplitude, -Qzi / amplitude)   # e^{iψ} at the highest point of the ellipse
             for g in range(n_gauss):
                 if mirrored and n_gauss - 1 - g < g:
                     arc_cos[g], arc_sin[g] = arc_cos[n_gauss - 1 - g], -arc_sin[n_gauss - 1 - g]
@@ -128,6 +189,9 @@ def _contact_means(y, P, nodes, gauss_x, gauss_w, curved):
         hAr = hAi = hBr = hBi = 0.0
         hFr0 = hFi0 = hFr1 = hFi1 = hFr2 = hFi2 = 0.0
         hMr0 = hMi0 = hMr1 = hMi1 = hMr2 = hMi2 = 0.0
+        # this node's moments of k·dA over the arc, for the linearisation
+        s0 = sc = ss = scc = scs = sss = slip = 0.0
+        gn0 = gn1 = gn2 = gl0 = gl1 = gl2 = 0.0
         for g in range(points):
             if full:
                 weight = 1.0 / n_full
@@ -140,10 +204,20 @@ def _contact_means(y, P, nodes, gauss_x, gauss_w, curved):
             vs0 = Uxr * so + Uxi * co
             vs1 = Uyr * so + Uyi * co
             vs2 = Uzr * so + Uzi * co
-            touch, fx, fy, fz, l0, l1, l2, en, dv, dfr = node_contact(
+            touch, fx, fy, fz, l0, l1, l2, en, dv, dfr, n0, n1, n2, kn, cs = node_contact(
                 qx, qy, qz, vs0, vs1, vs2, dA, Rm, V0, V1, V2, w0, w1, w2, P, curved)
             if touch == 0.0:
                 continue
+            if linearise:
+                k_w = weight * kn
+                s0 += k_w
+                sc += k_w * co
+                ss += k_w * so
+                scc += k_w * co * co
+                scs += k_w * co * so
+                sss += k_w * so * so
+                slip += weight * cs
+                gn0, gn1, gn2, gl0, gl1, gl2 = n0, n1, n2, l0, l1, l2
             contacts += weight
             elastic += weight * en
             d_visc += weight * dv
@@ -162,18 +236,22 @@ def _contact_means(y, P, nodes, gauss_x, gauss_w, curved):
             hAi += hi * gA
             hBr += hr * gB
             hBi += hi * gB
-            hFr0 += hr * fx
-            hFi0 += hi * fx
-            hFr1 += hr * fy
-            hFi1 += hi * fy
-            hFr2 += hr * fz
-            hFi2 += hi * fz
-            hMr0 += hr * mx
-            hMi0 += hi * mx
-            hMr1 += hr * my
-            hMi1 += hi * my
-            hMr2 += hr * mz
-            hMi2 += hi * mz
+            if linearise:
+                hFr0 += hr * fx
+                hFi0 += hi * fx
+                hFr1 += hr * fy
+                hFi1 += hi * fy
+                hFr2 += hr * fz
+                hFi2 += hi * fz
+                hMr0 += hr * mx
+                hMi0 += hi * mx
+                hMr1 += hr * my
+                hMi1 += hi * my
+                hMr2 += hr * mz
+                hMi2 += hi * mz
+        if linearise and s0 > 0.0:
+            _linearise_node(stiff, top, s0, sc, ss, scc, scs, sss, slip, gn0, gn1, gn2, gl0, gl1, gl2,
+                            aAx, aAy, aAz, aBx, aBy, aBz)
         # back to the wave phase: e^{−iψ} = conj(top)·e^{−iθ}
         back = top.conjugate()
         QA += back * complex(hAr, hAi)
@@ -190,12 +268,14 @@ def _contact_means(y, P, nodes, gauss_x, gauss_w, curved):
 # fastmath "contract" only: a·b + c may fuse into one FMA (one rounding fewer); no reordering
 # of sums, so the perfect motor's symmetric cancellations stay at rounding level (~1e-14 N).
 @njit(cache=True, nogil=True, error_model="numpy", fastmath={"contract"})
-def rhs_averaged(y, P, nodes, gauss_x, gauss_w, dy, aux):
-    """Evaluate the averaged model's dy/dt into ``dy`` and its period averages into ``aux``."""
+def rhs_averaged(y, P, nodes, gauss_x, gauss_w, dy, aux, stiff):
+    """Evaluate the averaged model's dy/dt into ``dy`` and its period averages into ``aux``;
+    if ``stiff`` is not empty, also the contact's linearisation into it and the first
+    harmonics of the rotor force and moment into ``aux`` (else those are 0)."""
     if P[P_CONE] != 0.0 or P[P_CURV] != 0.0:
-        sums = _contact_means(y, P, nodes, gauss_x, gauss_w, True)
+        sums = _contact_means(y, P, nodes, gauss_x, gauss_w, True, stiff)
     else:
-        sums = _contact_means(y, P, nodes, gauss_x, gauss_w, False)
+        sums = _contact_means(y, P, nodes, gauss_x, gauss_w, False, stiff)
     F0, F1, F2, M0, M1, M2, QA, QB, FH0, FH1, FH2, MH0, MH1, MH2, contacts, elastic, d_fric, d_visc = sums
     XA = complex(y[S_XI], y[S_XID])
     XB = complex(y[S_XI + 1], y[S_XID + 1])
@@ -241,34 +321,209 @@ def rhs_averaged(y, P, nodes, gauss_x, gauss_w, dy, aux):
         aux[AA_MOMENT_H1 + 3 + i] = v.imag
 
 
+#: γ of the two-stage Rosenbrock-W method ROS2 (Verwer et al. 1999): order 2 for any
+#: approximation of the Jacobian, L-stable with the exact one for γ = 1 ± 1/√2. The smaller
+#: root damps the slow oscillations far less: per period of a 1 kHz mode at a 50 µs step it
+#: keeps 99.9 % of the amplitude (γ = 1 + 1/√2: 60 %), of a 3.3 kHz one 98 %, while the
+#: ≈ 25 kHz contact modes, which the step cannot resolve, are damped (54 % per step).
+_GAMMA = 1.0 - 1.0 / math.sqrt(2.0)
+
+
+@njit(nogil=True, error_model="numpy", inline="always")
+def _solve_w(r, out, y, P, stiff, gh, A, b):
+    """out = (I − γh·J)⁻¹·r for the approximate Jacobian J of the step.
+
+    J holds the fast linear parts of the averaged model: the rotor as six rigid-body
+    coordinates (small tilt) on its spring, the envelopes with their own decay and
+    detuning, the normal contact's stiffness coupling all ten (:data:`N_STIFF`) and its
+    damping of the rotor (the layer's c_V/k_R), and the friction's slip damping (rotor
+    laterally and in spin, modal coordinates). The rest (the friction's couplings,
+    gyroscopic and geometric terms) stays explicit. ``A`` (10×10) and ``b`` (10) are scratch.
+    """
+    for i in range(r.shape[0]):
+        out[i] = r[i]
+    n = N_COORDS
+    m_modal, k_modal, c_modal = P[P_MODAL_M], P[P_MODAL_K], P[P_MODAL_C]
+    omega = P[P_OMEGA]
+    hold = P[P_HOLD_SPIN] != 0.0
+    # rotor velocities in the stator frame: ω ≈ Rz(c)·ω_body for small tilt
+    cc, sc = math.cos(y[S_ANG + 2]), math.sin(y[S_ANG + 2])
+    ru = (r[S_POS], r[S_POS + 1], r[S_POS + 2], r[S_ANG], r[S_ANG + 1], r[S_ANG + 2])
+    rw = (r[S_VEL], r[S_VEL + 1], r[S_VEL + 2],
+          cc * r[S_OMB] - sc * r[S_OMB + 1], sc * r[S_OMB] + cc * r[S_OMB + 1], r[S_OMB + 2])
+    rx = (r[S_XI], r[S_XID], r[S_XI + 1], r[S_XID + 1])
+    mass = (P[P_MASS], P[P_MASS], P[P_MASS], P[P_I_TILT], P[P_I_TILT], P[P_I_AXIAL])
+    spring_k = (P[P_KR], P[P_KR], P[P_KZ], P[P_KA], P[P_KA], 0.0)
+    lateral = stiff[STIFF_SLIP_LATERAL]
+    spin = 0.0 if hold else stiff[STIFF_SLIP_SPIN]
+    spring_c = (P[P_CR] + lateral, P[P_CR] + lateral, P[P_CZ], P[P_CA], P[P_CA], spin)
+    relax = P[P_C_CONTACT] / P[P_K_CONTACT]
+    # K, symmetric; a held spin has no θz coordinate
+    for i in range(n):
+        for j in range(i, n):
+            A[i, j] = A[j, i] = 0.0 if hold and (i == 5 or j == 5) else stiff[i * n + j]
+    # unknowns (w, x) with u = ru + γh·w; the envelope rows are multiplied by 2iωm + c
+    # (real 2×2 per mode) and the contact's modal forces are −2·∂⟨U⟩/∂X:
+    #   (M + γh·C + (γh)²·K_uu)·w + γh·K_ux·x = M·rw − γh·(K_uu + K_s)·ru
+    #   (Den + γh·(Dyn + 2·K_xx + iω·C_m))·x + 2(γh)²·K_xu·w = Den·rx − 2γh·K_xu·ru
+    for i in range(6):
+        s = mass[i] * rw[i] - gh * spring_k[i] * ru[i]
+        for j in range(6):
+            s -= gh * A[i, j] * ru[j]
+        b[i] = s
+    for i in range(4):
+        s = 0.0
+        for j in range(6):
+            s -= 2.0 * gh * A[6 + i, j] * ru[j]
+        b[6 + i] = s
+    den_r, den_i = c_modal, 2.0 * m_modal * omega
+    for mode in range(2):
+        xr, xi = rx[2 * mode], rx[2 * mode + 1]
+        b[6 + 2 * mode] += den_r * xr - den_i * xi
+        b[7 + 2 * mode] += den_i * xr + den_r * xi
+    for i in range(6):
+        for j in range(6):
+            A[i, j] *= gh * (relax + gh)
+        for j in range(4):
+            A[i, 6 + j] *= gh
+        A[i, i] += mass[i] + gh * spring_c[i] + gh * gh * spring_k[i]
+    for i in range(4):
+        for j in range(6):
+            A[6 + i, j] *= 2.0 * gh * gh
+        for j in range(4):
+            A[6 + i, 6 + j] *= 2.0 * gh
+    dyn_r, dyn_i = k_modal - m_modal * omega * omega, c_modal * omega
+    for mode in range(2):
+        p = 6 + 2 * mode
+        # Den + γh·Dyn as the real form [[re, −im], [im, re]] of one complex number
+        A[p, p] += den_r + gh * dyn_r
+        A[p + 1, p + 1] += den_r + gh * dyn_r
+        A[p, p + 1] -= den_i + gh * dyn_i
+        A[p + 1, p] += den_i + gh * dyn_i
+        for other in range(2):
+            q = 6 + 2 * other
+            damping = gh * omega * stiff[STIFF_MODAL_SLIP + mode + other]  # iω·C_m
+            A[p, q + 1] -= damping
+            A[p + 1, q] += damping
+    # Gaussian elimination with partial pivoting
+    for col in range(n):
+        pivot = col
+        for i in range(col + 1, n):
+            if abs(A[i, col]) > abs(A[pivot, col]):
+                pivot = i
+        if pivot != col:
+            for j in range(n):
+                A[col, j], A[pivot, j] = A[pivot, j], A[col, j]
+            b[col], b[pivot] = b[pivot], b[col]
+        for i in range(col + 1, n):
+            f = A[i, col] / A[col, col]
+            for j in range(col, n):
+                A[i, j] -= f * A[col, j]
+            b[i] -= f * b[col]
+    for i in range(n - 1, -1, -1):
+        s = b[i]
+        for j in range(i + 1, n):
+            s -= A[i, j] * b[j]
+        b[i] = s / A[i, i]
+    for i in range(3):
+        out[S_VEL + i] = b[i]
+        out[S_POS + i] = ru[i] + gh * b[i]
+        out[S_ANG + i] = ru[3 + i] + gh * b[3 + i]
+    out[S_OMB] = cc * b[3] + sc * b[4]
+    out[S_OMB + 1] = -sc * b[3] + cc * b[4]
+    out[S_OMB + 2] = b[5]
+    for mode in range(2):
+        out[S_XI + mode] = b[6 + 2 * mode]
+        out[S_XID + mode] = b[7 + 2 * mode]
+
+
+@njit(nogil=True, inline="always")
+def _error_scales(P, tolerance, scale):
+    """Absolute error allowed per step for each state component: ``tolerance`` times the
+    component's natural scale (a µm of wave amplitude, 0.1 µm of contact penetration, a nm
+    of lateral offset, 10 µrad of tilt, velocities as those scales at 10 kHz, 100 rad/s of
+    spin). The drive phase is exact and the energy accumulators only ride along."""
+    rate = 2.0 * math.pi * 1e4
+    for i in range(scale.shape[0]):
+        scale[i] = math.inf
+    for mode in range(2):
+        scale[S_XI + mode] = scale[S_XID + mode] = tolerance * 1e-6
+    for i, size in enumerate((1e-9, 1e-9, 1e-7)):
+        scale[S_POS + i] = tolerance * size
+        scale[S_VEL + i] = tolerance * size * rate
+    for i, size in enumerate((1e-5, 1e-5)):
+        scale[S_ANG + i] = tolerance * size
+        scale[S_OMB + i] = tolerance * size * rate
+    scale[S_ANG + 2] = tolerance * 1e-2
+    scale[S_OMB + 2] = tolerance * 100.0
+
+
 @njit(cache=True, nogil=True)
-def integrate_averaged(y, P, nodes, gauss_x, gauss_w, dt, out_y, out_aux, limit_offset_m, limit_tilt_rad):
-    """Advance ``y`` in place by ``out_y.shape[0]`` RK4 steps of ``dt``, writing the state
-    and the period averages after each step. Returns the rows written; fewer than asked
-    means the state became non-finite or left the offset/tilt limits (last row: that state)."""
+def integrate_averaged(y, P, nodes, gauss_x, gauss_w, t_s, t_end_s, dt, max_dt, tolerance, out_t, out_y, out_aux,
+                       limit_offset_m, limit_tilt_rad):
+    """Advance ``y`` in place from ``t_s`` towards ``t_end_s`` by steps of the Rosenbrock-W
+    method ROS2 (two evaluations a step, see :func:`_solve_w`) under step-size control,
+    writing the time, state and period averages after each accepted step.
+
+    The local error is estimated against the embedded first-order solution y + h·k1 and
+    kept within :func:`_error_scales`; ``dt`` is the first step tried, ``max_dt`` the
+    largest allowed. Stops at ``t_end_s``, or when the output rows are full, or when the
+    state becomes non-finite, leaves the offset/tilt limits or needs a step below 1 ns
+    (last row: that state). Returns (rows written, the next step to try, whether the state
+    is sound).
+    """
     n_state = y.shape[0]
+    f0 = np.empty(n_state)
+    f1 = np.empty(n_state)
     k1 = np.empty(n_state)
     k2 = np.empty(n_state)
-    k3 = np.empty(n_state)
-    k4 = np.empty(n_state)
     tmp = np.empty(n_state)
+    scale = np.empty(n_state)
     aux = np.empty(N_AUX_AVERAGED)
-    half = 0.5 * dt
+    stiff = np.empty(N_STIFF)
+    no_stiff = np.empty(0)
+    A = np.empty((N_COORDS, N_COORDS))
+    b = np.empty(N_COORDS)
+    _error_scales(P, tolerance, scale)
     # the step-end evaluation (for the averages at the new state) is the next step's first stage
-    rhs_averaged(y, P, nodes, gauss_x, gauss_w, k1, aux)
-    for row in range(out_y.shape[0]):
+    rhs_averaged(y, P, nodes, gauss_x, gauss_w, f0, aux, stiff)
+    row = 0
+    while row < out_y.shape[0] and t_s < t_end_s:
+        h = min(dt, max_dt)
+        last = t_s + h >= t_end_s - 1e-15
+        if last:
+            h = t_end_s - t_s
+        _solve_w(f0, k1, y, P, stiff, _GAMMA * h, A, b)
         for i in range(n_state):
-            tmp[i] = y[i] + half * k1[i]
-        rhs_averaged(tmp, P, nodes, gauss_x, gauss_w, k2, aux)
+            tmp[i] = y[i] + h * k1[i]
+        rhs_averaged(tmp, P, nodes, gauss_x, gauss_w, f1, aux, no_stiff)
         for i in range(n_state):
-            tmp[i] = y[i] + half * k2[i]
-        rhs_averaged(tmp, P, nodes, gauss_x, gauss_w, k3, aux)
+            f1[i] -= 2.0 * k1[i]
+        _solve_w(f1, k2, y, P, stiff, _GAMMA * h, A, b)
+        error = 0.0
         for i in range(n_state):
-            tmp[i] = y[i] + dt * k3[i]
-        rhs_averaged(tmp, P, nodes, gauss_x, gauss_w, k4, aux)
+            e = abs(0.5 * h * (k1[i] + k2[i])) / scale[i]
+            if not e <= error:  # also catches NaN
+                error = e
+        if not math.isfinite(error):
+            error = 1e30
+        # proportional control for an order-1 estimate: h ∝ error^(−1/2)
+        grow = 0.9 / math.sqrt(max(error, 1e-12))
+        if error > 1.0:
+            dt = h * max(grow, 0.2)
+            if dt < 1e-9:
+                out_t[row] = t_s
+                out_y[row, :] = y
+                out_aux[row, :] = aux
+                return row, dt, False
+            continue
+        if not last:
+            dt = h * min(grow, 2.0)
         for i in range(n_state):
-            y[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-        rhs_averaged(y, P, nodes, gauss_x, gauss_w, k1, aux)
+            y[i] += h * (1.5 * k1[i] + 0.5 * k2[i])
+        t_s = t_end_s if last else t_s + h
+        rhs_averaged(y, P, nodes, gauss_x, gauss_w, f0, aux, stiff)
+        out_t[row] = t_s
         out_y[row, :] = y
         out_aux[row, :] = aux
         ok = True
@@ -282,6 +537,6 @@ def integrate_averaged(y, P, nodes, gauss_x, gauss_w, dt, out_y, out_aux, limit_
         if abs(y[S_ANG]) > limit_tilt_rad or abs(y[S_ANG + 1]) > limit_tilt_rad:
             ok = False
         if not ok:
-            return row
-    return out_y.shape[0]
-
+            return row, dt, False
+        row += 1
+    return row, dt, True

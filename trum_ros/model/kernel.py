@@ -127,9 +127,12 @@ def node_contact(qx, qy, qz, vs0, vs1, vs2, dA, Rm, V0, V1, V2, w0, w1, w2, P, c
     Parameters are the node in the rotor body frame (q), its velocity in the stator frame
     (vs), its area weight, the rotor's rotation matrix ``Rm`` (row-major 9-tuple),
     centre-of-mass velocity and angular velocity (stator frame). Returns ``(touching,
-    fx, fy, fz, l0, l1, l2, elastic, d_visc, d_fric)``: the force on the stator node, the
-    lever arm from the rotor's centre of mass to the contact point, the elastic energy of
-    the layer there, and the viscous and friction dissipation rates.
+    fx, fy, fz, l0, l1, l2, elastic, d_visc, d_fric, n0, n1, n2, k_normal, c_slip)``: the
+    force on the stator node, the lever arm from the rotor's centre of mass to the contact
+    point, the elastic energy of the layer there, the viscous and friction dissipation
+    rates, the contact normal (stator frame), the normal stiffness k_R·dA where the layer
+    pushes (0 elsewhere) and the friction force per unit slip speed (the linearisation the
+    averaged model's implicit step uses; the resolved kernel ignores them).
     """
     R00, R01, R02, R10, R11, R12, R20, R21, R22 = Rm
     h = P[P_H_COM]
@@ -138,7 +141,7 @@ def node_contact(qx, qy, qz, vs0, vs1, vs2, dA, Rm, V0, V1, V2, w0, w1, w2, P, c
         rho = math.sqrt(qx * qx + qy * qy)
         s = rho - rho_ref
         if qz <= -h + cone * s + curv * s * s:
-            return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0  # below the face along the vertical
+            return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0  # below the face
         # closest point on the meridian profile z = f(ρ): Newton on the distance
         rs = rho
         for _ in range(_NEWTON_ITERATIONS):
@@ -163,7 +166,7 @@ def node_contact(qx, qy, qz, vs0, vs1, vs2, dA, Rm, V0, V1, V2, w0, w1, w2, P, c
         nb0, nb1, nb2 = 0.0, 0.0, -1.0
         delta = qz + h
     if delta <= 0.0:
-        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     # to the stator frame: contact normal and lever arm from the centre of mass
     n0 = R00 * nb0 + R01 * nb1 + R02 * nb2
     n1 = R10 * nb0 + R11 * nb1 + R12 * nb2
@@ -179,13 +182,13 @@ def node_contact(qx, qy, qz, vs0, vs1, vs2, dA, Rm, V0, V1, V2, w0, w1, w2, P, c
     p = kc * delta + P[P_C_CONTACT] * ddot
     elastic = 0.5 * kc * delta * delta * dA
     if p <= 0.0:
-        return 1.0, 0.0, 0.0, 0.0, l0, l1, l2, elastic, -kc * delta * ddot * dA, 0.0
+        return 1.0, 0.0, 0.0, 0.0, l0, l1, l2, elastic, -kc * delta * ddot * dA, 0.0, n0, n1, n2, 0.0, 0.0
     tx, ty, tz = vx - ddot * n0, vy - ddot * n1, vz - ddot * n2
     slip2 = tx * tx + ty * ty + tz * tz
     fn = p * dA
     ff = P[P_MU] * fn / math.sqrt(slip2 + P[P_SLIP_REG] ** 2)
     return (1.0, fn * n0 + ff * tx, fn * n1 + ff * ty, fn * n2 + ff * tz, l0, l1, l2, elastic,
-            (p - kc * delta) * ddot * dA, ff * slip2)
+            (p - kc * delta) * ddot * dA, ff * slip2, n0, n1, n2, kc * dA, ff)
 
 
 # fastmath "contract" only: a·b + c may fuse into one FMA (one rounding fewer); no reordering
@@ -276,7 +279,7 @@ def rhs(y, P, nodes, dy, aux):
             Wd = xad * sn + xbd * cn
             vr = lr * Wd
             vt = lt * (xad * cn - xbd * sn)
-            touch, fx, fy, fz, l0, l1, l2, e, dv, dfr = node_contact(
+            touch, fx, fy, fz, l0, l1, l2, e, dv, dfr, _, _, _, _, _ = node_contact(
                 qx, qy, qz, vr * ct - vt * st, vr * st + vt * ct, Rr * Wd, area[j], Rm, V0, V1, V2, w0, w1, w2, P,
                 curved)
             if touch == 0.0:

@@ -160,7 +160,8 @@ class SolverParams:
 class AveragedParams:
     """Numerics of the averaged (real-time) integrator."""
 
-    time_step_s: float = _p(10e-6, 1e-7, 1e-3, "measured: RK4 step on the slow scale; stable with the rotor resting on still teeth (drive off: the ≈25 kHz full-contact axial mode, ω·dt ≈ 1.6; the stepper caps the step there); running, 20 µs would keep speed within 0.1 % and the case-1 ripple within 3 %")
+    time_step_s: float = _p(100e-6, 1e-7, 1e-3, "measured: the largest step of the step-size control; a 1 kHz mode keeps 99.9 % of its amplitude per period (3.3 kHz: 98 %)")
+    tolerance: float = _p(1e-3, 1e-8, 1e9, "measured: local error per step as a fraction of each state's natural scale (averaged_kernel._error_scales)")
     nodes_per_tooth: int = _p(1, 1, 4000, "measured: the period averages of 1 and 8 circumferential nodes per tooth agree to 1e-5 (the wave-phase quadrature samples what the fine grid samples); radial nodes as contact.nodes_radial")
     arc_points: int = _p(6, 2, 64, "measured: 6 and 16 Gauss points over each contact arc agree to 0.1 % in torque")
     output_rate_Hz: float = _p(500e3, 1e3, 1e7, "assumed: output samples per second; > 2× the drive frequency keeps the rebuilt drive line")
