@@ -442,7 +442,9 @@ def _error_scales(P, tolerance, scale):
     """Absolute error allowed per step for each state component: ``tolerance`` times the
     component's natural scale (a µm of wave amplitude, 0.1 µm of contact penetration, a nm
     of lateral offset, 10 µrad of tilt, velocities as those scales at 10 kHz, 100 rad/s of
-    spin). The drive phase is exact and the energy accumulators only ride along."""
+    spin). The drive phase is exact, the energy accumulators only ride along, and the spin
+    angle is the integral of the controlled spin rate: the first-order solution's error in
+    it, ½h²·dω/dt, says nothing about the second-order one's."""
     rate = 2.0 * math.pi * 1e4
     for i in range(scale.shape[0]):
         scale[i] = math.inf
@@ -454,7 +456,6 @@ def _error_scales(P, tolerance, scale):
     for i, size in enumerate((1e-5, 1e-5)):
         scale[S_ANG + i] = tolerance * size
         scale[S_OMB + i] = tolerance * size * rate
-    scale[S_ANG + 2] = tolerance * 1e-2
     scale[S_OMB + 2] = tolerance * 100.0
 
 
