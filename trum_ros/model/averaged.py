@@ -3,7 +3,8 @@
 Same parameters, same outputs (a :class:`Trajectory` with the same fields) and the same
 streaming methods as :class:`trum_ros.model.stepper.ResolvedStepper`. The equations are in
 :mod:`trum_ros.model.averaged_kernel`. Output samples are rebuilt at
-``averaged.output_rate_Hz``: the slow state is interpolated linearly between RK4 steps,
+``averaged.output_rate_Hz`` by :func:`~trum_ros.model.averaged_kernel.rebuild_samples`:
+the slow state is interpolated linearly between steps,
 the stator coordinates are Re(X·e^{iψ}), and the rotor's drive-frequency motion is the
 response of the rotor on its spring to the first harmonic of the contact force and moment
 (at ~120 kHz the rotor is mass-dominated: the contact layer's stiffness, ~10⁷ N/m, is
@@ -19,7 +20,7 @@ import time
 import numpy as np
 
 from trum_ros.model import layout as L
-from trum_ros.model.averaged_kernel import N_STIFF, integrate_averaged, rhs_averaged
+from trum_ros.model.averaged_kernel import N_STIFF, integrate_averaged, rebuild_samples, rhs_averaged
 from trum_ros.model.params import ModelParams
 from trum_ros.model.resolved import DivergenceError
 from trum_ros.model.system import DIVERGENCE_LIMITS, MotorSystem
@@ -31,13 +32,6 @@ def averaged_system(params: ModelParams) -> MotorSystem:
     a = params.averaged
     coarse = dataclasses.replace(params, contact=dataclasses.replace(params.contact, nodes_per_tooth=a.nodes_per_tooth))
     return MotorSystem.from_params(coarse)
-
-
-def _lerp(t_out: np.ndarray, t: np.ndarray, values: np.ndarray) -> np.ndarray:
-    """Linear interpolation of each column of ``values`` (rows at times ``t``)."""
-    idx = np.clip(np.searchsorted(t, t_out) - 1, 0, t.size - 2)
-    w = ((t_out - t[idx]) / (t[idx + 1] - t[idx]))[:, None]
-    return values[idx] * (1 - w) + values[idx + 1] * w
 
 
 class AveragedStepper:
@@ -63,6 +57,9 @@ class AveragedStepper:
         self.t_s = 0.0
         self._next_dt = self.params.averaged.time_step_s / 100.0  # the controller grows it in a few steps
         self._last = None  # (t, state, aux) of the last step, the left end for interpolation
+        # the full evaluation at the current state, carried from chunk to chunk
+        self._f0, self._aux0, self._stiff0 = np.empty(L.N_STATE), np.empty(L.N_AUX_AVERAGED), np.empty(N_STIFF)
+        self._fresh = False
 
     def set_drive(self, amplitude_A_V: float, amplitude_B_V: float, phase_rad: float, frequency_Hz: float) -> None:
         """Phase voltages v_A = V_A cos ψ, v_B = V_B cos(ψ + φ), ψ̇ = 2π f; takes effect at the next chunk.
@@ -70,11 +67,13 @@ class AveragedStepper:
         The envelopes are referred to the drive phase ψ, which stays continuous, so a
         frequency or phase change is a smooth transient of X, as in the resolved model."""
         self.system.set_drive(amplitude_A_V, amplitude_B_V, phase_rad, frequency_Hz)
+        self._fresh = False
 
     def set_load(self, torque_z_Nm: float, bias_x_Nm: float = 0.0, bias_y_Nm: float = 0.0,
                  force_x_N: float = 0.0, force_y_N: float = 0.0) -> None:
         """External wrench on the rotor in the stator frame; takes effect at the next chunk."""
         self.system.set_load(torque_z_Nm, bias_x_Nm, bias_y_Nm, force_x_N, force_y_N)
+        self._fresh = False
 
     @property
     def time_step_s(self) -> float:
@@ -101,8 +100,9 @@ class AveragedStepper:
             times, states, aux = np.empty(rows), np.empty((rows, L.N_STATE)), np.empty((rows, L.N_AUX_AVERAGED))
             written, self._next_dt, sound = integrate_averaged(
                 y, self.system.packed, self.system.nodes.table, self.gauss_x, self.gauss_w, t, t_end,
-                self._next_dt, a.time_step_s, a.tolerance, times, states, aux, DIVERGENCE_LIMITS[1],
-                DIVERGENCE_LIMITS[2])
+                self._next_dt, a.time_step_s, a.tolerance, self._f0, self._aux0, self._stiff0, self._fresh,
+                times, states, aux, DIVERGENCE_LIMITS[1], DIVERGENCE_LIMITS[2])
+            self._fresh = sound
             if not sound:
                 raise DivergenceError(f"averaged integration diverged at t = {times[written]:.9g} s: state "
                                       f"{np.array2string(states[written, :16], precision=4)}")
@@ -134,40 +134,9 @@ class AveragedStepper:
         t_out = np.arange(first, last + 1) / rate
         if t_out.size == 0:
             t_out = t[-1:]
-        traj = self.samples(t_out, _lerp(t_out, t_all, states_all), _lerp(t_out, t_all, aux_all))
+        traj = self.system.trajectory(t_out, *rebuild_samples(t_out, t_all, states_all, aux_all, self.system.packed))
         self.last_wall_s = wall
         return traj
-
-    def samples(self, t_out: np.ndarray, slow: np.ndarray, aux: np.ndarray) -> Trajectory:
-        """Instantaneous outputs from interpolated slow states and period averages."""
-        P = self.system.packed
-        omega = P[L.P_OMEGA]
-        psi = slow[:, L.S_PHASE]
-        rot = np.exp(1j * psi)
-        X = slow[:, L.S_XI:L.S_XI + 2] + 1j * slow[:, L.S_XID:L.S_XID + 2]
-        force_h1 = aux[:, L.AA_FORCE_H1:L.AA_FORCE_H1 + 3] + 1j * aux[:, L.AA_FORCE_H1 + 3:L.AA_FORCE_H1 + 6]
-        moment_h1 = aux[:, L.AA_MOMENT_H1:L.AA_MOMENT_H1 + 3] + 1j * aux[:, L.AA_MOMENT_H1 + 3:L.AA_MOMENT_H1 + 6]
-        m, It, Ia = P[L.P_MASS], P[L.P_I_TILT], P[L.P_I_AXIAL]
-        # drive-frequency response of the rotor on its spring
-        translation = force_h1 / (np.array([P[L.P_KR], P[L.P_KR], P[L.P_KZ]]) - m * omega ** 2
-                                  + 1j * omega * np.array([P[L.P_CR], P[L.P_CR], P[L.P_CZ]]))
-        rotation = moment_h1 / (np.array([P[L.P_KA], P[L.P_KA], 0.0]) - np.array([It, It, Ia]) * omega ** 2
-                                + 1j * omega * np.array([P[L.P_CA], P[L.P_CA], 0.0]))
-        phase = rot[:, None]
-        states = slow.copy()
-        states[:, L.S_XI:L.S_XI + 2] = (X * phase).real
-        states[:, L.S_XID:L.S_XID + 2] = (1j * omega * X * phase).real
-        states[:, L.S_POS:L.S_POS + 3] += (translation * phase).real
-        states[:, L.S_VEL:L.S_VEL + 3] += (1j * omega * translation * phase).real
-        states[:, L.S_ANG:L.S_ANG + 3] += (rotation * phase).real
-        states[:, L.S_OMB:L.S_OMB + 3] += (1j * omega * rotation * phase).real
-        resolved_aux = np.zeros((t_out.size, L.N_AUX))
-        resolved_aux[:, L.A_FORCE:L.A_FORCE + 3] = aux[:, L.AA_FORCE:L.AA_FORCE + 3] + (force_h1 * phase).real
-        resolved_aux[:, L.A_MOMENT:L.A_MOMENT + 3] = aux[:, L.AA_MOMENT:L.AA_MOMENT + 3] + (moment_h1 * phase).real
-        resolved_aux[:, L.A_CONTACTS] = aux[:, L.AA_CONTACTS]
-        resolved_aux[:, L.A_ELASTIC] = aux[:, L.AA_ELASTIC]
-        resolved_aux[:, L.A_HOLD_TORQUE] = aux[:, L.AA_HOLD_TORQUE]
-        return self.system.trajectory(t_out, states, resolved_aux)
 
 
 def simulate_averaged(params: ModelParams, duration_s: float, chunk_s: float = 5e-3, progress=None) -> tuple[Trajectory, float]:

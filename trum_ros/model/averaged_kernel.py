@@ -25,7 +25,7 @@ from numba import njit
 
 from trum_ros.model.kernel import node_contact, rotor_pose, rotor_rates
 from trum_ros.model.layout import (
-    AA_CONTACTS, AA_ELASTIC, AA_FORCE, AA_FORCE_H1, AA_HOLD_TORQUE, AA_MOMENT, AA_MOMENT_H1, AA_QMODAL,
+    A_CONTACTS, A_ELASTIC, A_FORCE, A_HOLD_TORQUE, A_MOMENT, N_AUX, AA_CONTACTS, AA_ELASTIC, AA_FORCE, AA_FORCE_H1, AA_HOLD_TORQUE, AA_MOMENT, AA_MOMENT_H1, AA_QMODAL,
     N_AUX_AVERAGED, P_C_CONTACT, P_CA, P_CONE, P_COUPLING, P_CR, P_CURV, P_CZ, P_H_COM, P_HOLD_SPIN,
     P_I_AXIAL, P_I_TILT, P_K_CONTACT, P_KA, P_KR, P_KZ, P_MASS, P_MODAL_C, P_MODAL_K, P_MODAL_M, P_OMEGA,
     P_PHI, P_RHO_REF, P_VA, P_VB, S_ANG, S_D_CONTACT, S_D_FRICTION, S_D_MODAL, S_E_DRIVE, S_OMB, S_PHASE,
@@ -460,34 +460,35 @@ def _error_scales(P, tolerance, scale):
 
 
 @njit(cache=True, nogil=True)
-def integrate_averaged(y, P, nodes, gauss_x, gauss_w, t_s, t_end_s, dt, max_dt, tolerance, out_t, out_y, out_aux,
-                       limit_offset_m, limit_tilt_rad):
+def integrate_averaged(y, P, nodes, gauss_x, gauss_w, t_s, t_end_s, dt, max_dt, tolerance, f0, aux, stiff, fresh,
+                       out_t, out_y, out_aux, limit_offset_m, limit_tilt_rad):
     """Advance ``y`` in place from ``t_s`` towards ``t_end_s`` by steps of the Rosenbrock-W
     method ROS2 (two evaluations a step, see :func:`_solve_w`) under step-size control,
     writing the time, state and period averages after each accepted step.
 
     The local error is estimated against the embedded first-order solution y + h·k1 and
     kept within :func:`_error_scales`; ``dt`` is the first step tried, ``max_dt`` the
-    largest allowed. Stops at ``t_end_s``, or when the output rows are full, or when the
+    largest allowed. ``f0``, ``aux`` and ``stiff`` hold the full evaluation at ``y`` (the
+    next step's first stage) on return, and on entry too if ``fresh`` (the caller changed
+    neither ``y`` nor ``P`` since): consecutive chunks then evaluate once per step. Stops at ``t_end_s``, or when the output rows are full, or when the
     state becomes non-finite, leaves the offset/tilt limits or needs a step below 1 ns
     (last row: that state). Returns (rows written, the next step to try, whether the state
     is sound).
     """
     n_state = y.shape[0]
-    f0 = np.empty(n_state)
     f1 = np.empty(n_state)
     k1 = np.empty(n_state)
     k2 = np.empty(n_state)
     tmp = np.empty(n_state)
     scale = np.empty(n_state)
-    aux = np.empty(N_AUX_AVERAGED)
-    stiff = np.empty(N_STIFF)
+    inner_aux = np.empty(N_AUX_AVERAGED)
     no_stiff = np.empty(0)
     A = np.empty((N_COORDS, N_COORDS))
     b = np.empty(N_COORDS)
     _error_scales(P, tolerance, scale)
     # the step-end evaluation (for the averages at the new state) is the next step's first stage
-    rhs_averaged(y, P, nodes, gauss_x, gauss_w, f0, aux, stiff)
+    if not fresh:
+        rhs_averaged(y, P, nodes, gauss_x, gauss_w, f0, aux, stiff)
     row = 0
     while row < out_y.shape[0] and t_s < t_end_s:
         h = min(dt, max_dt)
@@ -497,7 +498,7 @@ def integrate_averaged(y, P, nodes, gauss_x, gauss_w, t_s, t_end_s, dt, max_dt, 
         _solve_w(f0, k1, y, P, stiff, _GAMMA * h, A, b)
         for i in range(n_state):
             tmp[i] = y[i] + h * k1[i]
-        rhs_averaged(tmp, P, nodes, gauss_x, gauss_w, f1, aux, no_stiff)
+        rhs_averaged(tmp, P, nodes, gauss_x, gauss_w, f1, inner_aux, no_stiff)
         for i in range(n_state):
             f1[i] -= 2.0 * k1[i]
         _solve_w(f1, k2, y, P, stiff, _GAMMA * h, A, b)
@@ -541,3 +542,56 @@ def integrate_averaged(y, P, nodes, gauss_x, gauss_w, t_s, t_end_s, dt, max_dt, 
             return row, dt, False
         row += 1
     return row, dt, True
+
+
+@njit(cache=True, nogil=True)
+def rebuild_samples(t_out, t, states, aux, P):
+    """Instantaneous states and contact outputs at ``t_out`` from the steps (``t``, slow
+    ``states``, period averages ``aux``; ``t`` ascending and spanning ``t_out``).
+
+    The slow state and the averages are interpolated linearly between steps; the stator
+    coordinates are Re(X·e^{iψ}); the rotor's drive-frequency motion is its response on the
+    spring to the first harmonics of the contact force and moment (at ~120 kHz the rotor is
+    mass-dominated). Returns (states, aux) in the resolved model's layouts.
+    """
+    n = t_out.shape[0]
+    out = np.empty((n, states.shape[1]))
+    out_aux = np.zeros((n, N_AUX))
+    omega = P[P_OMEGA]
+    m, It, Ia = P[P_MASS], P[P_I_TILT], P[P_I_AXIAL]
+    # the rotor's dynamic compliance at the drive frequency, per axis
+    compliance = (1.0 / complex(P[P_KR] - m * omega * omega, omega * P[P_CR]),
+                  1.0 / complex(P[P_KR] - m * omega * omega, omega * P[P_CR]),
+                  1.0 / complex(P[P_KZ] - m * omega * omega, omega * P[P_CZ]),
+                  1.0 / complex(P[P_KA] - It * omega * omega, omega * P[P_CA]),
+                  1.0 / complex(P[P_KA] - It * omega * omega, omega * P[P_CA]),
+                  1.0 / complex(-Ia * omega * omega, 0.0))
+    a = 0
+    for i in range(n):
+        while a < t.shape[0] - 2 and t[a + 1] < t_out[i]:
+            a += 1
+        w = (t_out[i] - t[a]) / (t[a + 1] - t[a])
+        for k in range(states.shape[1]):
+            out[i, k] = states[a, k] * (1.0 - w) + states[a + 1, k] * w
+        mean = np.empty(aux.shape[1])
+        for k in range(aux.shape[1]):
+            mean[k] = aux[a, k] * (1.0 - w) + aux[a + 1, k] * w
+        phase = complex(math.cos(out[i, S_PHASE]), math.sin(out[i, S_PHASE]))
+        for mode in range(2):
+            x = complex(out[i, S_XI + mode], out[i, S_XID + mode]) * phase
+            out[i, S_XI + mode] = x.real
+            out[i, S_XID + mode] = (1j * omega * x).real
+        for k in range(3):
+            force = complex(mean[AA_FORCE_H1 + k], mean[AA_FORCE_H1 + 3 + k]) * phase
+            moment = complex(mean[AA_MOMENT_H1 + k], mean[AA_MOMENT_H1 + 3 + k]) * phase
+            translation, rotation = force * compliance[k], moment * compliance[3 + k]
+            out[i, S_POS + k] += translation.real
+            out[i, S_VEL + k] += (1j * omega * translation).real
+            out[i, S_ANG + k] += rotation.real
+            out[i, S_OMB + k] += (1j * omega * rotation).real
+            out_aux[i, A_FORCE + k] = mean[AA_FORCE + k] + force.real
+            out_aux[i, A_MOMENT + k] = mean[AA_MOMENT + k] + moment.real
+        out_aux[i, A_CONTACTS] = mean[AA_CONTACTS]
+        out_aux[i, A_ELASTIC] = mean[AA_ELASTIC]
+        out_aux[i, A_HOLD_TORQUE] = mean[AA_HOLD_TORQUE]
+    return out, out_aux

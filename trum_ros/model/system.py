@@ -10,7 +10,7 @@ import numpy as np
 
 from trum_ros.model import layout as L
 from trum_ros.model.params import ModelParams
-from trum_ros.model.reference import rotation_matrix
+from trum_ros.model.outputs import output_columns, quaternions_xyzw  # noqa: F401 (quaternions_xyzw: re-exported)
 from trum_ros.model.spring import SpringModel, build_spring
 from trum_ros.model.stator import StatorModel, build_stator
 from trum_ros.model.teeth import ContactNodes, build_nodes, node_block_length
@@ -93,50 +93,30 @@ class MotorSystem:
 
     def trajectory(self, t_s: np.ndarray, states: np.ndarray, aux: np.ndarray) -> Trajectory:
         """Convert raw state and auxiliary samples to output quantities."""
-        P = self.packed
-        n = states.shape[0]
-        rot = rotation_matrix(states[:, L.S_ANG], states[:, L.S_ANG + 1], states[:, L.S_ANG + 2])
-        omega = np.einsum("nij,nj->ni", rot, states[:, L.S_OMB:L.S_OMB + 3])
-        pos = states[:, L.S_POS:L.S_POS + 3]
-        psi = states[:, L.S_PHASE]
-        w_drive = P[L.P_OMEGA]
-        voltage = np.stack([P[L.P_VA] * np.cos(psi), P[L.P_VB] * np.cos(psi + P[L.P_PHI])], axis=1)
-        dvoltage = -w_drive * np.stack([P[L.P_VA] * np.sin(psi), P[L.P_VB] * np.sin(psi + P[L.P_PHI])], axis=1)
-        xid = states[:, L.S_XID:L.S_XID + 2]
-        current = P[L.P_COUPLING] * xid + P[L.P_CAP] * dvoltage
-        theta = states[:, L.S_ANG + 2]
-        arm = np.array([self.params.rotor.arm_length_m, 0.0, 0.0])
-        tip = pos + rot @ arm
-        along = np.stack([np.cos(theta), np.sin(theta), np.zeros(n)], axis=1)
-        across = np.stack([-np.sin(theta), np.cos(theta), np.zeros(n)], axis=1)
-        ideal = self.params.rotor.arm_length_m * along + np.array([0.0, 0.0, P[L.P_H_COM]])
-        d = tip - ideal
-        vibration = np.stack([np.sum(d * across, axis=1), np.sum(d * along, axis=1), d[:, 2]], axis=1)
-        moment_ext = np.array([P[L.P_BIAS_X], P[L.P_BIAS_Y], P[L.P_LOAD_TZ]])
-        force_ext = np.array([P[L.P_FORCE_X], P[L.P_FORCE_Y], 0.0])
-        output_power = -(states[:, L.S_VEL:L.S_VEL + 3] @ force_ext + omega @ moment_ext
-                         + aux[:, L.A_HOLD_TORQUE] * states[:, L.S_OMB + 2])
+        states, aux = np.ascontiguousarray(states), np.ascontiguousarray(aux)
+        quaternion, omega, tip, vibration, voltage, current, input_power, output_power, contact_share = \
+            output_columns(states, aux, self.packed, self.params.rotor.arm_length_m, float(self.nodes.count))
         return Trajectory(
             t_s=t_s,
             modal_m=states[:, L.S_XI:L.S_XI + 2].copy(),
-            modal_velocity_m_s=xid.copy(),
-            position_m=pos.copy(),
+            modal_velocity_m_s=states[:, L.S_XID:L.S_XID + 2].copy(),
+            position_m=states[:, L.S_POS:L.S_POS + 3].copy(),
             velocity_m_s=states[:, L.S_VEL:L.S_VEL + 3].copy(),
-            quaternion_xyzw=quaternions_xyzw(rot),
+            quaternion_xyzw=quaternion,
             tilt_rad=states[:, L.S_ANG:L.S_ANG + 2].copy(),
-            theta_z_rad=theta.copy(),
+            theta_z_rad=states[:, L.S_ANG + 2].copy(),
             angular_velocity_rad_s=omega,
             arm_tip_position_m=tip,
             arm_tip_vibration_m=vibration,
             voltage_V=voltage,
             current_A=current,
-            input_power_W=np.sum(voltage * current, axis=1),
+            input_power_W=input_power,
             output_power_W=output_power,
-            contact_fraction=aux[:, L.A_CONTACTS] / self.nodes.count,
+            contact_fraction=contact_share,
             motor_torque_Nm=aux[:, L.A_MOMENT + 2].copy(),
             contact_force_N=aux[:, L.A_FORCE:L.A_FORCE + 3].copy(),
             contact_moment_Nm=aux[:, L.A_MOMENT:L.A_MOMENT + 3].copy(),
-            drive_frequency_Hz=np.full(n, w_drive / (2 * math.pi)),
+            drive_frequency_Hz=np.full(states.shape[0], self.packed[L.P_OMEGA] / (2 * math.pi)),
         )
 
 
@@ -190,24 +170,3 @@ def face_floor_m(p: ModelParams) -> float:
         candidates.append(ref - cone / (2 * curv))  # vertex of the parabola
     profile = np.array([-p.rotor.com_height_m + cone * (r - ref) + curv * (r - ref) ** 2 for r in candidates])
     return float(profile.min()) - 1e-12
-
-
-def quaternions_xyzw(rot: np.ndarray) -> np.ndarray:
-    """Unit quaternions (x, y, z, w) of a stack of rotation matrices (small-tilt safe)."""
-    w = 0.5 * np.sqrt(np.maximum(1.0 + rot[:, 0, 0] + rot[:, 1, 1] + rot[:, 2, 2], 0.0))
-    # near a half turn about z, w → 0: use the z-dominant branch there
-    z_branch = w < 0.1
-    q = np.empty((rot.shape[0], 4))
-    safe_w = np.where(z_branch, 1.0, w)
-    q[:, 0] = (rot[:, 2, 1] - rot[:, 1, 2]) / (4 * safe_w)
-    q[:, 1] = (rot[:, 0, 2] - rot[:, 2, 0]) / (4 * safe_w)
-    q[:, 2] = (rot[:, 1, 0] - rot[:, 0, 1]) / (4 * safe_w)
-    q[:, 3] = w
-    if np.any(z_branch):
-        r = rot[z_branch]
-        zq = 0.5 * np.sqrt(np.maximum(1.0 + r[:, 2, 2] - r[:, 0, 0] - r[:, 1, 1], 1e-300))
-        q[z_branch, 0] = (r[:, 0, 2] + r[:, 2, 0]) / (4 * zq)
-        q[z_branch, 1] = (r[:, 1, 2] + r[:, 2, 1]) / (4 * zq)
-        q[z_branch, 2] = zq
-        q[z_branch, 3] = (r[:, 1, 0] - r[:, 0, 1]) / (4 * zq)
-    return q / np.linalg.norm(q, axis=1, keepdims=True)

@@ -1,0 +1,93 @@
+"""numba kernels that turn raw samples into output quantities (what a :class:`Trajectory` holds).
+
+One pass over the samples instead of dozens of small array operations: the sim node converts
+every control period (1 ms, hundreds of samples) and NumPy's per-call overhead would cost
+more than the model.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from trum_ros.model.kernel import rotor_pose
+from trum_ros.model.layout import (
+    A_CONTACTS, A_HOLD_TORQUE, P_BIAS_X, P_BIAS_Y, P_CAP, P_COUPLING, P_FORCE_X, P_FORCE_Y,
+    P_H_COM, P_LOAD_TZ, P_OMEGA, P_PHI, P_VA, P_VB, S_ANG, S_OMB, S_PHASE, S_POS, S_VEL, S_XID,
+)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _quaternion(R00, R01, R02, R10, R11, R12, R20, R21, R22, q):
+    """Unit quaternion (x, y, z, w) of one rotation matrix into ``q`` (small-tilt safe:
+    near a half turn about z, w → 0, and the z-dominant branch takes over)."""
+    w = 0.5 * math.sqrt(max(1.0 + R00 + R11 + R22, 0.0))
+    if w >= 0.1:
+        q[0], q[1], q[2], q[3] = (R21 - R12) / (4 * w), (R02 - R20) / (4 * w), (R10 - R01) / (4 * w), w
+    else:
+        z = 0.5 * math.sqrt(max(1.0 + R22 - R00 - R11, 1e-300))
+        q[0], q[1], q[2], q[3] = (R02 + R20) / (4 * z), (R12 + R21) / (4 * z), z, (R10 - R01) / (4 * z)
+    norm = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    for k in range(4):
+        q[k] /= norm
+
+
+@njit(cache=True, nogil=True)
+def quaternions_xyzw(rot):
+    """Unit quaternions (x, y, z, w) of a stack (n, 3, 3) of rotation matrices."""
+    q = np.empty((rot.shape[0], 4))
+    for i in range(rot.shape[0]):
+        R = rot[i]
+        _quaternion(R[0, 0], R[0, 1], R[0, 2], R[1, 0], R[1, 1], R[1, 2], R[2, 0], R[2, 1], R[2, 2], q[i])
+    return q
+
+
+@njit(cache=True, nogil=True)
+def output_columns(states, aux, P, arm_length_m, node_count):
+    """Derived outputs of raw samples: (quaternion, stator-frame angular velocity, arm-tip
+    position and vibration, voltages, currents, input and output power, contact share);
+    see :class:`trum_ros.model.trajectory.Trajectory` for their meaning."""
+    n = states.shape[0]
+    quaternion = np.empty((n, 4))
+    omega = np.empty((n, 3))
+    tip = np.empty((n, 3))
+    vibration = np.empty((n, 3))
+    voltage = np.empty((n, 2))
+    current = np.empty((n, 2))
+    input_power = np.empty(n)
+    output_power = np.empty(n)
+    contact_share = np.empty(n)
+    w_drive = P[P_OMEGA]
+    for i in range(n):
+        y = states[i]
+        Rm, w0, w1, w2 = rotor_pose(y)
+        R00, R01, R02, R10, R11, R12, R20, R21, R22 = Rm
+        _quaternion(R00, R01, R02, R10, R11, R12, R20, R21, R22, quaternion[i])
+        omega[i, 0], omega[i, 1], omega[i, 2] = w0, w1, w2
+        psi = y[S_PHASE]
+        va, vb = P[P_VA] * math.cos(psi), P[P_VB] * math.cos(psi + P[P_PHI])
+        dva, dvb = -w_drive * P[P_VA] * math.sin(psi), -w_drive * P[P_VB] * math.sin(psi + P[P_PHI])
+        ia = P[P_COUPLING] * y[S_XID] + P[P_CAP] * dva
+        ib = P[P_COUPLING] * y[S_XID + 1] + P[P_CAP] * dvb
+        voltage[i, 0], voltage[i, 1] = va, vb
+        current[i, 0], current[i, 1] = ia, ib
+        input_power[i] = va * ia + vb * ib
+        # the arm along the body x axis; vibration: the tip's offset from a rigid, untilted
+        # arm at the same θz, in (across tracks, along the arm, axial)
+        tx = y[S_POS] + R00 * arm_length_m
+        ty = y[S_POS + 1] + R10 * arm_length_m
+        tz = y[S_POS + 2] + R20 * arm_length_m
+        tip[i, 0], tip[i, 1], tip[i, 2] = tx, ty, tz
+        theta = y[S_ANG + 2]
+        ct, st = math.cos(theta), math.sin(theta)
+        dx, dy, dz = tx - arm_length_m * ct, ty - arm_length_m * st, tz - P[P_H_COM]
+        vibration[i, 0] = -st * dx + ct * dy
+        vibration[i, 1] = ct * dx + st * dy
+        vibration[i, 2] = dz
+        output_power[i] = -(y[S_VEL] * P[P_FORCE_X] + y[S_VEL + 1] * P[P_FORCE_Y]
+                            + w0 * P[P_BIAS_X] + w1 * P[P_BIAS_Y] + w2 * P[P_LOAD_TZ]
+                            + aux[i, A_HOLD_TORQUE] * y[S_OMB + 2])
+        contact_share[i] = aux[i, A_CONTACTS] / node_count
+    return quaternion, omega, tip, vibration, voltage, current, input_power, output_power, contact_share
