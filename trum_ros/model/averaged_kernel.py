@@ -440,9 +440,11 @@ def _solve_w(r, out, y, P, stiff, gh, A, b):
 @njit(nogil=True, inline="always")
 def _error_scales(P, tolerance, scale):
     """Absolute error allowed per step for each state component: ``tolerance`` times the
-    component's natural scale (a µm of wave amplitude, 0.1 µm of contact penetration, a nm
-    of lateral offset, 10 µrad of tilt, velocities as those scales at 10 kHz, 100 rad/s of
-    spin). The drive phase is exact, the energy accumulators only ride along, and the spin
+    component's natural scale (a µm of wave amplitude and of lateral offset, 0.1 µm of
+    contact penetration, 10 µrad of tilt, velocities as those scales at 10 kHz, 100 rad/s
+    of spin). The estimate is the first-order solution's error, far above the second-order
+    one's on smooth motion: the control shortens the step where the contact changes
+    character (start-up, lift-off, touch-down), the largest step keeps the accuracy. The drive phase is exact, the energy accumulators only ride along, and the spin
     angle is the integral of the controlled spin rate: the first-order solution's error in
     it, ½h²·dω/dt, says nothing about the second-order one's."""
     rate = 2.0 * math.pi * 1e4
@@ -450,7 +452,7 @@ def _error_scales(P, tolerance, scale):
         scale[i] = math.inf
     for mode in range(2):
         scale[S_XI + mode] = scale[S_XID + mode] = tolerance * 1e-6
-    for i, size in enumerate((1e-9, 1e-9, 1e-7)):
+    for i, size in enumerate((1e-6, 1e-6, 1e-7)):
         scale[S_POS + i] = tolerance * size
         scale[S_VEL + i] = tolerance * size * rate
     for i, size in enumerate((1e-5, 1e-5)):
