@@ -123,10 +123,9 @@ class Probe:
 def offline_periods_per_s(model: str | None, overrides: list[str], seconds: float = 5.0) -> float:
     """Control periods of 1 ms per wall second of the stepper alone (no ROS)."""
     from trum_ros.model.params import load_params
-    from trum_ros.nodes.sim import stepper_classes
+    from trum_ros.model.runs import stepper_class
 
-    classes = stepper_classes()
-    stepper = classes[model or next(iter(classes))](load_params(None, overrides))
+    stepper = stepper_class(model or "averaged")(load_params(None, overrides))
     stepper.set_drive(*DRIVE)
     stepper.advance(1e-3)  # compile
     count, start = 0, time.perf_counter()
