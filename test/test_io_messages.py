@@ -209,3 +209,13 @@ def test_template_rejects_other_layouts() -> None:
         template.encode_many(np.zeros((2, 3)))
     with pytest.raises(ValueError, match="trailing"):
         rm.CdrTemplate.from_message("geometry_msgs/msg/PointStamped", other_frame + b"\0")
+
+
+def test_one_message_encodes_as_a_row_of_many() -> None:
+    """The single-message path of encode_many (the sim node's per-period case) writes the
+    same bytes as the array path."""
+    template = rm.stamped_template("geometry_msgs/msg/PoseStamped", "trum_stator")
+    values = np.arange(21.0).reshape(3, 7) * 0.5
+    stamps = np.array([1_500_000_000, 2_000_000_001, 3])
+    many = template.encode_many(values, stamps)
+    assert [template.encode_many(values[k:k + 1], stamps[k:k + 1])[0] for k in range(3)] == many

@@ -13,17 +13,21 @@ from trum_ros.model.layout import N_AUX, N_STATE
 from trum_ros.model.params import load_params
 from trum_ros.model.reference import rhs_reference
 from trum_ros.model.resolved import simulate_resolved
+from trum_ros.model.runs import stepper_class
 from trum_ros.model.system import MotorSystem
 
-HELP = "benchmark the resolved integrator against scipy.integrate.solve_ivp on the NumPy reference"
-EPILOG = """example:
+HELP = ("benchmark the resolved integrator against scipy.integrate.solve_ivp on the NumPy reference, "
+        "or the averaged integrator against the resolved one")
+EPILOG = """examples:
   trum bench resolved                 # 40,000 contact nodes, as in the thesis; solve_ivp at 864
   trum bench resolved --numba-ms 0.2 --scipy-ms 0.002 --json
+  trum bench averaged                 # real-time factors of both integrators, default config, 1 ms chunks
+  trum bench averaged --config config/thesis_case3.yaml --averaged-ms 100
 """
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("model", choices=("resolved",), help="integrator to benchmark")
+    parser.add_argument("model", choices=("resolved", "averaged"), help="integrator to benchmark")
     parser.add_argument("--config", default=None, help="parameter YAML (default: packaged default)")
     parser.add_argument("--nodes-radial", type=int, default=10, help="radial nodes per tooth (default 10)")
     parser.add_argument("--nodes-per-tooth", type=int, default=111,
@@ -36,6 +40,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "benchmark's (solve_ivp then takes about an hour)")
     parser.add_argument("--method", default="LSODA", choices=("LSODA", "BDF", "RK45"),
                         help="solve_ivp method of the baseline (default LSODA)")
+    parser.add_argument("--averaged-ms", type=float, default=500.0,
+                        help="averaged: simulated ms of the averaged model (default 500)")
+    parser.add_argument("--resolved-ms", type=float, default=20.0,
+                        help="averaged: simulated ms of the resolved model beside it (default 20)")
     parser.add_argument("--json", action="store_true", help="print the figures as JSON")
 
 
@@ -67,7 +75,40 @@ def scipy_wall_s(system: MotorSystem, y0: np.ndarray, duration_s: float, method:
     return time.perf_counter() - start, int(sol.nfev)
 
 
+def streaming_speed(model: str, config, duration_s: float) -> dict[str, float]:
+    """Simulated seconds per wall second of ``model`` stepped in 1 ms chunks (as the sim node
+    does) from a spinning start, after a 20 ms warm-up: integration alone, and with the
+    output samples."""
+    stepper = stepper_class(model)(load_params(config, ["solver.initial_spin_rad_s=-100"]))
+    stepper.advance(20e-3)
+    integrate = 0.0
+    start = time.perf_counter()
+    for _ in range(max(1, int(round(duration_s / 1e-3)))):
+        stepper.advance(1e-3)
+        integrate += stepper.last_wall_s
+    total = time.perf_counter() - start
+    return {"simulated_s": duration_s, "integration_real_time_factor": duration_s / integrate,
+            "real_time_factor": duration_s / total}
+
+
+def run_averaged(args: argparse.Namespace) -> int:
+    averaged = streaming_speed("averaged", args.config, args.averaged_ms * 1e-3)
+    resolved = streaming_speed("resolved", args.config, args.resolved_ms * 1e-3)
+    figures = {"averaged": averaged, "resolved": resolved,
+               "ratio": averaged["real_time_factor"] / resolved["real_time_factor"]}
+    if args.json:
+        print(json.dumps(figures, indent=2))
+        return 0
+    for name, f in (("averaged", averaged), ("resolved", resolved)):
+        print(f"{name:9s} {f['simulated_s'] * 1e3:6.0f} ms simulated: {f['real_time_factor']:8.3f}x real time "
+              f"with output samples, {f['integration_real_time_factor']:8.3f}x integration alone")
+    print(f"averaged / resolved                {figures['ratio']:.1f}x")
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
+    if args.model == "averaged":
+        return run_averaged(args)
     y0 = _steady_state(args.config)
     params = load_params(args.config, [f"contact.nodes_radial={args.nodes_radial}",
                                        f"contact.nodes_per_tooth={args.nodes_per_tooth}"])

@@ -870,6 +870,8 @@ class CdrTemplate:
         count = values.shape[0]
         if values.shape != (count, self.width):
             raise ValueError(f"values must have shape (n, {self.width}), got {values.shape}")
+        if count == 1:
+            return [self._encode_one(values[0], None if stamps_ns is None else int(np.asarray(stamps_ns)[0]))]
         rows = np.tile(np.frombuffer(self.data, np.uint8), (count, 1))
         if self.stamped:
             if stamps_ns is None:
@@ -882,6 +884,23 @@ class CdrTemplate:
         flat = rows.tobytes()
         length = len(self.data)
         return [flat[start:start + length] for start in range(0, len(flat), length)]
+
+    def _encode_one(self, values: np.ndarray, stamp_ns: int | None) -> bytes:
+        """:meth:`encode_many` of one message, without its array set-up (the sim node
+        publishes one message per topic and control period)."""
+        message = bytearray(self.data)
+        if self.stamped:
+            if stamp_ns is None:
+                raise ValueError("a stamped template needs stamps_ns")
+            sec, nanosec = divmod(stamp_ns, _NS_PER_S)
+            if not -(2**31) <= sec < 2**31:
+                raise ValueError("stamps do not fit builtin_interfaces/Time")
+            struct.pack_into("<iI", message, 4, sec, nanosec)
+        column = 0
+        for offset, size in self.blocks:
+            message[offset:offset + 8 * size] = values[column:column + size].astype("<f8").tobytes()
+            column += size
+        return bytes(message)
 
     def decode_many(self, messages: Sequence[bytes]) -> np.ndarray:
         """Read the ``float64`` values of messages that share this layout.

@@ -568,6 +568,7 @@ def rebuild_samples(t_out, t, states, aux, P):
                   1.0 / complex(P[P_KA] - It * omega * omega, omega * P[P_CA]),
                   1.0 / complex(P[P_KA] - It * omega * omega, omega * P[P_CA]),
                   1.0 / complex(-Ia * omega * omega, 0.0))
+    mean = np.empty(aux.shape[1])
     a = 0
     for i in range(n):
         while a < t.shape[0] - 2 and t[a + 1] < t_out[i]:
@@ -575,7 +576,6 @@ def rebuild_samples(t_out, t, states, aux, P):
         w = (t_out[i] - t[a]) / (t[a + 1] - t[a])
         for k in range(states.shape[1]):
             out[i, k] = states[a, k] * (1.0 - w) + states[a + 1, k] * w
-        mean = np.empty(aux.shape[1])
         for k in range(aux.shape[1]):
             mean[k] = aux[a, k] * (1.0 - w) + aux[a + 1, k] * w
         phase = complex(math.cos(out[i, S_PHASE]), math.sin(out[i, S_PHASE]))

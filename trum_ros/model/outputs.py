@@ -60,15 +60,17 @@ def output_columns(states, aux, P, arm_length_m, node_count):
     output_power = np.empty(n)
     contact_share = np.empty(n)
     w_drive = P[P_OMEGA]
+    cos_phi, sin_phi = math.cos(P[P_PHI]), math.sin(P[P_PHI])
     for i in range(n):
         y = states[i]
         Rm, w0, w1, w2 = rotor_pose(y)
         R00, R01, R02, R10, R11, R12, R20, R21, R22 = Rm
         _quaternion(R00, R01, R02, R10, R11, R12, R20, R21, R22, quaternion[i])
         omega[i, 0], omega[i, 1], omega[i, 2] = w0, w1, w2
-        psi = y[S_PHASE]
-        va, vb = P[P_VA] * math.cos(psi), P[P_VB] * math.cos(psi + P[P_PHI])
-        dva, dvb = -w_drive * P[P_VA] * math.sin(psi), -w_drive * P[P_VB] * math.sin(psi + P[P_PHI])
+        cos_psi, sin_psi = math.cos(y[S_PHASE]), math.sin(y[S_PHASE])
+        cos_b, sin_b = cos_psi * cos_phi - sin_psi * sin_phi, sin_psi * cos_phi + cos_psi * sin_phi  # of ψ + φ
+        va, vb = P[P_VA] * cos_psi, P[P_VB] * cos_b
+        dva, dvb = -w_drive * P[P_VA] * sin_psi, -w_drive * P[P_VB] * sin_b
         ia = P[P_COUPLING] * y[S_XID] + P[P_CAP] * dva
         ib = P[P_COUPLING] * y[S_XID + 1] + P[P_CAP] * dvb
         voltage[i, 0], voltage[i, 1] = va, vb
@@ -91,3 +93,21 @@ def output_columns(states, aux, P, arm_length_m, node_count):
                             + aux[i, A_HOLD_TORQUE] * y[S_OMB + 2])
         contact_share[i] = aux[i, A_CONTACTS] / node_count
     return quaternion, omega, tip, vibration, voltage, current, input_power, output_power, contact_share
+
+
+@njit(cache=True, nogil=True)
+def period_summary(input_power, output_power, contact_share, modal, tip_vibration):
+    """Means of the input and output power and the contact share, the largest stator
+    amplitude |ξ| and the mean square arm-tip vibration (3) over one chunk of samples."""
+    n = input_power.shape[0]
+    p_in = p_out = share = 0.0
+    amplitude = 0.0
+    tip = np.zeros(3)
+    for i in range(n):
+        p_in += input_power[i]
+        p_out += output_power[i]
+        share += contact_share[i]
+        amplitude = max(amplitude, math.hypot(modal[i, 0], modal[i, 1]))
+        for k in range(3):
+            tip[k] += tip_vibration[i, k] ** 2
+    return p_in / n, p_out / n, share / n, amplitude, tip / n

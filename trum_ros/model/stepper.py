@@ -82,6 +82,7 @@ class ResolvedStepper:
             self.state = backup
             raise
         self.t_s = float(result.trajectory.t_s[-1])
+        self.last_wall_s = result.wall_s  # of the integration alone, as AveragedStepper's
         return result.trajectory
 
     def snapshot(self) -> np.ndarray:

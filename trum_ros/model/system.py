@@ -92,19 +92,20 @@ class MotorSystem:
         return float(stator + rotor + spring + elastic_contact_J + capacitor)
 
     def trajectory(self, t_s: np.ndarray, states: np.ndarray, aux: np.ndarray) -> Trajectory:
-        """Convert raw state and auxiliary samples to output quantities."""
+        """Convert raw state and auxiliary samples to output quantities (columns of ``states``
+        and ``aux`` are taken as views: the caller hands them over)."""
         states, aux = np.ascontiguousarray(states), np.ascontiguousarray(aux)
         quaternion, omega, tip, vibration, voltage, current, input_power, output_power, contact_share = \
             output_columns(states, aux, self.packed, self.params.rotor.arm_length_m, float(self.nodes.count))
         return Trajectory(
             t_s=t_s,
-            modal_m=states[:, L.S_XI:L.S_XI + 2].copy(),
-            modal_velocity_m_s=states[:, L.S_XID:L.S_XID + 2].copy(),
-            position_m=states[:, L.S_POS:L.S_POS + 3].copy(),
-            velocity_m_s=states[:, L.S_VEL:L.S_VEL + 3].copy(),
+            modal_m=states[:, L.S_XI:L.S_XI + 2],
+            modal_velocity_m_s=states[:, L.S_XID:L.S_XID + 2],
+            position_m=states[:, L.S_POS:L.S_POS + 3],
+            velocity_m_s=states[:, L.S_VEL:L.S_VEL + 3],
             quaternion_xyzw=quaternion,
-            tilt_rad=states[:, L.S_ANG:L.S_ANG + 2].copy(),
-            theta_z_rad=states[:, L.S_ANG + 2].copy(),
+            tilt_rad=states[:, L.S_ANG:L.S_ANG + 2],
+            theta_z_rad=states[:, L.S_ANG + 2],
             angular_velocity_rad_s=omega,
             arm_tip_position_m=tip,
             arm_tip_vibration_m=vibration,
@@ -113,9 +114,9 @@ class MotorSystem:
             input_power_W=input_power,
             output_power_W=output_power,
             contact_fraction=contact_share,
-            motor_torque_Nm=aux[:, L.A_MOMENT + 2].copy(),
-            contact_force_N=aux[:, L.A_FORCE:L.A_FORCE + 3].copy(),
-            contact_moment_Nm=aux[:, L.A_MOMENT:L.A_MOMENT + 3].copy(),
+            motor_torque_Nm=aux[:, L.A_MOMENT + 2],
+            contact_force_N=aux[:, L.A_FORCE:L.A_FORCE + 3],
+            contact_moment_Nm=aux[:, L.A_MOMENT:L.A_MOMENT + 3],
             drive_frequency_Hz=np.full(states.shape[0], self.packed[L.P_OMEGA] / (2 * math.pi)),
         )
 

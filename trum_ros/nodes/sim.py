@@ -83,6 +83,7 @@ from trum_ros.io.ros2_messages import (FLOAT64_MULTI_ARRAY, encode_clock,
                                        joint_state_template, stamped_template)
 from trum_ros.io.sample_log import SampleLogWriter
 from trum_ros.io.trajectory_log import ARM_JOINT, ARM_TIP_FRAME, STATOR_FRAME
+from trum_ros.model.outputs import period_summary
 from trum_ros.model.params import ModelParams, ParameterError, load_params, params_from_dict, params_to_dict
 from trum_ros.model.runs import MODELS, stepper_class
 from trum_ros.model.stepper import DriveCommand
@@ -478,12 +479,10 @@ class SimNode(Node):
         if self._recorder is not None:
             self._recorder.put(traj)
             self.recorded_samples += len(traj)
-        modal = np.hypot(traj.modal_m[:, 0], traj.modal_m[:, 1])
-        self._periods.append(_Period(
-            finished, float(traj.t_s[-1]), finished - started,
-            float(traj.input_power_W.mean()), float(traj.output_power_W.mean()),
-            float(traj.contact_fraction.mean()), float(modal.max()),
-            np.mean(traj.arm_tip_vibration_m ** 2, axis=0), float(traj.angular_velocity_rad_s[-1, 2])))
+        p_in, p_out, share, amplitude, tip_square = period_summary(
+            traj.input_power_W, traj.output_power_W, traj.contact_fraction, traj.modal_m, traj.arm_tip_vibration_m)
+        self._periods.append(_Period(finished, float(traj.t_s[-1]), finished - started, p_in, p_out, share,
+                                     amplitude, tip_square, float(traj.angular_velocity_rad_s[-1, 2])))
         return traj
 
     def _stamps(self, t_s: np.ndarray) -> np.ndarray:
