@@ -163,3 +163,52 @@ def test_drive_off_rotor_rests_on_still_teeth(step_s):
     sink = p.spring.preload_N / (p.contact.stiffness_N_m3 * area)
     assert p.rotor.com_height_m - tr.position_m[-1, 2] == pytest.approx(sink, rel=1e-3)
     assert p.rotor.com_height_m - stepper.state[S_POS + 2] == pytest.approx(sink, rel=1e-3)
+
+
+def test_step_refinement_converges():
+    """The Rosenbrock-W step under its step-size control against a ten times shorter largest
+    step and a hundred times tighter tolerance, from rest through start-up to 20 ms (case 1:
+    tilt, ripple and whirl): speed within 0.5 %, lateral ripple and tilt within 5 %."""
+    runs = [simulate_averaged(params("thesis_case1", *extra), 0.02)[0] for extra in
+            ((), ("averaged.time_step_s=2e-5", "averaged.tolerance=1e-4"))]
+    coarse, fine = (tr.window(0.01) for tr in runs)
+    assert coarse.angular_velocity_rad_s[-1, 2] == pytest.approx(fine.angular_velocity_rad_s[-1, 2], rel=5e-3)
+    for field in ("position_m", "tilt_rad"):
+        spread = [np.std(getattr(tr, field)[:, :2], axis=0).sum() for tr in (coarse, fine)]
+        assert spread[0] == pytest.approx(spread[1], rel=0.05), field
+
+
+def test_contact_linearisation_matches_finite_differences():
+    """The stiffness the implicit step takes (accumulated with the period means) against
+    central differences of the period means themselves, running, on case 1 (tilted):
+    axial and tilt stiffness and the contact's stiffening of the stator mode."""
+    from trum_ros.model.averaged_kernel import N_COORDS, N_STIFF, rhs_averaged
+    from trum_ros.model.layout import AA_FORCE, AA_MOMENT, AA_QMODAL, N_AUX_AVERAGED, N_STATE, S_ANG, S_XI
+
+    stepper = AveragedStepper(params("thesis_case1", "solver.initial_spin_rad_s=-100"))
+    stepper.advance(5e-3)
+    y0, P, nodes = stepper.state.copy(), stepper.system.packed, stepper.system.nodes.table
+
+    def means(y, stiff=np.empty(0)):
+        aux = np.empty(N_AUX_AVERAGED)
+        rhs_averaged(y, P, nodes, stepper.gauss_x, stepper.gauss_w, np.empty(N_STATE), aux, stiff)
+        return aux
+
+    stiff = np.empty(N_STIFF)
+    means(y0, stiff)
+    K = np.triu(stiff[:N_COORDS ** 2].reshape(N_COORDS, N_COORDS))
+    K = K + np.triu(K, 1).T
+
+    def slope(index, step, output):
+        plus, minus = y0.copy(), y0.copy()
+        plus[index] += step
+        minus[index] -= step
+        return (means(plus)[output] - means(minus)[output]) / (2 * step)
+
+    # the rotor's force is −K·u; the envelopes' modal force is −2·K·X (period means). The
+    # linearisation leaves out the viscous pressure where the arc's ends move (≈ c_V·ω /
+    # (2·k_R·α): measured 10 %) and, for the mode, the friction (19 %); the W-method keeps
+    # its order with any J, the test guards sign and size.
+    assert -slope(S_POS + 2, 1e-10, AA_FORCE + 2) == pytest.approx(K[2, 2], rel=0.25)
+    assert -slope(S_ANG, 1e-8, AA_MOMENT) == pytest.approx(K[3, 3], rel=0.25)
+    assert -slope(S_XI, 1e-10, AA_QMODAL) == pytest.approx(2 * K[6, 6], rel=0.25)
