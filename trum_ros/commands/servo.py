@@ -63,13 +63,18 @@ def servo_params(args: argparse.Namespace, arm_length_m: float) -> ServoParams:
     """Servo parameters from the defaults, the motor's arm length and ``--servo-set``."""
     import yaml
 
+    defaults = ServoParams()
     fields = {f.name for f in dataclasses.fields(ServoParams)}
     values: dict = {"arm_length_m": arm_length_m}
     for text in args.servo_overrides:
         key, sep, raw = text.partition("=")
         if not sep or key not in fields:
             raise SystemExit(f"trum servo: --servo-set {text!r}: key must be one of {', '.join(sorted(fields))}")
-        values[key] = yaml.safe_load(raw)
+        value = yaml.safe_load(raw)
+        # 1000 is a float where the parameter is one (ROS parameters are typed)
+        if isinstance(getattr(defaults, key), float) and isinstance(value, int) and not isinstance(value, bool):
+            value = float(value)
+        values[key] = value
     try:
         return ServoParams(**values)
     except (TypeError, ValueError) as exc:
