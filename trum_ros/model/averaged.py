@@ -149,5 +149,4 @@ def simulate_averaged(params: ModelParams, duration_s: float, chunk_s: float = 5
         wall += stepper.last_wall_s
         if progress is not None:
             progress(stepper.t_s, duration_s)
-    fields = [f.name for f in dataclasses.fields(Trajectory)]
-    return Trajectory(**{name: np.concatenate([getattr(p, name) for p in parts]) for name in fields}), wall
+    return Trajectory.concatenate(parts), wall

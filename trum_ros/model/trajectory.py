@@ -74,6 +74,11 @@ class Trajectory:
         keep = (self.t_s >= start_s) & (self.t_s < stop)
         return Trajectory(**{f.name: getattr(self, f.name)[keep] for f in fields(self)})
 
+    @classmethod
+    def concatenate(cls, parts: "list[Trajectory]") -> "Trajectory":
+        """The samples of consecutive trajectories as one."""
+        return cls(**{f.name: np.concatenate([getattr(p, f.name) for p in parts]) for f in fields(cls)})
+
     @property
     def sample_rate_Hz(self) -> float:
         """Mean output sample rate."""
