@@ -329,69 +329,51 @@ def rhs_averaged(y, P, nodes, gauss_x, gauss_w, dy, aux, stiff):
 _GAMMA = 1.0 - 1.0 / math.sqrt(2.0)
 
 
+@njit(nogil=True, inline="always")
+def _contact_stiffness(stiff, i, j, hold):
+    """Entry (i, j) of the symmetric contact stiffness; a held spin has no θz coordinate."""
+    if hold and (i == 5 or j == 5):
+        return 0.0
+    return stiff[min(i, j) * N_COORDS + max(i, j)]
+
+
 @njit(nogil=True, error_model="numpy", inline="always")
-def _solve_w(r, out, y, P, stiff, gh, A, b):
-    """out = (I − γh·J)⁻¹·r for the approximate Jacobian J of the step.
+def _factor_w(P, stiff, gh, A, pivots):
+    """LU factors (partial pivoting, in place in ``A``, row swaps in ``pivots``) of the
+    matrix :func:`_solve_w` solves with, for the step's approximate Jacobian J.
 
     J holds the fast linear parts of the averaged model: the rotor as six rigid-body
     coordinates (small tilt) on its spring, the envelopes with their own decay and
     detuning, the normal contact's stiffness coupling all ten (:data:`N_STIFF`) and its
     damping of the rotor (the layer's c_V/k_R), and the friction's slip damping (rotor
     laterally and in spin, modal coordinates). The rest (the friction's couplings,
-    gyroscopic and geometric terms) stays explicit. ``A`` (10×10) and ``b`` (10) are scratch.
+    gyroscopic and geometric terms) stays explicit. With u = ru + γh·w, the unknowns (w, x)
+    solve (the envelope rows multiplied by 2iωm + c, real 2×2 per mode; the contact's modal
+    forces are −2·∂⟨U⟩/∂X)
+
+        (M + γh·C + (γh)²·K_uu)·w + γh·K_ux·x = M·rw − γh·(K_uu + K_s)·ru
+        (Den + γh·(Dyn + 2·K_xx + iω·C_m))·x + 2(γh)²·K_xu·w = Den·rx − 2γh·K_xu·ru
     """
-    for i in range(r.shape[0]):
-        out[i] = r[i]
     n = N_COORDS
     m_modal, k_modal, c_modal = P[P_MODAL_M], P[P_MODAL_K], P[P_MODAL_C]
     omega = P[P_OMEGA]
     hold = P[P_HOLD_SPIN] != 0.0
-    # rotor velocities in the stator frame: ω ≈ Rz(c)·ω_body for small tilt
-    cc, sc = math.cos(y[S_ANG + 2]), math.sin(y[S_ANG + 2])
-    ru = (r[S_POS], r[S_POS + 1], r[S_POS + 2], r[S_ANG], r[S_ANG + 1], r[S_ANG + 2])
-    rw = (r[S_VEL], r[S_VEL + 1], r[S_VEL + 2],
-          cc * r[S_OMB] - sc * r[S_OMB + 1], sc * r[S_OMB] + cc * r[S_OMB + 1], r[S_OMB + 2])
-    rx = (r[S_XI], r[S_XID], r[S_XI + 1], r[S_XID + 1])
     mass = (P[P_MASS], P[P_MASS], P[P_MASS], P[P_I_TILT], P[P_I_TILT], P[P_I_AXIAL])
     spring_k = (P[P_KR], P[P_KR], P[P_KZ], P[P_KA], P[P_KA], 0.0)
     lateral = stiff[STIFF_SLIP_LATERAL]
     spin = 0.0 if hold else stiff[STIFF_SLIP_SPIN]
     spring_c = (P[P_CR] + lateral, P[P_CR] + lateral, P[P_CZ], P[P_CA], P[P_CA], spin)
     relax = P[P_C_CONTACT] / P[P_K_CONTACT]
-    # K, symmetric; a held spin has no θz coordinate
     for i in range(n):
-        for j in range(i, n):
-            A[i, j] = A[j, i] = 0.0 if hold and (i == 5 or j == 5) else stiff[i * n + j]
-    # unknowns (w, x) with u = ru + γh·w; the envelope rows are multiplied by 2iωm + c
-    # (real 2×2 per mode) and the contact's modal forces are −2·∂⟨U⟩/∂X:
-    #   (M + γh·C + (γh)²·K_uu)·w + γh·K_ux·x = M·rw − γh·(K_uu + K_s)·ru
-    #   (Den + γh·(Dyn + 2·K_xx + iω·C_m))·x + 2(γh)²·K_xu·w = Den·rx − 2γh·K_xu·ru
+        for j in range(n):
+            k = _contact_stiffness(stiff, i, j, hold)
+            if i < 6:
+                A[i, j] = k * (gh * (relax + gh) if j < 6 else gh)
+            else:
+                A[i, j] = k * (2.0 * gh * gh if j < 6 else 2.0 * gh)
     for i in range(6):
-        s = mass[i] * rw[i] - gh * spring_k[i] * ru[i]
-        for j in range(6):
-            s -= gh * A[i, j] * ru[j]
-        b[i] = s
-    for i in range(4):
-        s = 0.0
-        for j in range(6):
-            s -= 2.0 * gh * A[6 + i, j] * ru[j]
-        b[6 + i] = s
-    den_r, den_i = c_modal, 2.0 * m_modal * omega
-    for mode in range(2):
-        xr, xi = rx[2 * mode], rx[2 * mode + 1]
-        b[6 + 2 * mode] += den_r * xr - den_i * xi
-        b[7 + 2 * mode] += den_i * xr + den_r * xi
-    for i in range(6):
-        for j in range(6):
-            A[i, j] *= gh * (relax + gh)
-        for j in range(4):
-            A[i, 6 + j] *= gh
         A[i, i] += mass[i] + gh * spring_c[i] + gh * gh * spring_k[i]
-    for i in range(4):
-        for j in range(6):
-            A[6 + i, j] *= 2.0 * gh * gh
-        for j in range(4):
-            A[6 + i, 6 + j] *= 2.0 * gh
+    den_r, den_i = c_modal, 2.0 * m_modal * omega
     dyn_r, dyn_i = k_modal - m_modal * omega * omega, c_modal * omega
     for mode in range(2):
         p = 6 + 2 * mode
@@ -405,21 +387,52 @@ def _solve_w(r, out, y, P, stiff, gh, A, b):
             damping = gh * omega * stiff[STIFF_MODAL_SLIP + mode + other]  # iω·C_m
             A[p, q + 1] -= damping
             A[p + 1, q] += damping
-    # Gaussian elimination with partial pivoting
     for col in range(n):
         pivot = col
         for i in range(col + 1, n):
             if abs(A[i, col]) > abs(A[pivot, col]):
                 pivot = i
+        pivots[col] = pivot
         if pivot != col:
             for j in range(n):
                 A[col, j], A[pivot, j] = A[pivot, j], A[col, j]
-            b[col], b[pivot] = b[pivot], b[col]
         for i in range(col + 1, n):
-            f = A[i, col] / A[col, col]
-            for j in range(col, n):
-                A[i, j] -= f * A[col, j]
-            b[i] -= f * b[col]
+            A[i, col] /= A[col, col]
+            for j in range(col + 1, n):
+                A[i, j] -= A[i, col] * A[col, j]
+
+
+@njit(nogil=True, error_model="numpy", inline="always")
+def _solve_w(r, out, y, P, stiff, gh, A, pivots, b):
+    """out = (I − γh·J)⁻¹·r with the factors of :func:`_factor_w`; ``b`` (10) is scratch."""
+    for i in range(r.shape[0]):
+        out[i] = r[i]
+    n = N_COORDS
+    hold = P[P_HOLD_SPIN] != 0.0
+    # rotor velocities in the stator frame: ω ≈ Rz(c)·ω_body for small tilt
+    cc, sc = math.cos(y[S_ANG + 2]), math.sin(y[S_ANG + 2])
+    ru = (r[S_POS], r[S_POS + 1], r[S_POS + 2], r[S_ANG], r[S_ANG + 1], r[S_ANG + 2])
+    rw = (r[S_VEL], r[S_VEL + 1], r[S_VEL + 2],
+          cc * r[S_OMB] - sc * r[S_OMB + 1], sc * r[S_OMB] + cc * r[S_OMB + 1], r[S_OMB + 2])
+    mass = (P[P_MASS], P[P_MASS], P[P_MASS], P[P_I_TILT], P[P_I_TILT], P[P_I_AXIAL])
+    spring_k = (P[P_KR], P[P_KR], P[P_KZ], P[P_KA], P[P_KA], 0.0)
+    for i in range(n):
+        s = mass[i] * rw[i] - gh * spring_k[i] * ru[i] if i < 6 else 0.0
+        weight = gh if i < 6 else 2.0 * gh
+        for j in range(6):
+            s -= weight * _contact_stiffness(stiff, i, j, hold) * ru[j]
+        b[i] = s
+    den_r, den_i = P[P_MODAL_C], 2.0 * P[P_MODAL_M] * P[P_OMEGA]
+    for mode in range(2):
+        xr, xi = r[S_XI + mode], r[S_XID + mode]
+        b[6 + 2 * mode] += den_r * xr - den_i * xi
+        b[7 + 2 * mode] += den_i * xr + den_r * xi
+    for col in range(n):
+        if pivots[col] != col:
+            b[col], b[pivots[col]] = b[pivots[col]], b[col]
+    for i in range(n):
+        for j in range(i):
+            b[i] -= A[i, j] * b[j]
     for i in range(n - 1, -1, -1):
         s = b[i]
         for j in range(i + 1, n):
@@ -465,7 +478,7 @@ def _error_scales(P, tolerance, scale):
 def integrate_averaged(y, P, nodes, gauss_x, gauss_w, t_s, t_end_s, dt, max_dt, tolerance, f0, aux, stiff, fresh,
                        out_t, out_y, out_aux, limit_offset_m, limit_tilt_rad):
     """Advance ``y`` in place from ``t_s`` towards ``t_end_s`` by steps of the Rosenbrock-W
-    method ROS2 (two evaluations a step, see :func:`_solve_w`) under step-size control,
+    method ROS2 (two evaluations a step, see :func:`_factor_w`) under step-size control,
     writing the time, state and period averages after each accepted step.
 
     The local error is estimated against the embedded first-order solution y + h·k1 and
@@ -486,6 +499,7 @@ def integrate_averaged(y, P, nodes, gauss_x, gauss_w, t_s, t_end_s, dt, max_dt, 
     inner_aux = np.empty(N_AUX_AVERAGED)
     no_stiff = np.empty(0)
     A = np.empty((N_COORDS, N_COORDS))
+    pivots = np.empty(N_COORDS, dtype=np.int64)
     b = np.empty(N_COORDS)
     _error_scales(P, tolerance, scale)
     # the step-end evaluation (for the averages at the new state) is the next step's first stage
@@ -497,13 +511,14 @@ def integrate_averaged(y, P, nodes, gauss_x, gauss_w, t_s, t_end_s, dt, max_dt, 
         last = t_s + h >= t_end_s - 1e-15
         if last:
             h = t_end_s - t_s
-        _solve_w(f0, k1, y, P, stiff, _GAMMA * h, A, b)
+        _factor_w(P, stiff, _GAMMA * h, A, pivots)
+        _solve_w(f0, k1, y, P, stiff, _GAMMA * h, A, pivots, b)
         for i in range(n_state):
             tmp[i] = y[i] + h * k1[i]
         rhs_averaged(tmp, P, nodes, gauss_x, gauss_w, f1, inner_aux, no_stiff)
         for i in range(n_state):
             f1[i] -= 2.0 * k1[i]
-        _solve_w(f1, k2, y, P, stiff, _GAMMA * h, A, b)
+        _solve_w(f1, k2, y, P, stiff, _GAMMA * h, A, pivots, b)
         error = 0.0
         for i in range(n_state):
             e = abs(0.5 * h * (k1[i] + k2[i])) / scale[i]
