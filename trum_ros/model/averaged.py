@@ -118,11 +118,11 @@ class AveragedStepper:
         """Integrate ``duration_s`` and return output samples at ``averaged.output_rate_Hz``."""
         t0 = self.t_s
         if self._last is None:
-            y0 = self.state.copy()
-            aux0 = np.empty(L.N_AUX_AVERAGED)
-            rhs_averaged(y0, self.system.packed, self.system.nodes.table, self.gauss_x, self.gauss_w,
-                         np.empty(L.N_STATE), aux0, np.empty(N_STIFF))
-            self._last = (t0, y0, aux0)
+            # the left end's averages; the evaluation is the first step's first stage too
+            rhs_averaged(self.state, self.system.packed, self.system.nodes.table, self.gauss_x, self.gauss_w,
+                         self._f0, self._aux0, self._stiff0)
+            self._fresh = True
+            self._last = (t0, self.state.copy(), self._aux0.copy())
         t, states, aux, wall = self.integrate(duration_s)
         t_all = np.concatenate([[self._last[0]], t])
         states_all = np.vstack([self._last[1], states])
