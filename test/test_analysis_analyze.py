@@ -10,8 +10,8 @@ import pytest
 from trum_ros.analysis.peaks import CHANNELS, peak_table
 from trum_ros.cli import main
 from trum_ros.io.trajectory_log import write_trajectory
+from trum_ros.model.outputs import quaternions_xyzw
 from trum_ros.model.reference import rotation_matrix
-from trum_ros.model.system import quaternions_xyzw
 from trum_ros.model.trajectory import Trajectory
 
 F_DRIVE = 121e3

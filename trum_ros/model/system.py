@@ -10,7 +10,7 @@ import numpy as np
 
 from trum_ros.model import layout as L
 from trum_ros.model.params import ModelParams
-from trum_ros.model.outputs import output_columns, quaternions_xyzw  # noqa: F401 (quaternions_xyzw: re-exported)
+from trum_ros.model.outputs import output_columns
 from trum_ros.model.spring import SpringModel, build_spring
 from trum_ros.model.stator import StatorModel, build_stator
 from trum_ros.model.teeth import ContactNodes, build_nodes, node_block_length
