@@ -568,43 +568,41 @@ class SimNode(Node):
                                   f"force ({sum(self._rejected.values())} rejected so far)",
                                   throttle_duration_sec=1.0)
 
-    def _on_drive(self, data: bytes) -> None:
+    def _receive(self, kind: str, data: bytes, msgtype: type, check, apply) -> None:
+        """Deserialise and validate one ``cmd/<kind>`` message and count it: ``apply`` the
+        command (under the lock, with the counts), or reject it (counted by reason, logged
+        throttled) and keep the last valid one."""
         try:
             try:
-                msg = deserialize_message(data, Float64MultiArray)
+                msg = deserialize_message(data, msgtype)
             except Exception as exc:
                 raise CommandRejected("malformed", f"cannot deserialise {len(data)} bytes: {exc}") from None
-            drive = check_drive(msg.data, self._limits)
+            command = check(msg)
         except CommandRejected as exc:
             with self._lock:
-                self._counts["drive_received"] += 1
-                self._reject("cmd/drive", exc)
-        else:
-            with self._lock:
-                self._counts["drive_received"] += 1
-                self._counts["drive_accepted"] += 1
-                self._last_drive_s = self.stepper.t_s
-                self.drive = drive
+                self._counts[f"{kind}_received"] += 1
+                self._reject(f"cmd/{kind}", exc)
+            return
+        with self._lock:
+            self._counts[f"{kind}_received"] += 1
+            self._counts[f"{kind}_accepted"] += 1
+            apply(command)
+
+    def _on_drive(self, data: bytes) -> None:
+        def apply(drive: DriveCommand) -> None:
+            self._last_drive_s = self.stepper.t_s
+            self.drive = drive
+
+        self._receive("drive", data, Float64MultiArray, lambda msg: check_drive(msg.data, self._limits), apply)
         if self.timing == "lockstep" and not self.paused:
             self.advance(1)
 
     def _on_load(self, data: bytes) -> None:
-        try:
-            try:
-                msg = deserialize_message(data, WrenchStamped)
-            except Exception as exc:
-                raise CommandRejected("malformed", f"cannot deserialise {len(data)} bytes: {exc}") from None
+        def check(msg: WrenchStamped) -> LoadCommand:
             f, m = msg.wrench.force, msg.wrench.torque
-            load = check_load((f.x, f.y, f.z), (m.x, m.y, m.z), self._limits)
-        except CommandRejected as exc:
-            with self._lock:
-                self._counts["load_received"] += 1
-                self._reject("cmd/load", exc)
-        else:
-            with self._lock:
-                self._counts["load_received"] += 1
-                self._counts["load_accepted"] += 1
-                self.load = load
+            return check_load((f.x, f.y, f.z), (m.x, m.y, m.z), self._limits)
+
+        self._receive("load", data, WrenchStamped, check, lambda load: setattr(self, "load", load))
 
     # -------------------------------------------------------------- services
 
