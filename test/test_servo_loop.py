@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -12,8 +13,9 @@ from trum_ros.io.mcap_log import open_log
 from trum_ros.model.averaged import AveragedStepper
 from trum_ros.model.params import load_params
 from trum_ros.resources import config_path
-from trum_ros.servo.controller import ServoParams
-from trum_ros.servo.loop import evaluate, run_in_process, seek_script
+from trum_ros.model.stepper import DriveCommand
+from trum_ros.servo.controller import ServoParams, realtime_params
+from trum_ros.servo.loop import SCRIPT_TIMING, evaluate, run_in_process, seek_script
 
 #: the averaged model at its 10 µs step (the 20 µs default diverges after ~10 ms at 0 V)
 OVERRIDES = ["averaged.time_step_s=1e-5", "solver.initial_spin_rad_s=0"]
@@ -39,6 +41,55 @@ def test_ten_track_seek_settles_within_a_tenth_of_a_track_and_stays(config, sett
     assert np.all(np.abs(a["pes_track"][settled]) <= 0.1)
     assert settled.sum() >= 25  # stays for at least 1 ms of samples
     assert seek.overshoot_track < overshoot_track
+
+
+@pytest.mark.parametrize("config", ["hdd_pull_spring.yaml", "thesis_case3.yaml"])
+def test_realtime_gains_settle_a_ten_track_seek_with_the_one_period_delay(config):
+    """The realtime sim acts on a command one 1 ms period late: the realtime gains still
+    settle within ±0.1 track and stay (an order of magnitude slower than lockstep)."""
+    sp = realtime_params()
+    timing = SCRIPT_TIMING["realtime"]
+    record = run_in_process(AveragedStepper(load_params(config_path(config), OVERRIDES)), sp,
+                            seek_script([10.0], sp, timing["dwell_s"], 0, timing["lead_s"]), delay_samples=1)
+    a, seek = record.arrays(), evaluate(record, sp, 0)[0][0]
+    assert 5e-3 < seek.settle_write_s < 40e-3
+    settled = a["t_s"] >= seek.start_s + seek.settle_write_s
+    assert np.all(np.abs(a["pes_track"][settled]) <= 0.1)
+    assert settled.sum() >= 20
+    assert seek.overshoot_track < 1.0
+
+
+class _CommandLog:
+    """A stepper that logs the drive each period runs with (its head never moves)."""
+
+    def __init__(self):
+        self.params = load_params(None)
+        self.drives = []
+        self.t_s = 0.0
+        self._drive = None
+
+    def set_drive(self, *values):
+        self._drive = DriveCommand(*values)
+
+    def advance(self, duration_s):
+        """The period's drive into the log; a still head as the sample at its end."""
+        self.drives.append(self._drive)
+        self.t_s += duration_s
+        return SimpleNamespace(t_s=np.array([self.t_s]), theta_z_rad=np.zeros(1),
+                               angular_velocity_rad_s=np.zeros((1, 3)), arm_tip_position_m=np.array([[0.02, 0.0, 0.0]]))
+
+
+@pytest.mark.parametrize("delay", [0, 1, 2])
+def test_each_command_drives_the_period_delay_samples_after_its_sample(delay):
+    sp = ServoParams(sample_rate_Hz=1000.0)
+    stepper = _CommandLog()
+    record = run_in_process(stepper, sp, seek_script([5.0], sp, 5e-3, 0, 2e-3), delay_samples=delay)
+    commanded = [DriveCommand(*d) for d in record.drive]
+    idle = stepper.drives[0]
+    assert idle.amplitude_A_V == 0.0
+    assert stepper.drives[:1 + delay] == [idle] * (1 + delay)
+    # period k + 1 + delay runs with the command of sample k (the sample at the end of period k)
+    assert stepper.drives[1 + delay:] == commanded[:len(stepper.drives) - 1 - delay]
 
 
 def test_a_reverse_seek_turns_the_rotor_the_other_way():

@@ -4,12 +4,14 @@ The loop reproduces the ``sim`` node's lockstep timing exactly: the first servo 
 with the drive off (the node's idle command), then each sample of the period's end is read,
 the controller computes the next drive and the model advances one servo period with it.
 The ``servo`` node does the same over ``cmd/drive``, ``joint_states`` and
-``arm_tip/position``, so both give the same samples.
+``arm_tip/position``, so both give the same samples. With ``delay_samples=1`` the loop
+has the realtime sim node's timing instead: each command drives the period after the next.
 """
 
 from __future__ import annotations
 
 import math
+from collections import deque
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
@@ -17,11 +19,28 @@ import numpy as np
 
 from trum_ros.model.stepper import DriveCommand
 from trum_ros.model.trajectory import Trajectory
-from trum_ros.servo.controller import Measurement, ServoParams, TrackServo
+from trum_ros.servo.controller import Measurement, ServoParams, TrackServo, realtime_params
 from trum_ros.servo.metrics import FollowingMetrics, SeekMetrics, following_metrics, seek_metrics
 
 #: the seek lengths the benchmark reports (tracks)
 BENCHMARK_SEEKS = (1, 10, 100, 1000)
+#: timings of the servo node (and of the sim node it runs against)
+TIMINGS = ("lockstep", "realtime")
+#: the script's timing per node timing: the realtime loop is ≈ 10× slower (1 kHz, one
+#: period of delay), and its longer lead-in on track 0 lets the speed integral learn the
+#: standing wave's push before the first seek
+SCRIPT_TIMING: dict[str, dict[str, float]] = {
+    "lockstep": {"dwell_s": 5e-3, "lead_s": 0.4e-3},
+    "realtime": {"dwell_s": 60e-3, "lead_s": 40e-3},
+}
+#: servo periods between a sample and the period its command drives, per timing
+DELAY_SAMPLES = {"lockstep": 0, "realtime": 1}
+
+
+def default_servo_params(timing: str) -> ServoParams:
+    """The servo parameters a timing starts from (realtime: :data:`REALTIME_GAINS
+    <trum_ros.servo.controller.REALTIME_GAINS>`)."""
+    return realtime_params() if timing == "realtime" else ServoParams()
 
 
 @dataclass(frozen=True)
@@ -126,19 +145,8 @@ def last_measurement(traj: Trajectory) -> Measurement:
                        float(traj.angular_velocity_rad_s[-1, 2]), (float(tip[0]), float(tip[1]), float(tip[2])))
 
 
-def check_sample_period(stepper, params: ServoParams) -> None:
-    """Refuse a servo period that the averaged model's fixed step does not divide."""
-    step = getattr(stepper, "time_step_s", None)
-    if step is None:
-        return
-    ratio = params.sample_period_s / step
-    if abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1:
-        raise ValueError(f"servo period {params.sample_period_s * 1e6:g} µs is not a whole number of the "
-                         f"model's {step * 1e6:g} µs steps")
-
-
 def run_in_process(stepper, params: ServoParams, steps: Sequence[ScriptStep],
-                   progress: Callable[[float, float], None] | None = None) -> ServoRecord:
+                   progress: Callable[[float, float], None] | None = None, delay_samples: int = 0) -> ServoRecord:
     """Run the scripted seeks with the controller in the loop of ``stepper``.
 
     Parameters
@@ -148,19 +156,24 @@ def run_in_process(stepper, params: ServoParams, steps: Sequence[ScriptStep],
     params : servo parameters.
     steps : the script (:func:`seek_script`).
     progress : called with (simulated s, total s) after each sample.
+    delay_samples : servo periods between a sample and the period its command drives: 0 is
+        the lockstep sim node; 1 is the realtime one, which is already computing the next
+        period when the command arrives.
     """
-    check_sample_period(stepper, params)
     servo, script, record = TrackServo(params), ScriptRunner(steps), ServoRecord()
     period = params.sample_period_s
-    stepper.set_drive(0.0, 0.0, math.pi / 2, stepper.params.drive.frequency_Hz)  # the sim's idle
-    traj = stepper.advance(period)
+    idle = DriveCommand(0.0, 0.0, math.pi / 2, stepper.params.drive.frequency_Hz)  # the sim's idle
+    in_flight = deque([idle] * (delay_samples + 1))
     total = script.total_samples * period
+    stepper.set_drive(*in_flight.popleft().values())
+    traj = stepper.advance(period)
     while (target := script.target()) is not None:
         servo.set_target(target)
         meas = last_measurement(traj)
         drive = servo.step(meas)
         record.append(servo, meas, drive)
-        stepper.set_drive(*drive.values())
+        in_flight.append(drive)
+        stepper.set_drive(*in_flight.popleft().values())
         traj = stepper.advance(period)
         if progress is not None:
             progress(script.sample * period, total)
