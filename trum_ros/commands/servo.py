@@ -5,20 +5,28 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import signal
+import subprocess
+import sys
 import time
 from pathlib import Path
 
 from trum_ros.servo.controller import ServoParams
-from trum_ros.servo.loop import BENCHMARK_SEEKS
+from trum_ros.servo.loop import BENCHMARK_SEEKS, SCRIPT_TIMING, TIMINGS
 
 HELP = "closed-loop HDD servo: scripted seeks and track following, with metrics (in-process or as a ROS 2 node)"
 EPILOG = """examples:
   trum servo --in-process --seeks 1,10,100,1000 --revolutions 3 --out runs/servo.mcap
   trum servo --with-sim --seeks 10,100 --revolutions 2       # servo and sim nodes, lockstep
+  trum servo --with-sim --timing realtime --seeks 10,100      # both paced to the wall clock, 1 kHz
+  trum servo --in-process --timing realtime --seeks 10,100    # what realtime should give, offline
   trum servo --report docs                                    # docs/servo_report.md and plots
   # against a sim started on its own (in lockstep, one servo period per command):
   ros2 run trum_ros sim --timing lockstep --ros-args -p control_period_s:=4e-05 -p publish_rate_Hz:=25000.0
   ros2 run trum_ros servo --seeks 10,100 --revolutions 2
+  # against a sim paced to the wall clock (its defaults: 1 ms periods, 1 kHz states):
+  ros2 run trum_ros sim --no-demo
+  ros2 run trum_ros servo --timing realtime --seeks 10,100
 """
 
 
@@ -39,20 +47,25 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              f"(keys: {', '.join(f.name for f in dataclasses.fields(ServoParams))})")
     parser.add_argument("--seeks", type=_floats, default=list(BENCHMARK_SEEKS), metavar="N,N,...",
                         help="successive seek lengths in tracks (default 1,10,100,1000)")
-    parser.add_argument("--dwell", type=float, default=5e-3, metavar="S",
-                        help="time on each target before the next seek (default 5 ms; doubled for ≥ 1000 tracks)")
+    parser.add_argument("--dwell", type=float, default=None, metavar="S",
+                        help="time on each target before the next seek (default 5 ms in lockstep, 60 ms in "
+                             "realtime; doubled for ≥ 1000 tracks)")
     parser.add_argument("--revolutions", type=int, default=3, metavar="N",
                         help="spindle revolutions of track following at the end (default 3; 0: none)")
     where = parser.add_mutually_exclusive_group()
     where.add_argument("--in-process", action="store_true",
-                       help="run the controller in-process with the averaged model (no ROS)")
+                       help="run the controller in-process with the averaged model (no ROS), with the "
+                            "sim node's timing of --timing")
     where.add_argument("--with-sim", action="store_true",
-                       help="start a lockstep sim node beside the servo node (default: a sim must be running)")
+                       help="start a sim node of the same timing beside the servo node (realtime: in a "
+                            "process of its own; default: a sim must be running)")
     where.add_argument("--report", type=Path, default=None, metavar="DIR",
                        help="in-process runs of both springs with and without imperfections: "
                             "DIR/servo_report.md and PNG plots")
-    parser.add_argument("--timing", choices=("lockstep", "realtime"), default="lockstep",
-                        help="node timing (default lockstep: deterministic, the sim must be in lockstep too)")
+    parser.add_argument("--timing", choices=TIMINGS, default="lockstep",
+                        help="lockstep (default: deterministic, 25 kHz, the sim must be in lockstep too) or "
+                             "realtime (the sim paced to the wall clock; 1 kHz, the servo gains of "
+                             "REALTIME_GAINS)")
     parser.add_argument("--namespace", default="trum", help="node namespace (default trum)")
     parser.add_argument("--out", type=Path, default=None, metavar="FILE.mcap",
                         help="write the PES (topic servo/pes) and the metrics to an MCAP log")
@@ -63,9 +76,11 @@ def servo_params(args: argparse.Namespace, arm_length_m: float) -> ServoParams:
     """Servo parameters from the defaults, the motor's arm length and ``--servo-set``."""
     import yaml
 
-    defaults = ServoParams()
+    from trum_ros.servo.loop import default_servo_params
+
+    defaults = default_servo_params(args.timing)
     fields = {f.name for f in dataclasses.fields(ServoParams)}
-    values: dict = {"arm_length_m": arm_length_m}
+    values: dict = {**dataclasses.asdict(defaults), "arm_length_m": arm_length_m}
     for text in args.servo_overrides:
         key, sep, raw = text.partition("=")
         if not sep or key not in fields:
@@ -92,6 +107,8 @@ def run(args: argparse.Namespace, ros_args: list[str] | None = None) -> int:
 
     params = load_params(args.config, args.overrides)
     sp = servo_params(args, params.rotor.arm_length_m)
+    if args.dwell is None:
+        args.dwell = SCRIPT_TIMING[args.timing]["dwell_s"]
     if args.report is not None:
         from trum_ros.servo.report import write_report
         path = write_report(args.report, sp, args.seeks, args.dwell, max(args.revolutions, 2))
@@ -105,11 +122,12 @@ def run(args: argparse.Namespace, ros_args: list[str] | None = None) -> int:
 def _run_in_process(args, params, sp: ServoParams) -> int:
     from trum_ros.model.averaged import AveragedStepper
     from trum_ros.servo.log import write_servo_log
-    from trum_ros.servo.loop import evaluate, run_in_process, seek_script
+    from trum_ros.servo.loop import DELAY_SAMPLES, evaluate, run_in_process, seek_script
     from trum_ros.servo.metrics import metrics_dict
 
     started = time.perf_counter()
-    record = run_in_process(AveragedStepper(params), sp, seek_script(args.seeks, sp, args.dwell, args.revolutions))
+    steps = seek_script(args.seeks, sp, args.dwell, args.revolutions, SCRIPT_TIMING[args.timing]["lead_s"])
+    record = run_in_process(AveragedStepper(params), sp, steps, delay_samples=DELAY_SAMPLES[args.timing])
     metrics = metrics_dict(*evaluate(record, sp, args.revolutions))
     if args.out is not None:
         write_servo_log(args.out, record.arrays(), metrics, "/" + args.namespace.strip("/"),
@@ -117,9 +135,32 @@ def _run_in_process(args, params, sp: ServoParams) -> int:
                          "servo_params": json.dumps(dataclasses.asdict(sp))})
     _print(metrics, args.json)
     if not args.json:
-        print(f"{record.t_s[-1] * 1e3:.1f} ms simulated (averaged model, in-process) in "
+        print(f"{record.t_s[-1] * 1e3:.1f} ms simulated (averaged model, in-process, {args.timing} timing) in "
               f"{time.perf_counter() - started:.1f} s wall" + (f"; log {args.out}" if args.out else ""))
     return 0
+
+
+def start_sim_process(args: argparse.Namespace, sp: ServoParams) -> subprocess.Popen:
+    """A realtime sim node in a process of its own (in this one, the two nodes' Python would
+    share one interpreter lock and the servo would fall behind the 1 kHz states)."""
+    cmd = [sys.executable, "-c", "from trum_ros.nodes.sim import main; raise SystemExit(main())",
+           "--no-demo", "--no-status", "--no-record", "--timing", "realtime", "--namespace", args.namespace,
+           "--publish-rate", repr(sp.sample_rate_Hz)]
+    cmd += ["--config", str(args.config)] if args.config else []
+    for text in args.overrides:
+        cmd += ["--set", text]
+    cmd += ["--ros-args", "-p", f"control_period_s:={sp.sample_period_s!r}"]
+    return subprocess.Popen(cmd)
+
+
+def stop_process(process: subprocess.Popen) -> None:
+    """SIGINT (the node's own shutdown), then kill after 10 s."""
+    process.send_signal(signal.SIGINT)
+    try:
+        process.wait(timeout=10)
+    except subprocess.TimeoutExpired:
+        process.kill()
+        process.wait()
 
 
 def _run_nodes(args, params, sp: ServoParams, ros_args: list[str] | None) -> int:
@@ -132,19 +173,21 @@ def _run_nodes(args, params, sp: ServoParams, ros_args: list[str] | None) -> int
     overrides = [Parameter(f.name, value=getattr(sp, f.name)) for f in dataclasses.fields(ServoParams)]
     overrides += [Parameter("timing", value=args.timing), Parameter("seeks", value=[float(s) for s in args.seeks]),
                   Parameter("dwell_s", value=float(args.dwell)),
+                  Parameter("lead_s", value=SCRIPT_TIMING[args.timing]["lead_s"]),
                   Parameter("follow_revolutions", value=int(args.revolutions)),
                   Parameter("idle_frequency_Hz", value=float(params.drive.frequency_Hz)),
                   Parameter("record", value=str(args.out or ""))]
     rclpy.init(args=ros_args)
     executor = SingleThreadedExecutor()
-    nodes = []
+    nodes, sim_process = [], None
     try:
-        if args.with_sim:
+        if args.with_sim and args.timing == "realtime":
+            sim_process = start_sim_process(args, sp)
+        elif args.with_sim:
             from trum_ros.nodes.physics_params import override_parameters
             from trum_ros.nodes.sim import SimNode, parameter_overrides
             sim_params = parameter_overrides(
-                {"config": str(args.config) if args.config else None, "model": "averaged",
-                 "timing": "lockstep" if args.timing == "lockstep" else "realtime",
+                {"config": str(args.config) if args.config else None, "model": "averaged", "timing": "lockstep",
                  "control_period_s": sp.sample_period_s, "publish_rate_Hz": sp.sample_rate_Hz},
                 override_parameters(args.overrides))
             nodes.append(SimNode(namespace=args.namespace, parameter_overrides=sim_params))
@@ -155,6 +198,8 @@ def _run_nodes(args, params, sp: ServoParams, ros_args: list[str] | None) -> int
         started = time.perf_counter()
         while rclpy.ok() and not servo.done:
             executor.spin_once(timeout_sec=0.05)
+            if sim_process is not None and sim_process.poll() is not None:
+                raise SystemExit(f"trum servo: the sim process ended (exit code {sim_process.returncode})")
     except (KeyboardInterrupt, ExternalShutdownException):
         return 130
     finally:
@@ -162,6 +207,8 @@ def _run_nodes(args, params, sp: ServoParams, ros_args: list[str] | None) -> int
             executor.remove_node(node)
             node.destroy_node()
         rclpy.try_shutdown()
+        if sim_process is not None:
+            stop_process(sim_process)
     _print(servo.metrics, args.json)
     if not args.json:
         span = servo.record.t_s[-1] - servo.record.t_s[0]

@@ -21,9 +21,15 @@ PES = head − target in tracks (track pitch ``track_pitch_m`` at ``arm_length_m
 is the head position at the first sample. Timing: ``lockstep`` (with the ``sim`` node in
 lockstep: one ``cmd/drive`` per servo sample; the next sample is computed when the state
 stamped one servo period later has arrived, so the run is deterministic and gives the same
-samples as :func:`trum_ros.servo.loop.run_in_process`) or ``realtime`` (a timer at
-``sample_rate_Hz`` reads the latest state). The scripted seek list (``seeks``, tracks,
-each held ``dwell_s``, then ``follow_revolutions`` of track following) runs from the start;
+samples as :func:`trum_ros.servo.loop.run_in_process`) or ``realtime`` (with the sim paced
+to the wall clock: a sample is taken as soon as a ``joint_states`` and an
+``arm_tip/position`` of one new stamp, at least 3/4 of a servo period after the last
+sample's, have arrived; the servo parameters then default to
+:data:`~trum_ros.servo.controller.REALTIME_GAINS`, 1 kHz, the sim's default rate; the
+script starts once the states have come one period apart for ``steady_s``; the metrics
+add the sample intervals and the delivery latency, receipt minus stamp). The
+scripted seek list (``seeks``, tracks, each held ``dwell_s``, then ``follow_revolutions``
+of track following, after ``lead_s`` on track 0) runs from the start;
 a ``servo/target`` message overrides the script's target from then on. At the end the node
 prints the metrics, publishes them on ``/diagnostics`` and, with ``record``, writes the PES
 and the metrics to an MCAP log.
@@ -36,6 +42,8 @@ import json
 import math
 from typing import Any
 
+import numpy as np
+
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PointStamped
 from rclpy.node import Node
@@ -46,21 +54,17 @@ from std_msgs.msg import Float64, Float64MultiArray, MultiArrayDimension
 from trum_ros.model.stepper import DriveCommand
 from trum_ros.servo.controller import Measurement, ServoParams, TrackServo
 from trum_ros.servo.log import PES_FIELDS, pes_values, write_servo_log
-from trum_ros.servo.loop import BENCHMARK_SEEKS, ScriptRunner, ServoRecord, evaluate, seek_script
-from trum_ros.servo.metrics import metrics_dict
-
-TIMINGS = ("lockstep", "realtime")
+from trum_ros.servo.loop import (BENCHMARK_SEEKS, SCRIPT_TIMING, TIMINGS, ScriptRunner, ServoRecord,
+                                 default_servo_params, evaluate, seek_script)
+from trum_ros.servo.metrics import metrics_dict, realtime_timing
 
 NODE_PARAMS: dict[str, Any] = {
-    "timing": "lockstep",
     "seeks": [float(s) for s in BENCHMARK_SEEKS],
-    "dwell_s": 5e-3,
-    "lead_s": 0.4e-3,
     "follow_revolutions": 3,
     "idle_frequency_Hz": 121e3,
+    "steady_s": 0.2,
     "record": "",
 }
-
 
 def _stamp_s(msg: Any) -> float:
     return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
@@ -73,8 +77,9 @@ def flat_metrics(metrics: dict) -> dict[str, str]:
         name = f"seek_{seek['distance_track']:+g}"
         for key in ("settle_write_s", "settle_read_s", "overshoot_track", "overshoot_percent"):
             out[f"{name}.{key}"] = f"{seek[key]:.6g}"
-    for key, value in (metrics["following"] or {}).items():
-        out[f"following.{key}"] = f"{value:.6g}"
+    for section in ("following", "realtime"):
+        for key, value in (metrics.get(section) or {}).items():
+            out[f"{section}.{key}"] = f"{value:.6g}"
     return out
 
 
@@ -91,15 +96,16 @@ class ServoNode(Node):
     def __init__(self, *, node_name: str = "servo", namespace: str = "trum",
                  parameter_overrides: list | None = None) -> None:
         super().__init__(node_name, namespace=namespace, parameter_overrides=parameter_overrides)
+        self.timing = self.declare_parameter("timing", "lockstep").value
+        if self.timing not in TIMINGS:
+            raise ValueError(f"timing = {self.timing!r} is not one of {', '.join(TIMINGS)}")
+        defaults = default_servo_params(self.timing)
         for f in dataclasses.fields(ServoParams):
-            self.declare_parameter(f.name, f.default)
-        for name, value in NODE_PARAMS.items():
+            self.declare_parameter(f.name, getattr(defaults, f.name))
+        for name, value in {**NODE_PARAMS, **SCRIPT_TIMING[self.timing]}.items():
             self.declare_parameter(name, value)
         self.params = ServoParams(**{f.name: self.get_parameter(f.name).value
                                      for f in dataclasses.fields(ServoParams)})
-        self.timing = self.get_parameter("timing").value
-        if self.timing not in TIMINGS:
-            raise ValueError(f"timing = {self.timing!r} is not one of {', '.join(TIMINGS)}")
         self.follow_revolutions = int(self.get_parameter("follow_revolutions").value)
         self.script = ScriptRunner(seek_script(
             list(self.get_parameter("seeks").value), self.params, float(self.get_parameter("dwell_s").value),
@@ -113,19 +119,21 @@ class ServoNode(Node):
         self._tip: tuple[float, tuple[float, float, float]] | None = None
         self._commands = 0
         self._started = False
+        self._next_due_s = -math.inf  # realtime: the earliest stamp of the next sample
+        self._last_stamp = self._steady_since = -math.inf  # realtime: the start-up check
+        self._received: list[tuple[float, float]] = []  # realtime: (stamp, receipt) of each sample
         qos = QoSProfile(depth=100)
+        # lockstep must see every state; realtime acts on the newest (a backlog is only latency)
+        state_qos = qos if self.timing == "lockstep" else QoSProfile(depth=1)
         self.drive_pub = self.create_publisher(Float64MultiArray, "cmd/drive", qos)
         self.pes_pub = self.create_publisher(Float64MultiArray, "servo/pes", qos)
         self.diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        self.create_subscription(JointState, "joint_states", self._on_joint, qos)
-        self.create_subscription(PointStamped, "arm_tip/position", self._on_tip, qos)
+        self.create_subscription(JointState, "joint_states", self._on_joint, state_qos)
+        self.create_subscription(PointStamped, "arm_tip/position", self._on_tip, state_qos)
         self.create_subscription(Float64, "servo/target", self._on_target, 10)
         self.create_timer(0.5, self._publish_status)
-        period = self.params.sample_period_s
         if self.timing == "lockstep":
             self._kick = self.create_timer(0.05, self._start_lockstep)
-        else:
-            self.create_timer(period, self._sample)
         self.get_logger().info(
             f"servo: {self.params.drive_mode} drive, {self.params.sample_rate_Hz:g} Hz, track pitch "
             f"{self.params.track_pitch_m * 1e9:g} nm, {self.timing}; script of {self.script.total_samples} samples")
@@ -163,17 +171,31 @@ class ServoNode(Node):
         self.drive_pub.publish(Float64MultiArray(data=drive.values()))
 
     def _maybe_step(self) -> None:
-        if self.timing != "lockstep" or not self._started or self.done:
+        if self._joint is None or self._tip is None or self.done:
             return
-        expected = self._commands * self.params.sample_period_s - 0.5e-6
-        if self._joint is None or self._tip is None or self._joint[0] < expected or self._tip[0] < expected:
+        if self.timing == "lockstep":
+            expected = self._commands * self.params.sample_period_s - 0.5e-6
+            if self._started and self._joint[0] >= expected and self._tip[0] >= expected:
+                self._sample()
             return
+        stamp = self._joint[0]
+        if self._tip[0] != stamp or stamp < self._next_due_s:
+            return  # the pair of one new sample is not complete
+        period = self.params.sample_period_s
+        self._next_due_s = stamp + 0.75 * period
+        if not self._started:
+            # start once the states have come one period apart for ``steady_s`` (not while the
+            # sim is starting up and catching up with the wall clock)
+            self._steady_since = self._steady_since if stamp - self._last_stamp < 1.5 * period else stamp
+            self._last_stamp = stamp
+            self._started = stamp - self._steady_since >= float(self.get_parameter("steady_s").value)
+            if not self._started:
+                return
+        self._received.append((stamp, self.get_clock().now().nanoseconds * 1e-9))
         self._sample()
 
     def _sample(self) -> None:
         """One servo sample: read, control, command, publish the PES."""
-        if self._joint is None or self._tip is None or self.done:
-            return
         target = self.script.target()
         if target is None:
             self._finish()
@@ -203,7 +225,9 @@ class ServoNode(Node):
 
     def _finish(self) -> None:
         seeks, following = evaluate(self.record, self.params, self.follow_revolutions)
-        metrics = metrics_dict(seeks, following)
+        timing = realtime_timing(np.array(self._received), self.params.sample_period_s) \
+            if self.timing == "realtime" else None
+        metrics = metrics_dict(seeks, following, timing)
         record = self.get_parameter("record").value
         if record:
             write_servo_log(record, self.record.arrays(), metrics, self.get_namespace(),

@@ -134,9 +134,38 @@ def following_metrics(t_s: np.ndarray, pes_track: np.ndarray, revolution_s: floa
                             3.0 * float(nrro.std()), float(pes.mean()), float(np.max(np.abs(pes_track))))
 
 
-def metrics_dict(seeks: list[SeekMetrics], following: FollowingMetrics | None) -> dict:
-    """Plain mapping of all metrics (for JSON, diagnostics and the report)."""
-    return {"seeks": [asdict(s) for s in seeks], "following": asdict(following) if following else None}
+def realtime_timing(received: np.ndarray, period_s: float) -> dict[str, float]:
+    """How a realtime run's samples came: their spacing and the delivery latency.
+
+    Parameters
+    ----------
+    received : (n, 2) stamp and time of receipt (both on the ROS clock, s) of each sample.
+    period_s : the servo period.
+
+    Returns
+    -------
+    samples; interval_mean_s and interval_max_s between sample stamps; late_samples,
+    the intervals above 1.5 periods (a period the servo missed); latency_median_s,
+    latency_p99_s and latency_max_s, receipt minus stamp.
+    """
+    if len(received) < 2:
+        raise ValueError(f"realtime timing needs two samples or more; got {len(received)}")
+    interval = np.diff(received[:, 0])
+    latency = received[:, 1] - received[:, 0]
+    return {"samples": int(len(received)), "interval_mean_s": float(interval.mean()),
+            "interval_max_s": float(interval.max()), "late_samples": int(np.sum(interval > 1.5 * period_s)),
+            "latency_median_s": float(np.median(latency)), "latency_p99_s": float(np.percentile(latency, 99)),
+            "latency_max_s": float(latency.max())}
+
+
+def metrics_dict(seeks: list[SeekMetrics], following: FollowingMetrics | None,
+                 realtime: dict[str, float] | None = None) -> dict:
+    """Plain mapping of all metrics (for JSON, diagnostics and the report); ``realtime``
+    (:func:`realtime_timing`) only for a realtime run."""
+    out = {"seeks": [asdict(s) for s in seeks], "following": asdict(following) if following else None}
+    if realtime is not None:
+        out["realtime"] = realtime
+    return out
 
 
 def format_metrics(metrics: dict) -> str:
@@ -153,4 +182,10 @@ def format_metrics(metrics: dict) -> str:
         lines.append(f"track following over {f['revolutions']} revolutions: PES 3σ {f['pes_3sigma_track']:.4f} track "
                      f"(RRO {f['rro_3sigma_track']:.4f}, NRRO {f['nrro_3sigma_track']:.4f}), mean "
                      f"{f['pes_mean_track']:+.4f}, max |PES| {f['pes_max_track']:.4f}")
+    r = metrics.get("realtime")
+    if r:
+        lines.append(f"realtime: {r['samples']} samples, interval mean {r['interval_mean_s'] * 1e3:.3f} ms, max "
+                     f"{r['interval_max_s'] * 1e3:.3f} ms ({r['late_samples']} late); latency median "
+                     f"{r['latency_median_s'] * 1e3:.3f} ms, p99 {r['latency_p99_s'] * 1e3:.3f} ms, max "
+                     f"{r['latency_max_s'] * 1e3:.3f} ms")
     return "\n".join(lines)
