@@ -128,3 +128,21 @@ def test_the_report_has_a_row_per_case_and_both_plots(tmp_path):
     assert "900 rpm at 4 N·mm" in text and "8–12 ms" in text and "75 nm" in text
     for png in ("servo_seeks.png", "servo_pes.png"):
         assert (tmp_path / png).read_bytes()[:4] == b"\x89PNG"
+
+
+def test_servo_set_takes_numbers_as_floats_and_names_a_bad_value():
+    import argparse
+
+    from trum_ros.commands.servo import servo_params
+
+    def params(*texts, timing="lockstep"):
+        return servo_params(argparse.Namespace(servo_overrides=list(texts), timing=timing), 0.02)
+
+    sp = params("speed_integral_gain_1_s2=1e8", "sample_rate_Hz=1000", "drive_mode=amplitude")
+    assert sp.speed_integral_gain_1_s2 == 1e8 and isinstance(sp.sample_rate_Hz, float)
+    assert sp.drive_mode == "amplitude"
+    assert params(timing="realtime").sample_rate_Hz == realtime_params().sample_rate_Hz
+    with pytest.raises(SystemExit, match="track_pitch_m must be a number"):
+        params("track_pitch_m=fine")
+    with pytest.raises(SystemExit, match="key must be one of"):
+        params("gain=3")

@@ -86,9 +86,13 @@ def servo_params(args: argparse.Namespace, arm_length_m: float) -> ServoParams:
         if not sep or key not in fields:
             raise SystemExit(f"trum servo: --servo-set {text!r}: key must be one of {', '.join(sorted(fields))}")
         value = yaml.safe_load(raw)
-        # 1000 is a float where the parameter is one (ROS parameters are typed)
-        if isinstance(getattr(defaults, key), float) and isinstance(value, int) and not isinstance(value, bool):
-            value = float(value)
+        if isinstance(getattr(defaults, key), float) and not isinstance(value, bool):
+            # 1000 is a float where the parameter is one (ROS parameters are typed), and so is
+            # 1e8 (a string to YAML 1.1, which wants 1.0e8)
+            try:
+                value = float(value)
+            except (TypeError, ValueError):
+                raise SystemExit(f"trum servo: --servo-set {text!r}: {key} must be a number") from None
         values[key] = value
     try:
         return ServoParams(**values)
@@ -209,6 +213,9 @@ def _run_nodes(args, params, sp: ServoParams, ros_args: list[str] | None) -> int
         rclpy.try_shutdown()
         if sim_process is not None:
             stop_process(sim_process)
+    if servo.failed:
+        print(f"trum servo: {servo.failed}", file=sys.stderr)
+        return 1
     _print(servo.metrics, args.json)
     if not args.json:
         span = servo.record.t_s[-1] - servo.record.t_s[0]

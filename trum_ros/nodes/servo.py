@@ -24,12 +24,12 @@ stamped one servo period later has arrived, so the run is deterministic and give
 samples as :func:`trum_ros.servo.loop.run_in_process`) or ``realtime`` (with the sim paced
 to the wall clock: a sample is taken as soon as a ``joint_states`` and an
 ``arm_tip/position`` of one new stamp, at least 3/4 of a servo period after the last
-sample's, have arrived; the servo parameters then default to
-:data:`~trum_ros.servo.controller.REALTIME_GAINS`, 1 kHz, the sim's default rate; the
-script starts once the states have come one period apart for ``steady_s``; the metrics
-add the sample intervals and the delivery latency, receipt minus stamp). The
-scripted seek list (``seeks``, tracks, each held ``dwell_s``, then ``follow_revolutions``
-of track following, after ``lead_s`` on track 0) runs from the start;
+sample's, have arrived; the script starts once the states have come one period apart for
+``steady_s``, and the node gives up after ``start_timeout_s`` without that; the servo
+parameters default to :data:`~trum_ros.servo.controller.REALTIME_GAINS`, 1 kHz, the sim's
+default rate; the metrics add the sample intervals and the delivery latency, receipt minus
+stamp). The scripted seek list (``seeks``, tracks, each held ``dwell_s``, then
+``follow_revolutions`` of track following, after ``lead_s`` on track 0) runs from the start;
 a ``servo/target`` message overrides the script's target from then on. At the end the node
 prints the metrics, publishes them on ``/diagnostics`` and, with ``record``, writes the PES
 and the metrics to an MCAP log.
@@ -63,6 +63,7 @@ NODE_PARAMS: dict[str, Any] = {
     "follow_revolutions": 3,
     "idle_frequency_Hz": 121e3,
     "steady_s": 0.2,
+    "start_timeout_s": 30.0,
     "record": "",
 }
 
@@ -114,6 +115,7 @@ class ServoNode(Node):
         self.servo = TrackServo(self.params)
         self.record = ServoRecord()
         self.metrics: dict | None = None
+        self.failed = ""  # why the script could not run
         self.override_target: float | None = None
         self._joint: tuple[float, float, float] | None = None
         self._tip: tuple[float, tuple[float, float, float]] | None = None
@@ -121,6 +123,7 @@ class ServoNode(Node):
         self._started = False
         self._next_due_s = -math.inf  # realtime: the earliest stamp of the next sample
         self._last_stamp = self._steady_since = -math.inf  # realtime: the start-up check
+        self._first_state_s = math.inf
         self._received: list[tuple[float, float]] = []  # realtime: (stamp, receipt) of each sample
         qos = QoSProfile(depth=100)
         # lockstep must see every state; realtime acts on the newest (a backlog is only latency)
@@ -140,8 +143,8 @@ class ServoNode(Node):
 
     @property
     def done(self) -> bool:
-        """The script has run to its end and the metrics are out."""
-        return self.metrics is not None
+        """The script has run to its end and the metrics are out, or it cannot start (``failed``)."""
+        return self.metrics is not None or bool(self.failed)
 
     def _on_target(self, msg: Float64) -> None:
         if math.isfinite(msg.data):
@@ -186,10 +189,17 @@ class ServoNode(Node):
         if not self._started:
             # start once the states have come one period apart for ``steady_s`` (not while the
             # sim is starting up and catching up with the wall clock)
+            now_s = self.get_clock().now().nanoseconds * 1e-9
+            self._first_state_s = min(self._first_state_s, now_s)
             self._steady_since = self._steady_since if stamp - self._last_stamp < 1.5 * period else stamp
             self._last_stamp = stamp
             self._started = stamp - self._steady_since >= float(self.get_parameter("steady_s").value)
             if not self._started:
+                if now_s - self._first_state_s > float(self.get_parameter("start_timeout_s").value):
+                    self.failed = (f"the states did not come one {period * 1e3:g} ms period apart for "
+                                   f"{self.get_parameter('steady_s').value:g} s within start_timeout_s: the sim "
+                                   "does not keep real time at this rate (or publishes at another)")
+                    self.get_logger().error(self.failed)
                 return
         self._received.append((stamp, self.get_clock().now().nanoseconds * 1e-9))
         self._sample()

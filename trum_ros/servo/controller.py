@@ -50,8 +50,11 @@ class ServoParams:
     spindle_rpm : spindle speed; one revolution is the period of the repeatable runout.
     drive_mode : ``amplitude``, ``phase`` or ``frequency`` (see :class:`DriveMap`).
     max_voltage_V : amplitude of both phases at full effort (the motor's 50 V rating).
-    dead_voltage_V : amplitude at the smallest effort (the start of motion: below it the
-        wave does not drive the rotor against the preload's friction).
+    dead_voltage_V : amplitude at the smallest effort (``amplitude`` mode). 0: the model
+        has no starting voltage: from rest at 121 kHz the rotor turns at 0.13 mrad/s at
+        0.25 V, 2.3 mrad/s at 1 V and 82 mrad/s (22000 tracks/s) at 4 V, the no-load speed
+        growing as ≈ V^2.2 (measured; the friction drags the rotor at the wave's crest
+        speed whatever its size).
     frequency_Hz : drive frequency at full effort (just below the loaded resonance).
     far_frequency_Hz : drive frequency at the smallest effort (``frequency`` mode).
     min_sin_phase : sin φ at the smallest effort (``phase`` mode).
@@ -89,7 +92,7 @@ class ServoParams:
     spindle_rpm: float = 7200.0
     drive_mode: str = "phase"
     max_voltage_V: float = 50.0
-    dead_voltage_V: float = 4.0
+    dead_voltage_V: float = 0.0
     frequency_Hz: float = 121e3
     far_frequency_Hz: float = 130e3
     min_sin_phase: float = 0.0
