@@ -28,7 +28,7 @@ from trum_ros.model.layout import (
     A_CONTACTS, A_ELASTIC, A_FORCE, A_HOLD_TORQUE, A_MOMENT, N_AUX, AA_CONTACTS, AA_ELASTIC, AA_FORCE, AA_FORCE_H1, AA_HOLD_TORQUE, AA_MOMENT, AA_MOMENT_H1, AA_QMODAL,
     N_AUX_AVERAGED, P_C_CONTACT, P_CA, P_CONE, P_COUPLING, P_CR, P_CURV, P_CZ, P_H_COM, P_HOLD_SPIN,
     P_I_AXIAL, P_I_TILT, P_K_CONTACT, P_KA, P_KR, P_KZ, P_MASS, P_MODAL_C, P_MODAL_K, P_MODAL_M, P_OMEGA,
-    P_PHI, P_RHO_REF, P_VA, P_VB, S_ANG, S_D_CONTACT, S_D_FRICTION, S_D_MODAL, S_E_DRIVE, S_OMB, S_PHASE,
+    P_MU, P_PHI, P_RHO_REF, P_SLIP_REG, P_VA, P_VB, S_ANG, S_D_CONTACT, S_D_FRICTION, S_D_MODAL, S_E_DRIVE, S_OMB, S_PHASE,
     S_POS, S_VEL, S_XI, S_XID,
 )
 
@@ -86,30 +86,261 @@ def _linearise_node(stiff, top, s0, sc, ss, scc, scs, sss, slip, n0, n1, n2, l0,
     stiff[STIFF_MODAL_SLIP + 2] += slip * (aBx * aBx + aBy * aBy + aBz * aBz - gB * gB)
 
 
+@njit(nogil=True, inline="always")
+def _cross(a, b):
+    """a × b of two 3-tuples."""
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+@njit(nogil=True, inline="always")
+def _add(a, b, c):
+    """a + b + c of three 3-tuples."""
+    return (a[0] + b[0] + c[0], a[1] + b[1] + c[1], a[2] + b[2] + c[2])
+
+
+@njit(nogil=True, inline="always")
+def _scaled(s, a):
+    """s·a of a 3-tuple."""
+    return (s * a[0], s * a[1], s * a[2])
+
+
+@njit(nogil=True, inline="always")
+def _normal_split(v, n):
+    """(v·n, v − (v·n)·n): the normal and tangential parts of v for a unit normal n."""
+    d = v[0] * n[0] + v[1] * n[1] + v[2] * n[2]
+    return d, (v[0] - d * n[0], v[1] - d * n[1], v[2] - d * n[2])
+
+
+@njit(nogil=True, error_model="numpy", inline="always")
+def _fill_arc(arc, half_arc, gauss_x, gauss_w, mirrored):
+    """Cosines, sines and weights (rows of ``arc``) of the Gauss points over an arc of
+    half-width ``half_arc``; mirrored offsets share one cos/sin (cos(−a) = cos a,
+    sin(−a) = −sin a exactly)."""
+    n = gauss_x.shape[0]
+    for g in range(n):
+        if mirrored and n - 1 - g < g:
+            arc[0, g], arc[1, g] = arc[0, n - 1 - g], -arc[1, n - 1 - g]
+        else:
+            offset = half_arc * gauss_x[g]
+            arc[0, g], arc[1, g] = math.cos(offset), math.sin(offset)
+        arc[2, g] = half_arc * gauss_w[g] / (2.0 * math.pi)
+
+
+@njit(nogil=True, error_model="numpy", inline="always")
+def _fill_period(full):
+    """Cosines, sines and weights (rows of ``full``) of equally spaced points over the whole
+    period."""
+    n = full.shape[1]
+    for g in range(n):
+        offset = 2.0 * math.pi * g / n
+        full[0, g], full[1, g], full[2, g] = math.cos(offset), math.sin(offset), 1.0 / n
+
+
+@njit(nogil=True, error_model="numpy", inline="always")
+def _general_arc(points, q0x, q0y, q0z, Qx, Qy, amplitude, Ur, Ui, dA, Rm, V, w, P, curved, linearise):
+    """One node's sums over its arc, point by point with :func:`node_contact` (any face).
+
+    ``points`` holds the cosines, sines and weights of the quadrature points (θ from the
+    top of the ellipse); the node in the rotor frame is q0 + Re(Q'·e^{iθ}) (Q'z = the
+    amplitude), its stator velocity −ω·Im(C'·e^{iθ}) = Ur·sin θ + Ui·cos θ. Returns
+    ``(force, moment, force_h1, moment_h1, energies, moments, normal, lever)``: the force
+    and moment of the layer on the node (period means), their first harmonics Σ 2·w·e^{−iθ}
+    (re, im; the moment's only if ``linearise``), (contacts, elastic, d_visc, d_fric), the
+    moments Σ w·k·(1, cos θ, sin θ, cos², cos·sin, sin²) and Σ w·c_slip of the
+    linearisation, and the normal and lever at the last touching point.
+    """
+    F0 = F1 = F2 = M0 = M1 = M2 = 0.0
+    hFr0 = hFi0 = hFr1 = hFi1 = hFr2 = hFi2 = 0.0
+    hMr0 = hMi0 = hMr1 = hMi1 = hMr2 = hMi2 = 0.0
+    contacts = elastic = d_visc = d_fric = 0.0
+    s0 = sc = ss = scc = scs = sss = slip = 0.0
+    gn0 = gn1 = gn2 = gl0 = gl1 = gl2 = 0.0
+    for g in range(points.shape[1]):
+        co, so, weight = points[0, g], points[1, g], points[2, g]
+        qx = q0x + (Qx.real * co - Qx.imag * so)
+        qy = q0y + (Qy.real * co - Qy.imag * so)
+        qz = q0z + amplitude * co
+        touch, fx, fy, fz, l0, l1, l2, en, dv, dfr, n0, n1, n2, kn, cs = node_contact(
+            qx, qy, qz, Ur[0] * so + Ui[0] * co, Ur[1] * so + Ui[1] * co, Ur[2] * so + Ui[2] * co,
+            dA, Rm, V[0], V[1], V[2], w[0], w[1], w[2], P, curved)
+        if touch == 0.0:
+            continue
+        contacts += weight
+        elastic += weight * en
+        d_visc += weight * dv
+        d_fric += weight * dfr
+        mx, my, mz = l1 * fz - l2 * fy, l2 * fx - l0 * fz, l0 * fy - l1 * fx
+        F0 += weight * fx
+        F1 += weight * fy
+        F2 += weight * fz
+        M0 += weight * mx
+        M1 += weight * my
+        M2 += weight * mz
+        hr, hi = 2.0 * weight * co, -2.0 * weight * so
+        hFr0 += hr * fx
+        hFi0 += hi * fx
+        hFr1 += hr * fy
+        hFi1 += hi * fy
+        hFr2 += hr * fz
+        hFi2 += hi * fz
+        if linearise:
+            hMr0 += hr * mx
+            hMi0 += hi * mx
+            hMr1 += hr * my
+            hMi1 += hi * my
+            hMr2 += hr * mz
+            hMi2 += hi * mz
+            k_w = weight * kn
+            s0 += k_w
+            sc += k_w * co
+            ss += k_w * so
+            scc += k_w * co * co
+            scs += k_w * co * so
+            sss += k_w * so * so
+            slip += weight * cs
+            gn0, gn1, gn2, gl0, gl1, gl2 = n0, n1, n2, l0, l1, l2
+    return ((F0, F1, F2), (M0, M1, M2), ((hFr0, hFr1, hFr2), (hFi0, hFi1, hFi2)),
+            ((hMr0, hMr1, hMr2), (hMi0, hMi1, hMi2)), (contacts, elastic, d_visc, d_fric),
+            (s0, sc, ss, scc, scs, sss, slip), (gn0, gn1, gn2), (gl0, gl1, gl2))
+
+
+@njit(nogil=True, inline="always")
+def _weighted_force(n, t0, tc, ts, N, T, Tc, Ts):
+    """Σ w·φ·f over the arc for one weight function φ, with f = fn·n + ff·(t0 + tc·cos θ +
+    ts·sin θ): N = Σ w·φ·fn and T, Tc, Ts = Σ w·φ·ff·(1, cos θ, sin θ)."""
+    return (N * n[0] + T * t0[0] + Tc * tc[0] + Ts * ts[0],
+            N * n[1] + T * t0[1] + Tc * tc[1] + Ts * ts[1],
+            N * n[2] + T * t0[2] + Tc * tc[2] + Ts * ts[2])
+
+
+@njit(nogil=True, error_model="numpy", inline="always")
+def _flat_arc(points, q0x, q0y, q0z, Qx, Qy, amplitude, Ur, Ui, dA, Rm, V, w, P, linearise):
+    """:func:`_general_arc` for the flat face, by moments.
+
+    The normal n = R·(0, 0, −1) is the same at every point, and the lever l, the relative
+    velocity v, the normal approach v·n and the tangential slip t = v − (v·n)·n are affine
+    in (cos θ, sin θ) with per-node coefficients. Per point only the penetration, the
+    pressure (clipped at 0), |t| and the normal and friction force magnitudes fn, ff are
+    evaluated; the sums Σ w·fn·(1, c, s, c², cs, s²) and Σ w·ff·(1, c, s, …, s³) (c = cos θ,
+    s = sin θ) then give the force, moment and their first harmonics exactly as the
+    point-by-point sums would (same equations as :func:`node_contact`, summed in another
+    order).
+    """
+    R00, R01, R02, R10, R11, R12, R20, R21, R22 = Rm
+    h, kc, cv, mu = P[P_H_COM], P[P_K_CONTACT], P[P_C_CONTACT], P[P_MU]
+    reg2 = P[P_SLIP_REG] ** 2
+    n = (-R02, -R12, -R22)
+    # lever l = R·(qx, qy, −h) = L0 + Lc·c + Ls·s
+    L0 = (R00 * q0x + R01 * q0y - h * R02, R10 * q0x + R11 * q0y - h * R12, R20 * q0x + R21 * q0y - h * R22)
+    Lc = (R00 * Qx.real + R01 * Qy.real, R10 * Qx.real + R11 * Qy.real, R20 * Qx.real + R21 * Qy.real)
+    Ls = (-(R00 * Qx.imag + R01 * Qy.imag), -(R10 * Qx.imag + R11 * Qy.imag), -(R20 * Qx.imag + R21 * Qy.imag))
+    # relative velocity v = V + ω × l − vs, split into normal approach and tangential slip
+    wL = _cross(w, L0)
+    d0, t0 = _normal_split((V[0] + wL[0], V[1] + wL[1], V[2] + wL[2]), n)
+    wL = _cross(w, Lc)
+    dc, tc = _normal_split((wL[0] - Ui[0], wL[1] - Ui[1], wL[2] - Ui[2]), n)
+    wL = _cross(w, Ls)
+    ds, ts = _normal_split((wL[0] - Ur[0], wL[1] - Ur[1], wL[2] - Ur[2]), n)
+    N0 = Nc = Ns = Ncc = Ncs = Nss = 0.0
+    T0 = Tc = Ts = Tcc = Tcs = Tss = Tccc = Tccs = Tcss = Tsss = 0.0
+    K0 = Kc = Ks = Kcc = Kcs = Kss = 0.0
+    contacts = elastic = d_visc = d_fric = 0.0
+    last_c, last_s = 1.0, 0.0
+    for g in range(points.shape[1]):
+        c, s, weight = points[0, g], points[1, g], points[2, g]
+        delta = (q0z + amplitude * c) + h
+        ddot = d0 + dc * c + ds * s
+        p = kc * delta + cv * ddot
+        touch = delta > 0.0
+        pushes = touch and p > 0.0
+        # selects rather than branches: below the face and where the layer does not push,
+        # the weights vanish
+        w_touch = weight if touch else 0.0
+        p_push = p if pushes else 0.0
+        w_fn = weight * p_push
+        w_k = weight if pushes else 0.0
+        tx = t0[0] + tc[0] * c + ts[0] * s
+        ty = t0[1] + tc[1] * c + ts[1] * s
+        tz = t0[2] + tc[2] * c + ts[2] * s
+        slip2 = tx * tx + ty * ty + tz * tz
+        w_ff = mu * w_fn / math.sqrt(slip2 + reg2)
+        cc, cs, ss = c * c, c * s, s * s
+        contacts += w_touch
+        elastic += w_touch * delta * delta
+        d_visc += w_touch * (p_push - kc * delta) * ddot
+        d_fric += w_ff * slip2
+        N0 += w_fn
+        Nc += w_fn * c
+        Ns += w_fn * s
+        T0 += w_ff
+        Tc += w_ff * c
+        Ts += w_ff * s
+        Tcc += w_ff * cc
+        Tcs += w_ff * cs
+        Tss += w_ff * ss
+        if linearise:
+            Ncc += w_fn * cc
+            Ncs += w_fn * cs
+            Nss += w_fn * ss
+            Tccc += w_ff * cc * c
+            Tccs += w_ff * cc * s
+            Tcss += w_ff * ss * c
+            Tsss += w_ff * ss * s
+            K0 += w_k
+            Kc += w_k * c
+            Ks += w_k * s
+            Kcc += w_k * cc
+            Kcs += w_k * cs
+            Kss += w_k * ss
+            last_c = c if touch else last_c
+            last_s = s if touch else last_s
+    G0 = _weighted_force(n, t0, tc, ts, N0, T0, Tc, Ts)
+    Gc = _weighted_force(n, t0, tc, ts, Nc, Tc, Tcc, Tcs)
+    Gs = _weighted_force(n, t0, tc, ts, Ns, Ts, Tcs, Tss)
+    moment = _scaled(dA, _add(_cross(L0, G0), _cross(Lc, Gc), _cross(Ls, Gs)))
+    force_h1 = (_scaled(2.0 * dA, Gc), _scaled(-2.0 * dA, Gs))
+    moment_h1 = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    moments = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    lever = (0.0, 0.0, 0.0)
+    if linearise:
+        # Σ w·e^{−iθ}·l × f with l = L0 + Lc·c + Ls·s
+        Gcc = _weighted_force(n, t0, tc, ts, Ncc, Tcc, Tccc, Tccs)
+        Gcs = _weighted_force(n, t0, tc, ts, Ncs, Tcs, Tccs, Tcss)
+        Gss = _weighted_force(n, t0, tc, ts, Nss, Tss, Tcss, Tsss)
+        moment_h1 = (_scaled(2.0 * dA, _add(_cross(L0, Gc), _cross(Lc, Gcc), _cross(Ls, Gcs))),
+                     _scaled(-2.0 * dA, _add(_cross(L0, Gs), _cross(Lc, Gcs), _cross(Ls, Gss))))
+        k = kc * dA
+        moments = (k * K0, k * Kc, k * Ks, k * Kcc, k * Kcs, k * Kss, dA * T0)
+        lever = _add(L0, _scaled(last_c, Lc), _scaled(last_s, Ls))
+    energies = (contacts, 0.5 * kc * dA * elastic, dA * d_visc, dA * d_fric)
+    return _scaled(dA, G0), moment, force_h1, moment_h1, energies, moments, n, lever
+
+
 @njit(nogil=True, error_model="numpy", inline="always")
 def _contact_means(y, P, nodes, gauss_x, gauss_w, curved, stiff):
     """Period means and first harmonics of the contact of every node, by quadrature over its
-    contact arc. ``curved`` is a constant at each call site, so the flat face compiles
-    without the curved-face branches. A non-empty ``stiff`` asks for everything: the
-    contact's linearisation into it (see :data:`N_STIFF`) and the first harmonics of the
-    rotor force and moment; without it (an inner stage of the step) they are left at 0."""
+    contact arc (:func:`_flat_arc` for the flat face, :func:`_general_arc` otherwise).
+    ``curved`` is a constant at each call site, so the flat face compiles without the
+    curved-face branches. A non-empty ``stiff`` asks for everything: the contact's
+    linearisation into it (see :data:`N_STIFF`) and the first harmonics of the rotor force
+    and moment; without it (an inner stage of the step) they are left at 0."""
     xar, xai = y[S_XI], y[S_XID]           # X_A = xar + i·xai
     xbr, xbi = y[S_XI + 1], y[S_XID + 1]
     omega = P[P_OMEGA]
     X0, X1, X2 = y[S_POS], y[S_POS + 1], y[S_POS + 2]
-    V0, V1, V2 = y[S_VEL], y[S_VEL + 1], y[S_VEL + 2]
+    V = (y[S_VEL], y[S_VEL + 1], y[S_VEL + 2])
     Rm, w0, w1, w2 = rotor_pose(y)
+    w = (w0, w1, w2)
     R00, R01, R02, R10, R11, R12, R20, R21, R22 = Rm
     h = P[P_H_COM]
     cone, rho_ref, curv = P[P_CONE], P[P_RHO_REF], P[P_CURV]
     n_gauss = gauss_x.shape[0]
     n_full = 2 * n_gauss
-    # e^{i·offset} of the quadrature points: the whole period (fixed, filled when first
-    # needed) and each node's arc; mirrored Gauss offsets share one cos/sin (cos(−a) = cos a,
-    # sin(−a) = −sin a exactly)
-    full_cos, full_sin = np.empty(n_full), np.empty(n_full)
+    # cosines, sines and weights of the quadrature points: the whole period (fixed, filled
+    # when first needed) and each node's arc
+    table = np.empty((2, 3, n_full))
+    full_period, arc = table[0], table[1, :, :n_gauss]
     full_ready = False
-    arc_cos, arc_sin = np.empty(n_gauss), np.empty(n_gauss)
     mirrored = True
     for g in range(n_gauss):
         if gauss_x[n_gauss - 1 - g] != -gauss_x[g]:
@@ -138,46 +369,49 @@ def _contact_means(y, P, nodes, gauss_x, gauss_w, curved, stiff):
         q0z = R02 * p0x + R12 * p0y + R22 * p0z
         Qzr = R02 * Cxr + R12 * Cyr + R22 * Czr
         Qzi = R02 * Cxi + R12 * Cyi + R22 * Czi
+        q0x = R00 * p0x + R10 * p0y + R20 * p0z
+        q0y = R01 * p0x + R11 * p0y + R21 * p0z
         face = -h
         if curved:
-            q0x = R00 * p0x + R10 * p0y + R20 * p0z
-            q0y = R01 * p0x + R11 * p0y + R21 * p0z
             s = math.sqrt(q0x * q0x + q0y * q0y) - rho_ref
             face = -h + cone * s + curv * s * s
         amplitude = math.sqrt(Qzr * Qzr + Qzi * Qzi)
         if q0z + amplitude <= face:
             continue  # never reaches the face during the period
-        full = q0z - amplitude > face
         # e^{iψ} at the highest point of the ellipse: θ counts from there on the arc and over
         # the whole period alike
         top = complex(Qzr / amplitude, -Qzi / amplitude) if amplitude > 0.0 else complex(1.0, 0.0)
-        if full:
-            points = n_full
+        if q0z - amplitude > face:
             if not full_ready:
-                for g in range(n_full):
-                    offset = 2.0 * math.pi * g / n_full
-                    full_cos[g], full_sin[g] = math.cos(offset), math.sin(offset)
+                _fill_period(full_period)
                 full_ready = True
-            cos_off, sin_off = full_cos, full_sin
+            points = full_period
         else:
-            points, half_arc = n_gauss, math.acos((face - q0z) / amplitude)
-            for g in range(n_gauss):
-                if mirrored and n_gauss - 1 - g < g:
-                    arc_cos[g], arc_sin[g] = arc_cos[n_gauss - 1 - g], -arc_sin[n_gauss - 1 - g]
-                else:
-                    offset = half_arc * gauss_x[g]
-                    arc_cos[g], arc_sin[g] = math.cos(offset), math.sin(offset)
-            cos_off, sin_off = arc_cos, arc_sin
+            _fill_arc(arc, math.acos((face - q0z) / amplitude), gauss_x, gauss_w, mirrored)
+            points = arc
         # On the arc, e^{iψ} = top·e^{iθ}: each coordinate is q0 + Re(Q'·e^{iθ}) with Q' = Q·top
         # (for the height, Q'z = |Qz|), each stator velocity −ω·Im(C'·e^{iθ}) with C' = C·top.
-        if not curved:
-            q0x = R00 * p0x + R10 * p0y + R20 * p0z
-            q0y = R01 * p0x + R11 * p0y + R21 * p0z
         Qx = complex(R00 * Cxr + R10 * Cyr + R20 * Czr, R00 * Cxi + R10 * Cyi + R20 * Czi) * top
         Qy = complex(R01 * Cxr + R11 * Cyr + R21 * Czr, R01 * Cxi + R11 * Cyi + R21 * Czi) * top
         Ux, Uy, Uz = complex(Cxr, Cxi) * top, complex(Cyr, Cyi) * top, complex(Czr, Czi) * top
-        Uxr, Uxi, Uyr, Uyi = -omega * Ux.real, -omega * Ux.imag, -omega * Uy.real, -omega * Uy.imag
-        Uzr, Uzi = -omega * Uz.real, -omega * Uz.imag
+        Ur = (-omega * Ux.real, -omega * Uy.real, -omega * Uz.real)
+        Ui = (-omega * Ux.imag, -omega * Uy.imag, -omega * Uz.imag)
+        if curved:
+            sums = _general_arc(points, q0x, q0y, q0z, Qx, Qy, amplitude, Ur, Ui, dA, Rm, V, w, P, True, linearise)
+        else:
+            sums = _flat_arc(points, q0x, q0y, q0z, Qx, Qy, amplitude, Ur, Ui, dA, Rm, V, w, P, linearise)
+        force, moment, force_h1, moment_h1, energies, moments, normal, lever = sums
+        # the rotor gets the opposite of the force on the stator node
+        F0 -= force[0]
+        F1 -= force[1]
+        F2 -= force[2]
+        M0 -= moment[0]
+        M1 -= moment[1]
+        M2 -= moment[2]
+        contacts += energies[0]
+        elastic += energies[1]
+        d_visc += energies[2]
+        d_fric += energies[3]
         # the modal forces' weights of the node force (virtual work)
         aAx = ct * lr * sn - st * lt * cn
         aAy = st * lr * sn + ct * lt * cn
@@ -185,83 +419,23 @@ def _contact_means(y, P, nodes, gauss_x, gauss_w, curved, stiff):
         aBx = ct * lr * cn + st * lt * sn
         aBy = st * lr * cn - ct * lt * sn
         aBz = Rr * cn
-        # first harmonics of this node in the arc's frame: Σ 2·weight·e^{−iθ}·f (re, im)
-        hAr = hAi = hBr = hBi = 0.0
-        hFr0 = hFi0 = hFr1 = hFi1 = hFr2 = hFi2 = 0.0
-        hMr0 = hMi0 = hMr1 = hMi1 = hMr2 = hMi2 = 0.0
-        # this node's moments of k·dA over the arc, for the linearisation
-        s0 = sc = ss = scc = scs = sss = slip = 0.0
-        gn0 = gn1 = gn2 = gl0 = gl1 = gl2 = 0.0
-        for g in range(points):
-            if full:
-                weight = 1.0 / n_full
-            else:
-                weight = half_arc * gauss_w[g] / (2.0 * math.pi)
-            co, so = cos_off[g], sin_off[g]
-            qx = q0x + (Qx.real * co - Qx.imag * so)
-            qy = q0y + (Qy.real * co - Qy.imag * so)
-            qz = q0z + amplitude * co
-            vs0 = Uxr * so + Uxi * co
-            vs1 = Uyr * so + Uyi * co
-            vs2 = Uzr * so + Uzi * co
-            touch, fx, fy, fz, l0, l1, l2, en, dv, dfr, n0, n1, n2, kn, cs = node_contact(
-                qx, qy, qz, vs0, vs1, vs2, dA, Rm, V0, V1, V2, w0, w1, w2, P, curved)
-            if touch == 0.0:
-                continue
-            if linearise:
-                k_w = weight * kn
-                s0 += k_w
-                sc += k_w * co
-                ss += k_w * so
-                scc += k_w * co * co
-                scs += k_w * co * so
-                sss += k_w * so * so
-                slip += weight * cs
-                gn0, gn1, gn2, gl0, gl1, gl2 = n0, n1, n2, l0, l1, l2
-            contacts += weight
-            elastic += weight * en
-            d_visc += weight * dv
-            d_fric += weight * dfr
-            mx, my, mz = l1 * fz - l2 * fy, l2 * fx - l0 * fz, l0 * fy - l1 * fx
-            F0 -= weight * fx
-            F1 -= weight * fy
-            F2 -= weight * fz
-            M0 -= weight * mx
-            M1 -= weight * my
-            M2 -= weight * mz
-            hr, hi = 2.0 * weight * co, -2.0 * weight * so
-            gA = fx * aAx + fy * aAy + fz * aAz
-            gB = fx * aBx + fy * aBy + fz * aBz
-            hAr += hr * gA
-            hAi += hi * gA
-            hBr += hr * gB
-            hBi += hi * gB
-            if linearise:
-                hFr0 += hr * fx
-                hFi0 += hi * fx
-                hFr1 += hr * fy
-                hFi1 += hi * fy
-                hFr2 += hr * fz
-                hFi2 += hi * fz
-                hMr0 += hr * mx
-                hMi0 += hi * mx
-                hMr1 += hr * my
-                hMi1 += hi * my
-                hMr2 += hr * mz
-                hMi2 += hi * mz
-        if linearise and s0 > 0.0:
-            _linearise_node(stiff, top, s0, sc, ss, scc, scs, sss, slip, gn0, gn1, gn2, gl0, gl1, gl2,
-                            aAx, aAy, aAz, aBx, aBy, aBz)
+        (hFr0, hFr1, hFr2), (hFi0, hFi1, hFi2) = force_h1
         # back to the wave phase: e^{−iψ} = conj(top)·e^{−iθ}
         back = top.conjugate()
-        QA += back * complex(hAr, hAi)
-        QB += back * complex(hBr, hBi)
-        FH0 -= back * complex(hFr0, hFi0)
-        FH1 -= back * complex(hFr1, hFi1)
-        FH2 -= back * complex(hFr2, hFi2)
-        MH0 -= back * complex(hMr0, hMi0)
-        MH1 -= back * complex(hMr1, hMi1)
-        MH2 -= back * complex(hMr2, hMi2)
+        QA += back * complex(hFr0 * aAx + hFr1 * aAy + hFr2 * aAz, hFi0 * aAx + hFi1 * aAy + hFi2 * aAz)
+        QB += back * complex(hFr0 * aBx + hFr1 * aBy + hFr2 * aBz, hFi0 * aBx + hFi1 * aBy + hFi2 * aBz)
+        if linearise:
+            (hMr0, hMr1, hMr2), (hMi0, hMi1, hMi2) = moment_h1
+            FH0 -= back * complex(hFr0, hFi0)
+            FH1 -= back * complex(hFr1, hFi1)
+            FH2 -= back * complex(hFr2, hFi2)
+            MH0 -= back * complex(hMr0, hMi0)
+            MH1 -= back * complex(hMr1, hMi1)
+            MH2 -= back * complex(hMr2, hMi2)
+            s0, sc, ss, scc, scs, sss, slip = moments
+            if s0 > 0.0:
+                _linearise_node(stiff, top, s0, sc, ss, scc, scs, sss, slip, normal[0], normal[1], normal[2],
+                                lever[0], lever[1], lever[2], aAx, aAy, aAz, aBx, aBy, aBz)
     return (F0, F1, F2, M0, M1, M2, QA, QB, FH0, FH1, FH2, MH0, MH1, MH2, contacts, elastic, d_fric, d_visc)
 
 
