@@ -111,37 +111,57 @@ def _normal_split(v, n):
     return d, (v[0] - d * n[0], v[1] - d * n[1], v[2] - d * n[2])
 
 
+#: Taylor coefficients of sin(t)/t and cos(t) in t², highest first: to degree 22, their
+#: truncation error on |t| ≤ π/2 is below 1e-18
+_SIN_SERIES = tuple((-1) ** k / math.factorial(2 * k + 1) for k in range(10, -1, -1))
+_COS_SERIES = tuple((-1) ** k / math.factorial(2 * k) for k in range(11, -1, -1))
+
+
+@njit(nogil=True, inline="always")
+def _cos_sin(x):
+    """cos x and sin x for |x| ≤ π, within 6e-16: the half angle's series and the
+    double-angle formulas. Half the cost of two libm calls, and the three pairs of an arc
+    evaluate side by side."""
+    t = 0.5 * x
+    u = t * t
+    s = c = 0.0
+    for a in _SIN_SERIES:
+        s = s * u + a
+    for a in _COS_SERIES:
+        c = c * u + a
+    s *= t
+    return c * c - s * s, 2.0 * s * c
+
+
 @njit(nogil=True, error_model="numpy", inline="always")
-def _fill_arc(arc, half_arc, gauss_x, gauss_w, mirrored):
-    """Cosines, sines and weights (rows of ``arc``) of the Gauss points over an arc of
-    half-width ``half_arc``; mirrored offsets share one cos/sin (cos(−a) = cos a,
-    sin(−a) = −sin a exactly)."""
+def _fill_arc(points, first, half_arc, gauss_x, gauss_w, mirrored):
+    """Cosines, sines and weights (rows of ``points``, from column ``first``) of the Gauss
+    points over an arc of half-width ``half_arc`` (< π); mirrored offsets share one cos/sin
+    (cos(−a) = cos a, sin(−a) = −sin a exactly)."""
     n = gauss_x.shape[0]
     for g in range(n):
         if mirrored and n - 1 - g < g:
-            arc[0, g], arc[1, g] = arc[0, n - 1 - g], -arc[1, n - 1 - g]
+            points[0, first + g], points[1, first + g] = points[0, first + n - 1 - g], -points[1, first + n - 1 - g]
         else:
-            offset = half_arc * gauss_x[g]
-            arc[0, g], arc[1, g] = math.cos(offset), math.sin(offset)
-        arc[2, g] = half_arc * gauss_w[g] / (2.0 * math.pi)
+            points[0, first + g], points[1, first + g] = _cos_sin(half_arc * gauss_x[g])
+        points[2, first + g] = half_arc * gauss_w[g] / (2.0 * math.pi)
 
 
 @njit(nogil=True, error_model="numpy", inline="always")
-def _fill_period(full):
-    """Cosines, sines and weights (rows of ``full``) of equally spaced points over the whole
-    period."""
-    n = full.shape[1]
-    for g in range(n):
-        offset = 2.0 * math.pi * g / n
-        full[0, g], full[1, g], full[2, g] = math.cos(offset), math.sin(offset), 1.0 / n
+def _fill_period(points, count):
+    """Cosines, sines and weights (rows of ``points``, the first ``count`` columns) of
+    equally spaced points over the whole period."""
+    for g in range(count):
+        offset = 2.0 * math.pi * g / count
+        points[0, g], points[1, g], points[2, g] = math.cos(offset), math.sin(offset), 1.0 / count
 
 
 @njit(nogil=True, error_model="numpy", inline="always")
-def _general_arc(points, q0x, q0y, q0z, Qx, Qy, amplitude, Ur, Ui, dA, Rm, V, w, P, curved, linearise):
+def _general_arc(points, first, count, q0x, q0y, q0z, Qx, Qy, amplitude, Ur, Ui, dA, Rm, V, w, P, curved, linearise):
     """One node's sums over its arc, point by point with :func:`node_contact` (any face).
 
-    ``points`` holds the cosines, sines and weights of the quadrature points (θ from the
-    top of the ellipse); the node in the rotor frame is q0 + Re(Q'·e^{iθ}) (Q'z = the
+    Columns ``first`` to ``first + count`` of ``points`` hold the cosines, sines and weights
+    of the quadrature points (θ from the top of the ellipse); the node in the rotor frame is q0 + Re(Q'·e^{iθ}) (Q'z = the
     amplitude), its stator velocity −ω·Im(C'·e^{iθ}) = Ur·sin θ + Ui·cos θ. Returns
     ``(force, moment, force_h1, moment_h1, energies, moments, normal, lever)``: the force
     and moment of the layer on the node (period means), their first harmonics Σ 2·w·e^{−iθ}
@@ -155,7 +175,7 @@ def _general_arc(points, q0x, q0y, q0z, Qx, Qy, amplitude, Ur, Ui, dA, Rm, V, w,
     contacts = elastic = d_visc = d_fric = 0.0
     s0 = sc = ss = scc = scs = sss = slip = 0.0
     gn0 = gn1 = gn2 = gl0 = gl1 = gl2 = 0.0
-    for g in range(points.shape[1]):
+    for g in range(first, first + count):
         co, so, weight = points[0, g], points[1, g], points[2, g]
         qx = q0x + (Qx.real * co - Qx.imag * so)
         qy = q0y + (Qy.real * co - Qy.imag * so)
@@ -214,7 +234,7 @@ def _weighted_force(n, t0, tc, ts, N, T, Tc, Ts):
 
 
 @njit(nogil=True, error_model="numpy", inline="always")
-def _flat_arc(points, q0x, q0y, q0z, Qx, Qy, amplitude, Ur, Ui, dA, Rm, V, w, P, linearise):
+def _flat_arc(points, first, count, q0x, q0y, q0z, Qx, Qy, amplitude, Ur, Ui, dA, Rm, V, w, P, linearise):
     """:func:`_general_arc` for the flat face, by moments.
 
     The normal n = R·(0, 0, −1) is the same at every point, and the lever l, the relative
@@ -246,7 +266,7 @@ def _flat_arc(points, q0x, q0y, q0z, Qx, Qy, amplitude, Ur, Ui, dA, Rm, V, w, P,
     K0 = Kc = Ks = Kcc = Kcs = Kss = 0.0
     contacts = elastic = d_visc = d_fric = 0.0
     last_c, last_s = 1.0, 0.0
-    for g in range(points.shape[1]):
+    for g in range(first, first + count):
         c, s, weight = points[0, g], points[1, g], points[2, g]
         delta = (q0z + amplitude * c) + h
         ddot = d0 + dc * c + ds * s
@@ -336,10 +356,9 @@ def _contact_means(y, P, nodes, gauss_x, gauss_w, curved, stiff):
     cone, rho_ref, curv = P[P_CONE], P[P_RHO_REF], P[P_CURV]
     n_gauss = gauss_x.shape[0]
     n_full = 2 * n_gauss
-    # cosines, sines and weights of the quadrature points: the whole period (fixed, filled
-    # when first needed) and each node's arc
-    table = np.empty((2, 3, n_full))
-    full_period, arc = table[0], table[1, :, :n_gauss]
+    # cosines, sines and weights of the quadrature points: the whole period in the first
+    # n_full columns (fixed, filled when first needed), each node's arc after them
+    points = np.empty((3, n_full + n_gauss))
     full_ready = False
     mirrored = True
     for g in range(n_gauss):
@@ -383,12 +402,12 @@ def _contact_means(y, P, nodes, gauss_x, gauss_w, curved, stiff):
         top = complex(Qzr / amplitude, -Qzi / amplitude) if amplitude > 0.0 else complex(1.0, 0.0)
         if q0z - amplitude > face:
             if not full_ready:
-                _fill_period(full_period)
+                _fill_period(points, n_full)
                 full_ready = True
-            points = full_period
+            first, count = 0, n_full
         else:
-            _fill_arc(arc, math.acos((face - q0z) / amplitude), gauss_x, gauss_w, mirrored)
-            points = arc
+            _fill_arc(points, n_full, math.acos((face - q0z) / amplitude), gauss_x, gauss_w, mirrored)
+            first, count = n_full, n_gauss
         # On the arc, e^{iψ} = top·e^{iθ}: each coordinate is q0 + Re(Q'·e^{iθ}) with Q' = Q·top
         # (for the height, Q'z = |Qz|), each stator velocity −ω·Im(C'·e^{iθ}) with C' = C·top.
         Qx = complex(R00 * Cxr + R10 * Cyr + R20 * Czr, R00 * Cxi + R10 * Cyi + R20 * Czi) * top
@@ -397,9 +416,9 @@ def _contact_means(y, P, nodes, gauss_x, gauss_w, curved, stiff):
         Ur = (-omega * Ux.real, -omega * Uy.real, -omega * Uz.real)
         Ui = (-omega * Ux.imag, -omega * Uy.imag, -omega * Uz.imag)
         if curved:
-            sums = _general_arc(points, q0x, q0y, q0z, Qx, Qy, amplitude, Ur, Ui, dA, Rm, V, w, P, True, linearise)
+            sums = _general_arc(points, first, count, q0x, q0y, q0z, Qx, Qy, amplitude, Ur, Ui, dA, Rm, V, w, P, True, linearise)
         else:
-            sums = _flat_arc(points, q0x, q0y, q0z, Qx, Qy, amplitude, Ur, Ui, dA, Rm, V, w, P, linearise)
+            sums = _flat_arc(points, first, count, q0x, q0y, q0z, Qx, Qy, amplitude, Ur, Ui, dA, Rm, V, w, P, linearise)
         force, moment, force_h1, moment_h1, energies, moments, normal, lever = sums
         # the rotor gets the opposite of the force on the stator node
         F0 -= force[0]
