@@ -133,35 +133,85 @@ def _cos_sin(x):
     return c * c - s * s, 2.0 * s * c
 
 
+#: :func:`_half_arc` of a node that never touches the face, and of one that touches over the
+#: whole period (wider than any arc, |half-arc| ≤ π)
+_NO_CONTACT = -1.0
+_WHOLE_PERIOD = 4.0
+
+
 @njit(nogil=True, error_model="numpy", inline="always")
-def _fill_arc(points, first, half_arc, gauss_x, gauss_w, mirrored):
-    """Cosines, sines and weights (rows of ``points``, from column ``first``) of the Gauss
-    points over an arc of half-width ``half_arc`` (< π); mirrored offsets share one cos/sin
-    (cos(−a) = cos a, sin(−a) = −sin a exactly)."""
+def _node_ellipse(nodes, j, xar, xai, xbr, xbi, X0, X1, X2, Rm, P, curved):
+    """Node ``j`` over the period in the rotor frame, q0 + Re(C_rot·e^{iψ}).
+
+    Returns (q0x, q0y, q0z, C, Qzr, Qzi, face): C = (Cx, Cy, Cz) (re, im) the stator-frame
+    amplitudes of its displacement, Qz that of its height, ``face`` the face's height
+    below it."""
+    R00, R01, R02, R10, R11, R12, R20, R21, R22 = Rm
+    r, ct, st, sn, cn = nodes[0, j], nodes[1, j], nodes[2, j], nodes[3, j], nodes[4, j]
+    Rr, lr, lt, rise = nodes[5, j], nodes[6, j], nodes[7, j], nodes[9, j]
+    # real arithmetic: numba multiplies a float by a complex as two complex numbers
+    Zr, Zi = xar * sn + xbr * cn, xai * sn + xbi * cn        # W(ψ) = Re(Z e^{iψ})
+    Ztr, Zti = xar * cn - xbr * sn, xai * cn - xbi * sn      # tangential shape: Wt(ψ) = Re(Zt e^{iψ})
+    p0x, p0y, p0z = r * ct - X0, r * st - X1, rise - X2
+    Cxr, Cxi = lr * Zr * ct - lt * Ztr * st, lr * Zi * ct - lt * Zti * st
+    Cyr, Cyi = lr * Zr * st + lt * Ztr * ct, lr * Zi * st + lt * Zti * ct
+    Czr, Czi = Rr * Zr, Rr * Zi
+    q0x = R00 * p0x + R10 * p0y + R20 * p0z
+    q0y = R01 * p0x + R11 * p0y + R21 * p0z
+    q0z = R02 * p0x + R12 * p0y + R22 * p0z
+    Qzr = R02 * Cxr + R12 * Cyr + R22 * Czr
+    Qzi = R02 * Cxi + R12 * Cyi + R22 * Czi
+    face = -P[P_H_COM]
+    if curved:
+        s = math.sqrt(q0x * q0x + q0y * q0y) - P[P_RHO_REF]
+        face = -P[P_H_COM] + P[P_CONE] * s + P[P_CURV] * s * s
+    return q0x, q0y, q0z, (Cxr, Cxi, Cyr, Cyi, Czr, Czi), Qzr, Qzi, face
+
+
+@njit(nogil=True, error_model="numpy", inline="always")
+def _half_arc(q0z, amplitude, face):
+    """Half-width of the arc of the period on which a node of height q0z + amplitude·cos θ
+    is above the face, or :data:`_NO_CONTACT` / :data:`_WHOLE_PERIOD`."""
+    if q0z + amplitude <= face:
+        return _NO_CONTACT
+    if q0z - amplitude > face:
+        return _WHOLE_PERIOD
+    return math.acos((face - q0z) / amplitude)
+
+
+@njit(nogil=True, error_model="numpy", inline="always")
+def _fill_arcs(quad, half_arcs, gauss_x, gauss_w, mirrored):
+    """Cosines, sines and weights (``quad[0..2, g, j]``) of the Gauss points over every
+    node's arc, point by point over all nodes (the loop over the nodes vectorises; nodes
+    without an arc get unused values); mirrored offsets share one cos/sin (cos(−a) = cos a,
+    sin(−a) = −sin a exactly)."""
     n = gauss_x.shape[0]
-    for g in range(n):
-        if mirrored and n - 1 - g < g:
-            points[0, first + g], points[1, first + g] = points[0, first + n - 1 - g], -points[1, first + n - 1 - g]
-        else:
-            points[0, first + g], points[1, first + g] = _cos_sin(half_arc * gauss_x[g])
-        points[2, first + g] = half_arc * gauss_w[g] / (2.0 * math.pi)
+    for g in range((n + 1) // 2 if mirrored else n):
+        m = n - 1 - g
+        for j in range(half_arcs.shape[0]):
+            c, s = _cos_sin(half_arcs[j] * gauss_x[g])
+            if mirrored:
+                quad[0, m, j], quad[1, m, j] = c, -s
+                quad[2, m, j] = half_arcs[j] * gauss_w[m] / (2.0 * math.pi)
+            quad[0, g, j], quad[1, g, j] = c, s
+            quad[2, g, j] = half_arcs[j] * gauss_w[g] / (2.0 * math.pi)
 
 
 @njit(nogil=True, error_model="numpy", inline="always")
-def _fill_period(points, count):
-    """Cosines, sines and weights (rows of ``points``, the first ``count`` columns) of
-    equally spaced points over the whole period."""
+def _fill_period(quad, col, count):
+    """Cosines, sines and weights (``quad[0..2, g, col]``, g < ``count``) of equally spaced
+    points over the whole period."""
     for g in range(count):
         offset = 2.0 * math.pi * g / count
-        points[0, g], points[1, g], points[2, g] = math.cos(offset), math.sin(offset), 1.0 / count
+        quad[0, g, col], quad[1, g, col], quad[2, g, col] = math.cos(offset), math.sin(offset), 1.0 / count
 
 
 @njit(nogil=True, error_model="numpy", inline="always")
-def _general_arc(points, first, count, q0x, q0y, q0z, Qx, Qy, amplitude, Ur, Ui, dA, Rm, V, w, P, curved, linearise):
+def _general_arc(quad, col, count, q0x, q0y, q0z, Qx, Qy, amplitude, Ur, Ui, dA, Rm, V, w, P, curved, linearise):
     """One node's sums over its arc, point by point with :func:`node_contact` (any face).
 
-    Columns ``first`` to ``first + count`` of ``points`` hold the cosines, sines and weights
-    of the quadrature points (θ from the top of the ellipse); the node in the rotor frame is q0 + Re(Q'·e^{iθ}) (Q'z = the
+    ``quad[0..2, g, col]`` (g < ``count``) hold the cosines, sines and weights of the
+    quadrature points (θ from the top of the ellipse); the node in the rotor frame is q0 + Re(Q'·e^{iθ}) (Q'z = the
     amplitude), its stator velocity −ω·Im(C'·e^{iθ}) = Ur·sin θ + Ui·cos θ. Returns
     ``(force, moment, force_h1, moment_h1, energies, moments, normal, lever)``: the force
     and moment of the layer on the node (period means), their first harmonics Σ 2·w·e^{−iθ}
@@ -175,8 +225,8 @@ def _general_arc(points, first, count, q0x, q0y, q0z, Qx, Qy, amplitude, Ur, Ui,
     contacts = elastic = d_visc = d_fric = 0.0
     s0 = sc = ss = scc = scs = sss = slip = 0.0
     gn0 = gn1 = gn2 = gl0 = gl1 = gl2 = 0.0
-    for g in range(first, first + count):
-        co, so, weight = points[0, g], points[1, g], points[2, g]
+    for g in range(count):
+        co, so, weight = quad[0, g, col], quad[1, g, col], quad[2, g, col]
         qx = q0x + (Qx.real * co - Qx.imag * so)
         qy = q0y + (Qy.real * co - Qy.imag * so)
         qz = q0z + amplitude * co
@@ -234,7 +284,7 @@ def _weighted_force(n, t0, tc, ts, N, T, Tc, Ts):
 
 
 @njit(nogil=True, error_model="numpy", inline="always")
-def _flat_arc(points, first, count, q0x, q0y, q0z, Qx, Qy, amplitude, Ur, Ui, dA, Rm, V, w, P, linearise):
+def _flat_arc(quad, col, count, q0x, q0y, q0z, Qx, Qy, amplitude, Ur, Ui, dA, Rm, V, w, P, linearise):
     """:func:`_general_arc` for the flat face, by moments.
 
     The normal n = R·(0, 0, −1) is the same at every point, and the lever l, the relative
@@ -266,8 +316,8 @@ def _flat_arc(points, first, count, q0x, q0y, q0z, Qx, Qy, amplitude, Ur, Ui, dA
     K0 = Kc = Ks = Kcc = Kcs = Kss = 0.0
     contacts = elastic = d_visc = d_fric = 0.0
     last_c, last_s = 1.0, 0.0
-    for g in range(first, first + count):
-        c, s, weight = points[0, g], points[1, g], points[2, g]
+    for g in range(count):
+        c, s, weight = quad[0, g, col], quad[1, g, col], quad[2, g, col]
         delta = (q0z + amplitude * c) + h
         ddot = d0 + dc * c + ds * s
         p = kc * delta + cv * ddot
@@ -352,18 +402,24 @@ def _contact_means(y, P, nodes, gauss_x, gauss_w, curved, stiff):
     Rm, w0, w1, w2 = rotor_pose(y)
     w = (w0, w1, w2)
     R00, R01, R02, R10, R11, R12, R20, R21, R22 = Rm
-    h = P[P_H_COM]
-    cone, rho_ref, curv = P[P_CONE], P[P_RHO_REF], P[P_CURV]
-    n_gauss = gauss_x.shape[0]
+    n_nodes, n_gauss = nodes.shape[1], gauss_x.shape[0]
     n_full = 2 * n_gauss
-    # cosines, sines and weights of the quadrature points: the whole period in the first
-    # n_full columns (fixed, filled when first needed), each node's arc after them
-    points = np.empty((3, n_full + n_gauss))
-    full_ready = False
+    # first every node's arc, then the quadrature points of all arcs at once (the costly
+    # cos/sin vectorise over the nodes), the whole period's in the last column
+    half_arcs = np.empty(n_nodes)
+    quad = np.empty((3, n_full, n_nodes + 1))
+    whole = False
+    for j in range(n_nodes):
+        q0x, q0y, q0z, C, Qzr, Qzi, face = _node_ellipse(nodes, j, xar, xai, xbr, xbi, X0, X1, X2, Rm, P, curved)
+        half_arcs[j] = _half_arc(q0z, math.sqrt(Qzr * Qzr + Qzi * Qzi), face)
+        whole = whole or half_arcs[j] == _WHOLE_PERIOD
     mirrored = True
     for g in range(n_gauss):
         if gauss_x[n_gauss - 1 - g] != -gauss_x[g]:
             mirrored = False
+    _fill_arcs(quad, half_arcs, gauss_x, gauss_w, mirrored)
+    if whole:
+        _fill_period(quad, n_nodes, n_full)
 
     F0 = F1 = F2 = 0.0
     M0 = M1 = M2 = 0.0
@@ -374,40 +430,17 @@ def _contact_means(y, P, nodes, gauss_x, gauss_w, curved, stiff):
     linearise = stiff.shape[0] > 0
     if linearise:
         stiff[:] = 0.0
-    for j in range(nodes.shape[1]):
-        r, ct, st, sn, cn = nodes[0, j], nodes[1, j], nodes[2, j], nodes[3, j], nodes[4, j]
-        Rr, lr, lt, dA, rise = nodes[5, j], nodes[6, j], nodes[7, j], nodes[8, j], nodes[9, j]
-        # real arithmetic: numba multiplies a float by a complex as two complex numbers
-        Zr, Zi = xar * sn + xbr * cn, xai * sn + xbi * cn        # W(ψ) = Re(Z e^{iψ})
-        Ztr, Zti = xar * cn - xbr * sn, xai * cn - xbi * sn      # tangential shape: Wt(ψ) = Re(Zt e^{iψ})
-        # height in the rotor frame: q0z + Re(Cz e^{iψ})
-        p0x, p0y, p0z = r * ct - X0, r * st - X1, rise - X2
-        Cxr, Cxi = lr * Zr * ct - lt * Ztr * st, lr * Zi * ct - lt * Zti * st
-        Cyr, Cyi = lr * Zr * st + lt * Ztr * ct, lr * Zi * st + lt * Zti * ct
-        Czr, Czi = Rr * Zr, Rr * Zi
-        q0z = R02 * p0x + R12 * p0y + R22 * p0z
-        Qzr = R02 * Cxr + R12 * Cyr + R22 * Czr
-        Qzi = R02 * Cxi + R12 * Cyi + R22 * Czi
-        q0x = R00 * p0x + R10 * p0y + R20 * p0z
-        q0y = R01 * p0x + R11 * p0y + R21 * p0z
-        face = -h
-        if curved:
-            s = math.sqrt(q0x * q0x + q0y * q0y) - rho_ref
-            face = -h + cone * s + curv * s * s
-        amplitude = math.sqrt(Qzr * Qzr + Qzi * Qzi)
-        if q0z + amplitude <= face:
+    for j in range(n_nodes):
+        if half_arcs[j] == _NO_CONTACT:
             continue  # never reaches the face during the period
+        q0x, q0y, q0z, C, Qzr, Qzi, face = _node_ellipse(nodes, j, xar, xai, xbr, xbi, X0, X1, X2, Rm, P, curved)
+        Cxr, Cxi, Cyr, Cyi, Czr, Czi = C
+        amplitude = math.sqrt(Qzr * Qzr + Qzi * Qzi)
         # e^{iψ} at the highest point of the ellipse: θ counts from there on the arc and over
         # the whole period alike
         top = complex(Qzr / amplitude, -Qzi / amplitude) if amplitude > 0.0 else complex(1.0, 0.0)
-        if q0z - amplitude > face:
-            if not full_ready:
-                _fill_period(points, n_full)
-                full_ready = True
-            first, count = 0, n_full
-        else:
-            _fill_arc(points, n_full, math.acos((face - q0z) / amplitude), gauss_x, gauss_w, mirrored)
-            first, count = n_full, n_gauss
+        col, count = (n_nodes, n_full) if half_arcs[j] == _WHOLE_PERIOD else (j, n_gauss)
+        dA = nodes[8, j]
         # On the arc, e^{iψ} = top·e^{iθ}: each coordinate is q0 + Re(Q'·e^{iθ}) with Q' = Q·top
         # (for the height, Q'z = |Qz|), each stator velocity −ω·Im(C'·e^{iθ}) with C' = C·top.
         Qx = complex(R00 * Cxr + R10 * Cyr + R20 * Czr, R00 * Cxi + R10 * Cyi + R20 * Czi) * top
@@ -416,10 +449,12 @@ def _contact_means(y, P, nodes, gauss_x, gauss_w, curved, stiff):
         Ur = (-omega * Ux.real, -omega * Uy.real, -omega * Uz.real)
         Ui = (-omega * Ux.imag, -omega * Uy.imag, -omega * Uz.imag)
         if curved:
-            sums = _general_arc(points, first, count, q0x, q0y, q0z, Qx, Qy, amplitude, Ur, Ui, dA, Rm, V, w, P, True, linearise)
+            sums = _general_arc(quad, col, count, q0x, q0y, q0z, Qx, Qy, amplitude, Ur, Ui, dA, Rm, V, w, P, True, linearise)
         else:
-            sums = _flat_arc(points, first, count, q0x, q0y, q0z, Qx, Qy, amplitude, Ur, Ui, dA, Rm, V, w, P, linearise)
+            sums = _flat_arc(quad, col, count, q0x, q0y, q0z, Qx, Qy, amplitude, Ur, Ui, dA, Rm, V, w, P, linearise)
         force, moment, force_h1, moment_h1, energies, moments, normal, lever = sums
+        ct, st, sn, cn = nodes[1, j], nodes[2, j], nodes[3, j], nodes[4, j]
+        Rr, lr, lt = nodes[5, j], nodes[6, j], nodes[7, j]
         # the rotor gets the opposite of the force on the stator node
         F0 -= force[0]
         F1 -= force[1]
