@@ -212,3 +212,45 @@ def test_contact_linearisation_matches_finite_differences():
     assert -slope(S_POS + 2, 1e-10, AA_FORCE + 2) == pytest.approx(K[2, 2], rel=0.25)
     assert -slope(S_ANG, 1e-8, AA_MOMENT) == pytest.approx(K[3, 3], rel=0.25)
     assert -slope(S_XI, 1e-10, AA_QMODAL) == pytest.approx(2 * K[6, 6], rel=0.25)
+
+
+@pytest.mark.parametrize("name", ["hdd_pull_spring", "thesis_case1"])
+@pytest.mark.parametrize("press_m", [0.0, 3e-6])
+def test_flat_face_moments_match_the_point_by_point_sums(name, press_m):
+    """The flat face's period means by moments (averaged_kernel._flat_arc) against the
+    point-by-point sums over node_contact (_general_arc, which a cone of 1e-300 selects:
+    the same face to rounding), on partial arcs (running) and, pressed in, over the whole
+    period: means, first harmonics, energies, rates and the linearisation agree to rounding."""
+    from trum_ros.model import layout as L
+    from trum_ros.model.averaged_kernel import N_COORDS, N_STIFF, STIFF_MODAL_SLIP, rhs_averaged
+
+    stepper = AveragedStepper(params(name, "solver.initial_spin_rad_s=-100"))
+    stepper.advance(3e-3)
+    y = stepper.state.copy()
+    y[S_POS + 2] -= press_m
+
+    def evaluate(cone):
+        P = stepper.system.packed.copy()
+        P[L.P_CONE] = cone
+        dy, aux, stiff = np.empty(L.N_STATE), np.empty(L.N_AUX_AVERAGED), np.empty(N_STIFF)
+        rhs_averaged(y, P, stepper.system.nodes.table, stepper.gauss_x, stepper.gauss_w, dy, aux, stiff)
+        return dy, aux, stiff
+
+    (dy, aux, stiff), (dy_ref, aux_ref, stiff_ref) = evaluate(0.0), evaluate(1e-300)
+    assert aux_ref[L.AA_CONTACTS] > (100.0 if press_m else 5.0)
+    force = abs(aux_ref[L.AA_FORCE + 2])
+    # rounding-level scales: the perfect motor's lateral force and tilting moment vanish
+    scale = np.full(L.N_AUX_AVERAGED, force)
+    scale[L.AA_MOMENT:L.AA_MOMENT + 3] = force * stepper.params.rotor.face_reference_radius_m
+    scale[L.AA_MOMENT_H1:L.AA_MOMENT_H1 + 6] = scale[L.AA_MOMENT]
+    assert np.all(np.abs(aux - aux_ref) <= 1e-10 * np.abs(aux_ref) + 1e-12 * scale)
+    # the rest of the rates follow from aux; these two are the contact's own sums
+    for k in (L.S_D_FRICTION, L.S_D_CONTACT):
+        assert dy[k] == pytest.approx(dy_ref[k], rel=1e-10)
+    # the stiffness entry (i, j) on the scale √(K_ii·K_jj), the slip damping per entry
+    n = N_COORDS
+    diagonal = np.sqrt(np.abs(stiff_ref[::n + 1][:n]))
+    scale = np.abs(stiff_ref.copy())
+    scale[:n * n] = np.outer(diagonal, diagonal).ravel()
+    scale[STIFF_MODAL_SLIP + 1] = np.sqrt(stiff_ref[STIFF_MODAL_SLIP] * stiff_ref[STIFF_MODAL_SLIP + 2])
+    assert np.all(np.abs(stiff - stiff_ref) <= 1e-10 * scale)
