@@ -24,3 +24,18 @@ def ros_main(prog: str, command: ModuleType, argv: list[str] | None = None, **ad
     except ParameterError as exc:
         print(f"{prog}: {exc}", file=sys.stderr)
         return 2
+
+
+def fast_executor():
+    """rclpy's events executor where there is one (Jazzy: experimental), else the
+    single-threaded one. The single-threaded executor rebuilds its wait set in Python for
+    every callback: at 500–1000 commands per second the sim node's executor thread then holds
+    the interpreter lock so much that the simulation thread falls 50 ms behind real time
+    (measured with 2 ms periods; with the events executor the lag stays at ≈ 3 ms)."""
+    try:
+        from rclpy.experimental import EventsExecutor
+    except ImportError:
+        from rclpy.executors import SingleThreadedExecutor
+        return SingleThreadedExecutor()
+    return EventsExecutor()
+

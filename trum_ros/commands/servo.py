@@ -169,7 +169,9 @@ def stop_process(process: subprocess.Popen) -> None:
 
 def _run_nodes(args, params, sp: ServoParams, ros_args: list[str] | None) -> int:
     import rclpy
-    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.executors import ExternalShutdownException
+
+    from trum_ros.commands.ros_entry import fast_executor
     from rclpy.parameter import Parameter
 
     from trum_ros.nodes.servo import ServoNode
@@ -182,7 +184,7 @@ def _run_nodes(args, params, sp: ServoParams, ros_args: list[str] | None) -> int
                   Parameter("idle_frequency_Hz", value=float(params.drive.frequency_Hz)),
                   Parameter("record", value=str(args.out or ""))]
     rclpy.init(args=ros_args)
-    executor = SingleThreadedExecutor()
+    executor = fast_executor()
     nodes, sim_process = [], None
     try:
         if args.with_sim and args.timing == "realtime":

@@ -53,7 +53,9 @@ def _status_text(status: dict, timing: str) -> str:
 
 def run(args: argparse.Namespace, ros_args: list[str] | None = None) -> int:
     import rclpy
-    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.executors import ExternalShutdownException
+
+    from trum_ros.commands.ros_entry import fast_executor
 
     from trum_ros.nodes.demo import DemoDriver
     from trum_ros.nodes.physics_params import override_parameters
@@ -76,7 +78,7 @@ def run(args: argparse.Namespace, ros_args: list[str] | None = None) -> int:
     except BaseException:
         rclpy.try_shutdown()
         raise
-    executor = SingleThreadedExecutor()
+    executor = fast_executor()
     executor.add_node(node)
     driver = None
     if args.demo:

@@ -24,10 +24,11 @@ stamped one servo period later has arrived, so the run is deterministic and give
 samples as :func:`trum_ros.servo.loop.run_in_process`) or ``realtime`` (with the sim paced
 to the wall clock: a sample is taken as soon as a ``joint_states`` and an
 ``arm_tip/position`` of one new stamp, at least 3/4 of a servo period after the last
-sample's, have arrived; the script starts once the states have come one period apart for
-``steady_s``, and the node gives up after ``start_timeout_s`` without that; the servo
-parameters default to :data:`~trum_ros.servo.controller.REALTIME_GAINS`, 1 kHz, the sim's
-default rate; the metrics add the sample intervals and the delivery latency, receipt minus
+sample's, have arrived; the script starts once the states of the last ``steady_s`` have
+come regularly and on time (not while the sim starts up or catches up with the wall clock),
+and the node gives up after ``start_timeout_s`` without that; the servo parameters default to
+:data:`~trum_ros.servo.controller.REALTIME_GAINS` (500 Hz: the sim must run 2 ms control
+periods and publish at 500 Hz); the metrics add the sample intervals and the delivery latency, receipt minus
 stamp). The scripted seek list (``seeks``, tracks, each held ``dwell_s``, then
 ``follow_revolutions`` of track following, after ``lead_s`` on track 0) runs from the start;
 a ``servo/target`` message overrides the script's target from then on. At the end the node
@@ -40,6 +41,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+from collections import deque
 from typing import Any
 
 import numpy as np
@@ -62,7 +64,7 @@ NODE_PARAMS: dict[str, Any] = {
     "seeks": [float(s) for s in BENCHMARK_SEEKS],
     "follow_revolutions": 3,
     "idle_frequency_Hz": 121e3,
-    "steady_s": 0.2,
+    "steady_s": 0.5,
     "start_timeout_s": 30.0,
     "record": "",
 }
@@ -122,8 +124,10 @@ class ServoNode(Node):
         self._commands = 0
         self._started = False
         self._next_due_s = -math.inf  # realtime: the earliest stamp of the next sample
-        self._last_stamp = self._steady_since = -math.inf  # realtime: the start-up check
+        self._last_stamp = -math.inf  # realtime: the start-up check
         self._first_state_s = math.inf
+        self._last_receipt_s = -math.inf
+        self._start_check: deque[tuple[bool, float]] = deque()  # (regular, latency) of the recent states
         self._received: list[tuple[float, float]] = []  # realtime: (stamp, receipt) of each sample
         qos = QoSProfile(depth=100)
         # lockstep must see every state; realtime acts on the newest (a backlog is only latency)
@@ -187,22 +191,39 @@ class ServoNode(Node):
         period = self.params.sample_period_s
         self._next_due_s = stamp + 0.75 * period
         if not self._started:
-            # start once the states have come one period apart for ``steady_s`` (not while the
-            # sim is starting up and catching up with the wall clock)
-            now_s = self.get_clock().now().nanoseconds * 1e-9
-            self._first_state_s = min(self._first_state_s, now_s)
-            self._steady_since = self._steady_since if stamp - self._last_stamp < 1.5 * period else stamp
-            self._last_stamp = stamp
-            self._started = stamp - self._steady_since >= float(self.get_parameter("steady_s").value)
-            if not self._started:
-                if now_s - self._first_state_s > float(self.get_parameter("start_timeout_s").value):
-                    self.failed = (f"the states did not come one {period * 1e3:g} ms period apart for "
-                                   f"{self.get_parameter('steady_s').value:g} s within start_timeout_s: the sim "
-                                   "does not keep real time at this rate (or publishes at another)")
-                    self.get_logger().error(self.failed)
+            if not self._steady(stamp, period):
                 return
+            self._started = True
         self._received.append((stamp, self.get_clock().now().nanoseconds * 1e-9))
         self._sample()
+
+    def _steady(self, stamp: float, period: float) -> bool:
+        """Realtime start check on one more state: True once, over the last ``steady_s``,
+        nine states in ten have come one period apart in their stamps and in their arrivals
+        alike and the median latency (arrival − stamp) is under a period: the sim has
+        started up and keeps real time (not catching up, when it runs periods back to back
+        faster than the servo answers). False while not; after ``start_timeout_s`` without
+        it the node fails."""
+        now_s = self.get_clock().now().nanoseconds * 1e-9
+        self._first_state_s = min(self._first_state_s, now_s)
+        interval, arrival = stamp - self._last_stamp, now_s - self._last_receipt_s
+        self._last_stamp, self._last_receipt_s = stamp, now_s
+        window = self._start_check
+        if window.maxlen is None:
+            window = self._start_check = deque(maxlen=max(2, round(float(self.get_parameter("steady_s").value) / period)))
+        window.append((abs(interval - period) < 0.5 * period and abs(arrival - interval) < 0.5 * period,
+                       now_s - stamp))
+        regular = np.mean([ok for ok, _ in window])
+        latency = float(np.median([lat for _, lat in window]))
+        if len(window) == window.maxlen and regular >= 0.9 and latency < period:
+            return True
+        if now_s - self._first_state_s > float(self.get_parameter("start_timeout_s").value):
+            self.failed = (f"within start_timeout_s the states did not come steadily one {period * 1e3:g} ms "
+                           f"period apart and on time (the last {len(window)}: {100 * regular:.0f} % regular, "
+                           f"latency median {latency * 1e3:.3f} ms): the sim does not keep real time at this "
+                           "rate (or publishes at another)")
+            self.get_logger().error(self.failed)
+        return False
 
     def _sample(self) -> None:
         """One servo sample: read, control, command, publish the PES."""

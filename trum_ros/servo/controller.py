@@ -146,28 +146,28 @@ class ServoParams:
         return self.arm_length_m / self.track_pitch_m
 
 
-#: The servo's gains for ``realtime`` timing over ROS (:func:`realtime_params`). There the
-#: sim node steps its default 1 ms control periods paced to the wall clock and publishes one
-#: state per period; the command answering the state at t_k arrives while the period
-#: [t_k, t_k + T] is already being computed, so it acts over [t_k + T, t_k + 2T]: one period
-#: of delay on top of the zero-order hold. Derived from the discrete-time loop of the
-#: linearised plant (the rotor's acceleration follows the effort as A·u, A ≈ 7800 rad/s²
-#: per unit effort measured in ``phase`` mode, through the wave envelope's ≈ 0.3 ms lag;
-#: 1 ms samples, one period of delay): ωn = 300 rad/s, ζ = 0.7 (k1 = ωn/2ζ, k2 = 2ζωn), the
-#: integral's zero at ≈ 0.9·ωn and a 1 ms lead put the slowest closed-loop pole at
-#: |z| = 0.86 per sample, the best of a grid over ωn, ζ, ki and τ. The integral is never
-#: cleared (band 10⁶ tracks): at this bandwidth the standing wave's push (≈ 0.1 % effort,
-#: 7 rad/s²) would otherwise throw the head tens of tracks after every long seek, so the
-#: integral is kept as the estimate of that push; the lead-in on track 0 (the node's
-#: ``lead_s``) must be long enough to learn it. Measured in-process with the delay
-#: (:func:`trum_ros.servo.loop.run_in_process`, ``delay_samples=1``): 10-track seeks settle
-#: in ≈ 26 ms, 100-track ones in ≈ 40 ms, against 2.7 and 4.0 ms in lockstep at 25 kHz.
+#: The servo's gains for ``realtime`` timing over ROS (:func:`realtime_params`): 500 Hz
+#: against a sim node paced to the wall clock with 2 ms control periods (at the sim's default
+#: 1 ms the node takes ≈ 92 % of a core on its own and, with a command arriving every
+#: period, falls behind: its lag adds periods of delay and the loop goes unstable). The
+#: command answering the state at t_k arrives while [t_k, t_k + T] is already being
+#: computed, so it acts over [t_k + T, t_k + 2T]: one period of delay on top of the
+#: zero-order hold. Derived from the discrete-time loop of the linearised plant (the rotor's
+#: acceleration follows the effort as A·u, A ≈ 7800 rad/s² per unit effort measured in
+#: ``phase`` mode, through the wave envelope's ≈ 0.3 ms lag; 2 ms samples, one period of
+#: delay): ωn = 150 rad/s, ζ = 0.7 (k1 = ωn/2ζ, k2 = 2ζωn), ki = 4.5·10⁴ 1/s² (the integral's
+#: zero at ≈ 1.4·ωn) and a 2 ms lead put the slowest closed-loop pole at |z| = 0.85 per
+#: sample, the best of a grid over ωn, ζ, ki and τ. The integral is never cleared (band
+#: 10⁶ tracks): at this bandwidth the standing wave's push (≈ 0.1 % effort, 7 rad/s²) would
+#: otherwise throw the head tens of tracks after every long seek, so the integral is kept as
+#: the estimate of that push; the lead-in on track 0 (the node's ``lead_s``) lets it learn
+#: the push before the first seek.
 REALTIME_GAINS = {
-    "sample_rate_Hz": 1000.0,
-    "position_gain_1_s": 214.0,
-    "speed_gain_1_s": 420.0,
-    "speed_integral_gain_1_s2": 1.2e5,
-    "lead_time_s": 1e-3,
+    "sample_rate_Hz": 500.0,
+    "position_gain_1_s": 107.0,
+    "speed_gain_1_s": 210.0,
+    "speed_integral_gain_1_s2": 4.5e4,
+    "lead_time_s": 2e-3,
     "integral_band_track": 1e6,
 }
 

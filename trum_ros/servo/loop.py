@@ -26,12 +26,12 @@ from trum_ros.servo.metrics import FollowingMetrics, SeekMetrics, following_metr
 BENCHMARK_SEEKS = (1, 10, 100, 1000)
 #: timings of the servo node (and of the sim node it runs against)
 TIMINGS = ("lockstep", "realtime")
-#: the script's timing per node timing: the realtime loop is ≈ 10× slower (1 kHz, one
+#: the script's timing per node timing: the realtime loop is ≈ 20× slower (500 Hz, one
 #: period of delay), and its longer lead-in on track 0 lets the speed integral learn the
 #: standing wave's push before the first seek
 SCRIPT_TIMING: dict[str, dict[str, float]] = {
     "lockstep": {"dwell_s": 5e-3, "lead_s": 0.4e-3},
-    "realtime": {"dwell_s": 60e-3, "lead_s": 40e-3},
+    "realtime": {"dwell_s": 120e-3, "lead_s": 80e-3},
 }
 #: servo periods between a sample and the period its command drives, per timing
 DELAY_SAMPLES = {"lockstep": 0, "realtime": 1}
