@@ -45,14 +45,14 @@ def test_ten_track_seek_settles_within_a_tenth_of_a_track_and_stays(config, sett
 
 @pytest.mark.parametrize("config", ["hdd_pull_spring.yaml", "thesis_case3.yaml"])
 def test_realtime_gains_settle_a_ten_track_seek_with_the_one_period_delay(config):
-    """The realtime sim acts on a command one 1 ms period late: the realtime gains still
-    settle within ±0.1 track and stay (an order of magnitude slower than lockstep)."""
+    """The realtime sim acts on a command one 2 ms period late: the realtime gains still
+    settle within ±0.1 track and stay (≈ 16× slower than lockstep's 2.7 ms)."""
     sp = realtime_params()
     timing = SCRIPT_TIMING["realtime"]
     record = run_in_process(AveragedStepper(load_params(config_path(config), OVERRIDES)), sp,
                             seek_script([10.0], sp, timing["dwell_s"], 0, timing["lead_s"]), delay_samples=1)
     a, seek = record.arrays(), evaluate(record, sp, 0)[0][0]
-    assert 5e-3 < seek.settle_write_s < 40e-3
+    assert 20e-3 < seek.settle_write_s < 60e-3
     settled = a["t_s"] >= seek.start_s + seek.settle_write_s
     assert np.all(np.abs(a["pes_track"][settled]) <= 0.1)
     assert settled.sum() >= 20
