@@ -21,7 +21,6 @@ from __future__ import annotations
 import argparse
 import math
 import os
-import signal
 import subprocess
 import sys
 import time
@@ -34,26 +33,24 @@ os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 
 import numpy as np  # noqa: E402
 
+from trum_ros.commands.ros_entry import sim_process, stop_process  # noqa: E402
+
 DRIVE = [50.0, 50.0, math.pi / 2, 121e3]
 
 
 def start_sim(timing: str, model: str | None, overrides: list[str], record: str | None = None) -> subprocess.Popen:
     """``trum sim`` in a process of its own (no demo, no status line)."""
-    cmd = [sys.executable, "-m", "trum_ros.cli", "sim", "--no-demo", "--no-status", "--timing", timing]
-    cmd += ["--model", model] if model else []
-    cmd += ["--record", record] if record else ["--no-record"]
+    options = ["--timing", timing] + (["--model", model] if model else [])
+    options += ["--record", record] if record else ["--no-record"]
     for text in overrides:
-        cmd += ["--set", text]
+        options += ["--set", text]
     env = {**os.environ, "PYTHONPATH": str(REPO) + os.pathsep + os.environ.get("PYTHONPATH", "")}
-    return subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    return sim_process(options, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
 
 
 def stop(proc: subprocess.Popen) -> None:
-    proc.send_signal(signal.SIGINT)
-    try:
-        proc.wait(timeout=60)
-    except subprocess.TimeoutExpired:
-        proc.kill()
+    """Stop the sim, giving a recording sim a minute to finish its log."""
+    stop_process(proc, timeout_s=60.0)
 
 
 def cpu_seconds(pid: int) -> float:

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import signal
+import subprocess
 import sys
 from types import ModuleType
 
@@ -39,3 +41,19 @@ def fast_executor():
         return SingleThreadedExecutor()
     return EventsExecutor()
 
+
+def sim_process(options: list[str], **popen) -> subprocess.Popen:
+    """``ros2 run trum_ros sim --no-demo --no-status OPTIONS`` in a process of its own
+    (``OPTIONS`` may end in ``--ros-args ...``); ``popen`` goes to :class:`subprocess.Popen`."""
+    return subprocess.Popen([sys.executable, "-c", "from trum_ros.nodes.sim import main; raise SystemExit(main())",
+                             "--no-demo", "--no-status", *options], **popen)
+
+
+def stop_process(process: subprocess.Popen, timeout_s: float = 10.0) -> None:
+    """SIGINT (the node's own shutdown: a log is finished), then kill after ``timeout_s``."""
+    process.send_signal(signal.SIGINT)
+    try:
+        process.wait(timeout=timeout_s)
+    except subprocess.TimeoutExpired:
+        process.kill()
+        process.wait()

@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import signal
 import subprocess
 import sys
 import time
@@ -18,14 +17,14 @@ HELP = "closed-loop HDD servo: scripted seeks and track following, with metrics 
 EPILOG = """examples:
   trum servo --in-process --seeks 1,10,100,1000 --revolutions 3 --out runs/servo.mcap
   trum servo --with-sim --seeks 10,100 --revolutions 2       # servo and sim nodes, lockstep
-  trum servo --with-sim --timing realtime --seeks 10,100      # both paced to the wall clock, 1 kHz
+  trum servo --with-sim --timing realtime --seeks 10,100      # both paced to the wall clock, 500 Hz
   trum servo --in-process --timing realtime --seeks 10,100    # what realtime should give, offline
   trum servo --report docs                                    # docs/servo_report.md and plots
   # against a sim started on its own (in lockstep, one servo period per command):
   ros2 run trum_ros sim --timing lockstep --ros-args -p control_period_s:=4e-05 -p publish_rate_Hz:=25000.0
   ros2 run trum_ros servo --seeks 10,100 --revolutions 2
-  # against a sim paced to the wall clock (its defaults: 1 ms periods, 1 kHz states):
-  ros2 run trum_ros sim --no-demo
+  # against a sim paced to the wall clock, with the realtime servo's 2 ms periods:
+  ros2 run trum_ros sim --no-demo --ros-args -p control_period_s:=0.002 -p publish_rate_Hz:=500.0
   ros2 run trum_ros servo --timing realtime --seeks 10,100
 """
 
@@ -48,7 +47,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seeks", type=_floats, default=list(BENCHMARK_SEEKS), metavar="N,N,...",
                         help="successive seek lengths in tracks (default 1,10,100,1000)")
     parser.add_argument("--dwell", type=float, default=None, metavar="S",
-                        help="time on each target before the next seek (default 5 ms in lockstep, 60 ms in "
+                        help="time on each target before the next seek (default 5 ms in lockstep, 120 ms in "
                              "realtime; doubled for ≥ 1000 tracks)")
     parser.add_argument("--revolutions", type=int, default=3, metavar="N",
                         help="spindle revolutions of track following at the end (default 3; 0: none)")
@@ -64,7 +63,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                             "DIR/servo_report.md and PNG plots")
     parser.add_argument("--timing", choices=TIMINGS, default="lockstep",
                         help="lockstep (default: deterministic, 25 kHz, the sim must be in lockstep too) or "
-                             "realtime (the sim paced to the wall clock; 1 kHz, the servo gains of "
+                             "realtime (the sim paced to the wall clock; 500 Hz, the servo gains of "
                              "REALTIME_GAINS)")
     parser.add_argument("--namespace", default="trum", help="node namespace (default trum)")
     parser.add_argument("--out", type=Path, default=None, metavar="FILE.mcap",
@@ -146,34 +145,23 @@ def _run_in_process(args, params, sp: ServoParams) -> int:
 
 def start_sim_process(args: argparse.Namespace, sp: ServoParams) -> subprocess.Popen:
     """A realtime sim node in a process of its own (in this one, the two nodes' Python would
-    share one interpreter lock and the servo would fall behind the 1 kHz states)."""
-    cmd = [sys.executable, "-c", "from trum_ros.nodes.sim import main; raise SystemExit(main())",
-           "--no-demo", "--no-status", "--no-record", "--timing", "realtime", "--namespace", args.namespace,
-           "--publish-rate", repr(sp.sample_rate_Hz)]
-    cmd += ["--config", str(args.config)] if args.config else []
+    share one interpreter lock and the servo would fall behind the states)."""
+    from trum_ros.commands.ros_entry import sim_process
+
+    options = ["--no-record", "--timing", "realtime", "--namespace", args.namespace,
+               "--publish-rate", repr(sp.sample_rate_Hz)]
+    options += ["--config", str(args.config)] if args.config else []
     for text in args.overrides:
-        cmd += ["--set", text]
-    cmd += ["--ros-args", "-p", f"control_period_s:={sp.sample_period_s!r}"]
-    return subprocess.Popen(cmd)
-
-
-def stop_process(process: subprocess.Popen) -> None:
-    """SIGINT (the node's own shutdown), then kill after 10 s."""
-    process.send_signal(signal.SIGINT)
-    try:
-        process.wait(timeout=10)
-    except subprocess.TimeoutExpired:
-        process.kill()
-        process.wait()
+        options += ["--set", text]
+    return sim_process(options + ["--ros-args", "-p", f"control_period_s:={sp.sample_period_s!r}"])
 
 
 def _run_nodes(args, params, sp: ServoParams, ros_args: list[str] | None) -> int:
     import rclpy
     from rclpy.executors import ExternalShutdownException
-
-    from trum_ros.commands.ros_entry import fast_executor
     from rclpy.parameter import Parameter
 
+    from trum_ros.commands.ros_entry import fast_executor, stop_process
     from trum_ros.nodes.servo import ServoNode
 
     overrides = [Parameter(f.name, value=getattr(sp, f.name)) for f in dataclasses.fields(ServoParams)]

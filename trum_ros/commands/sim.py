@@ -56,7 +56,6 @@ def run(args: argparse.Namespace, ros_args: list[str] | None = None) -> int:
     from rclpy.executors import ExternalShutdownException
 
     from trum_ros.commands.ros_entry import fast_executor
-
     from trum_ros.nodes.demo import DemoDriver
     from trum_ros.nodes.physics_params import override_parameters
     from trum_ros.nodes.sim import SimNode, parameter_overrides

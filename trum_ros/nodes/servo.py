@@ -124,10 +124,12 @@ class ServoNode(Node):
         self._commands = 0
         self._started = False
         self._next_due_s = -math.inf  # realtime: the earliest stamp of the next sample
-        self._last_stamp = -math.inf  # realtime: the start-up check
+        # realtime start check: the last state's stamp and receipt, the first receipt, and
+        # (regular, latency) of the states of the last steady_s
+        self._last_stamp = self._last_receipt_s = -math.inf
         self._first_state_s = math.inf
-        self._last_receipt_s = -math.inf
-        self._start_check: deque[tuple[bool, float]] = deque()  # (regular, latency) of the recent states
+        self._start_check: deque[tuple[bool, float]] = deque(
+            maxlen=max(2, round(float(self.get_parameter("steady_s").value) / self.params.sample_period_s)))
         self._received: list[tuple[float, float]] = []  # realtime: (stamp, receipt) of each sample
         qos = QoSProfile(depth=100)
         # lockstep must see every state; realtime acts on the newest (a backlog is only latency)
@@ -209,8 +211,6 @@ class ServoNode(Node):
         interval, arrival = stamp - self._last_stamp, now_s - self._last_receipt_s
         self._last_stamp, self._last_receipt_s = stamp, now_s
         window = self._start_check
-        if window.maxlen is None:
-            window = self._start_check = deque(maxlen=max(2, round(float(self.get_parameter("steady_s").value) / period)))
         window.append((abs(interval - period) < 0.5 * period and abs(arrival - interval) < 0.5 * period,
                        now_s - stamp))
         regular = np.mean([ok for ok, _ in window])
