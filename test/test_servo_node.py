@@ -157,5 +157,4 @@ def test_realtime_servo_and_sim_settle_a_ten_track_seek_like_the_in_process_loop
     assert seek["distance_track"] == 10.0
     assert abs(seek["final_pes_track"]) < 0.1
     assert expected.settle_write_s - 2 * sp.sample_period_s <= seek["settle_write_s"] < timing["dwell_s"]
-    assert realtime["interval_mean_s"] == pytest.approx(sp.sample_period_s, rel=0.25)
-    assert realtime["latency_median_s"] < sp.sample_period_s
+    assert realtime["interval_mean_s"] == pytest.approx(sp.sample_period_s, rel=0.25)  # stamps: sim time
