@@ -555,6 +555,11 @@ def rhs_averaged(y, P, nodes, gauss_x, gauss_w, dy, aux, stiff):
 #: keeps 99.9 % of the amplitude (γ = 1 + 1/√2: 60 %), of a 3.3 kHz one 98 %, while the
 #: ≈ 25 kHz contact modes, which the step cannot resolve, are damped (54 % per step).
 _GAMMA = 1.0 - 1.0 / math.sqrt(2.0)
+#: the spin rate's error scale is ``tolerance`` times its size plus this: a servo positions
+#: the arm to 10⁻⁷ rad, and a rotor held by friction or crawling at a few mrad/s must not
+#: wander by the 1 % of 100 rad/s a fixed scale allowed (measured: 0.2 track, 15 nm, of
+#: chatter at rest with 40 µs chunks)
+SPIN_RATE_FLOOR_RAD_S = 1e-2
 
 
 @njit(nogil=True, inline="always")
@@ -683,7 +688,8 @@ def _error_scales(P, tolerance, scale):
     """Absolute error allowed per step for each state component: ``tolerance`` times the
     component's natural scale (a µm of wave amplitude and of lateral offset, 0.1 µm of
     contact penetration, 10 µrad of tilt, velocities as those scales at 10 kHz, 100 rad/s
-    of spin). The estimate is the first-order solution's error, far above the second-order
+    of spin, which :func:`integrate_averaged` makes relative: ``tolerance`` times the spin
+    rate plus :data:`SPIN_RATE_FLOOR_RAD_S`). The estimate is the first-order solution's error, far above the second-order
     one's on smooth motion: the control shortens the step where the contact changes
     character (start-up, lift-off, touch-down), the largest step keeps the accuracy. The drive phase is exact, the energy accumulators only ride along, and the spin
     angle is the integral of the controlled spin rate: the first-order solution's error in
@@ -699,7 +705,6 @@ def _error_scales(P, tolerance, scale):
     for i, size in enumerate((1e-5, 1e-5)):
         scale[S_ANG + i] = tolerance * size
         scale[S_OMB + i] = tolerance * size * rate
-    scale[S_OMB + 2] = tolerance * 100.0
 
 
 @njit(cache=True, nogil=True)
@@ -747,6 +752,7 @@ def integrate_averaged(y, P, nodes, gauss_x, gauss_w, t_s, t_end_s, dt, max_dt, 
         for i in range(n_state):
             f1[i] -= 2.0 * k1[i]
         _solve_w(f1, k2, y, P, stiff, _GAMMA * h, A, pivots, b)
+        scale[S_OMB + 2] = tolerance * (abs(y[S_OMB + 2]) + SPIN_RATE_FLOOR_RAD_S)
         error = 0.0
         for i in range(n_state):
             e = abs(0.5 * h * (k1[i] + k2[i])) / scale[i]
