@@ -17,8 +17,8 @@ from trum_ros.model.stepper import DriveCommand
 from trum_ros.servo.controller import ServoParams, realtime_params
 from trum_ros.servo.loop import SCRIPT_TIMING, evaluate, run_in_process, seek_script
 
-#: the averaged model at its 10 µs step (the 20 µs default diverges after ~10 ms at 0 V)
-OVERRIDES = ["averaged.time_step_s=1e-5", "solver.initial_spin_rad_s=0"]
+#: every run starts from rest
+OVERRIDES = ["solver.initial_spin_rad_s=0"]
 
 
 def _seek(config: str, length: float, dwell_s: float = 6e-3, **servo):
@@ -28,13 +28,19 @@ def _seek(config: str, length: float, dwell_s: float = 6e-3, **servo):
     return record.arrays(), evaluate(record, sp, 0)[0][0]
 
 
-@pytest.mark.parametrize("config, settle_s, overshoot_track", [
-    ("hdd_pull_spring.yaml", 3.5e-3, 0.01),
-    # case 3: the tilt and the bias torque ring the spring's radial mode (≈ 1 kHz), which
-    # moves the head across the tracks and makes the settling slower
-    ("thesis_case3.yaml", 6e-3, 0.5)])
-def test_ten_track_seek_settles_within_a_tenth_of_a_track_and_stays(config, settle_s, overshoot_track):
-    a, seek = _seek(config, 10.0, dwell_s=7e-3)
+@pytest.mark.parametrize("mode, config, settle_s, overshoot_track", [
+    # speed source: the teeth grip the rotor, friction holds it on the track with the drive off
+    ("amplitude", "hdd_pull_spring.yaml", 1.5e-3, 0.01),
+    ("amplitude", "thesis_case3.yaml", 1.5e-3, 0.1),
+    ("amplitude", "thesis_case4.yaml", 1.5e-3, 0.1),
+    ("frequency", "hdd_pull_spring.yaml", 2e-3, 0.2),
+    ("frequency", "thesis_case3.yaml", 2e-3, 0.2),
+    # floating double integrator: case 3's tilt and bias torque ring the spring's radial
+    # mode (≈ 1 kHz), which moves the head across the tracks and makes the settling slower
+    ("phase", "hdd_pull_spring.yaml", 3.5e-3, 0.01),
+    ("phase", "thesis_case3.yaml", 6e-3, 0.5)])
+def test_ten_track_seek_settles_within_a_tenth_of_a_track_and_stays(mode, config, settle_s, overshoot_track):
+    a, seek = _seek(config, 10.0, dwell_s=7e-3, drive_mode=mode)
     assert seek.distance_track == 10.0
     assert math.isfinite(seek.settle_write_s) and seek.settle_write_s < settle_s
     settled = a["t_s"] >= seek.start_s + seek.settle_write_s
@@ -43,16 +49,30 @@ def test_ten_track_seek_settles_within_a_tenth_of_a_track_and_stays(config, sett
     assert seek.overshoot_track < overshoot_track
 
 
-@pytest.mark.parametrize("config", ["hdd_pull_spring.yaml", "thesis_case3.yaml"])
-def test_realtime_gains_settle_a_ten_track_seek_with_the_one_period_delay(config):
+def test_amplitude_mode_holds_the_rotor_still_on_the_track_with_the_drive_off():
+    """At the target the speed command, and with it the voltage, goes to zero: the rotor
+    stands on the teeth (no wave, no vibration), so the PES is what the seek left."""
+    a, seek = _seek("hdd_pull_spring.yaml", 10.0, dwell_s=5e-3)
+    last = a["t_s"] >= seek.start_s + 3e-3
+    assert np.all(np.asarray(a["drive"])[last, 0] < 0.05)  # volts
+    assert np.max(np.abs(a["omega_z_rad_s"][last])) < 1e-4
+    assert np.ptp(a["pes_track"][last]) < 0.01
+
+
+@pytest.mark.parametrize("mode, config, settle_s", [
+    ("amplitude", "hdd_pull_spring.yaml", (10e-3, 40e-3)),
+    ("amplitude", "thesis_case3.yaml", (10e-3, 40e-3)),
+    ("phase", "hdd_pull_spring.yaml", (20e-3, 60e-3)),
+    ("phase", "thesis_case3.yaml", (20e-3, 60e-3))])
+def test_realtime_gains_settle_a_ten_track_seek_with_the_one_period_delay(mode, config, settle_s):
     """The realtime sim acts on a command one 2 ms period late: the realtime gains still
-    settle within ±0.1 track and stay (≈ 16× slower than lockstep's 2.7 ms)."""
-    sp = realtime_params()
+    settle within ±0.1 track and stay (≈ 25× slower than lockstep)."""
+    sp = realtime_params(drive_mode=mode)
     timing = SCRIPT_TIMING["realtime"]
     record = run_in_process(AveragedStepper(load_params(config_path(config), OVERRIDES)), sp,
                             seek_script([10.0], sp, timing["dwell_s"], 0, timing["lead_s"]), delay_samples=1)
     a, seek = record.arrays(), evaluate(record, sp, 0)[0][0]
-    assert 20e-3 < seek.settle_write_s < 60e-3
+    assert settle_s[0] < seek.settle_write_s < settle_s[1]
     settled = a["t_s"] >= seek.start_s + seek.settle_write_s
     assert np.all(np.abs(a["pes_track"][settled]) <= 0.1)
     assert settled.sum() >= 20
@@ -146,3 +166,17 @@ def test_servo_set_takes_numbers_as_floats_and_names_a_bad_value():
         params("track_pitch_m=fine")
     with pytest.raises(SystemExit, match="key must be one of"):
         params("gain=3")
+
+
+@pytest.mark.parametrize("mode, volts, frequency_Hz", [
+    ("amplitude", 1.0, 121e3), ("amplitude", 8.0, 121e3), ("frequency", 50.0, 126e3), ("frequency", 4.0, 128e3)])
+def test_the_speed_maps_are_the_default_motors_steady_speeds(mode, volts, frequency_Hz):
+    """The servo's speed maps are measurements of the model: re-measured, a point agrees
+    (a changed model shows here as a stale map)."""
+    from trum_ros.servo.speed_map import SPEED_MAPS, steady_speed_rad_s
+
+    speed_map = SPEED_MAPS[mode]
+    k = list(zip(speed_map.amplitude_V, speed_map.frequency_Hz)).index((volts, frequency_Hz))
+    params = load_params(None, OVERRIDES)
+    speed = abs(steady_speed_rad_s(params, volts, frequency_Hz)) * ServoParams().track_per_rad
+    assert speed == pytest.approx(speed_map.speed_track_s[k], rel=0.03)

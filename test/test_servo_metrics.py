@@ -10,6 +10,7 @@ import pytest
 from trum_ros.servo.controller import DriveMap, Measurement, ServoParams, TrackServo, head_angle_rad
 from trum_ros.servo.loop import ScriptRunner, ScriptStep, follow_samples, seek_script
 from trum_ros.servo.metrics import following_metrics, format_metrics, metrics_dict, seek_metrics, settle_time
+from trum_ros.servo.speed_map import SPEED_MAPS, SpeedMap
 
 
 @pytest.mark.parametrize("mode", ["amplitude", "phase", "frequency"])
@@ -19,15 +20,45 @@ def test_drive_map_direction_by_the_phase_sign_and_magnitude_by_the_mode(mode):
     forward, backward, off = drive(0.5), drive(-0.5), drive(0.0)
     assert forward.phase_rad < 0 < backward.phase_rad  # φ = −90° turns the rotor in +z
     assert off.amplitude_A_V == off.amplitude_B_V == 0.0
-    full, small = drive(1.0), drive(0.1)
+    full, small, tiny = drive(1.0), drive(0.1), drive(1e-6)
     if mode == "amplitude":
-        assert full.amplitude_A_V == p.max_voltage_V > small.amplitude_A_V > p.dead_voltage_V
+        assert full.amplitude_A_V == p.max_voltage_V > small.amplitude_A_V > tiny.amplitude_A_V > 0
+        assert full.frequency_Hz == small.frequency_Hz == tiny.frequency_Hz == 121e3
     elif mode == "phase":
         assert full.phase_rad == pytest.approx(-math.pi / 2)
         assert math.sin(-small.phase_rad) == pytest.approx(0.1)
-    else:
-        assert full.frequency_Hz == p.frequency_Hz < small.frequency_Hz < p.far_frequency_Hz
+    else:  # the frequency over the fastest fifth of the speeds, the voltage at 128 kHz below
+        half = drive(0.5)
+        assert full.frequency_Hz == 121e3 < half.frequency_Hz < small.frequency_Hz == tiny.frequency_Hz == 128e3
+        assert full.amplitude_A_V == pytest.approx(half.amplitude_A_V) == p.max_voltage_V
+        assert p.max_voltage_V > small.amplitude_A_V > tiny.amplitude_A_V
+    if mode != "phase":
+        assert full.phase_rad == -math.pi / 2 and tiny.phase_rad == -math.pi / 2  # a travelling wave
     assert drive(3.0) == full  # saturates
+
+
+@pytest.mark.parametrize("mode", ["amplitude", "frequency"])
+def test_speed_maps_return_their_own_points_and_fall_to_zero_volts(mode):
+    speed_map = SPEED_MAPS[mode]
+    for speed, volts, frequency in zip(speed_map.speed_track_s, speed_map.amplitude_V, speed_map.frequency_Hz):
+        assert speed_map.drive(speed) == pytest.approx((volts, frequency), rel=1e-9)
+        assert speed_map.drive(-speed) == speed_map.drive(speed)
+    slowest = speed_map.speed_track_s[0]
+    # below the slowest point the speed goes as V²
+    assert speed_map.drive(slowest / 4)[0] == pytest.approx(speed_map.amplitude_V[0] / 2)
+    assert speed_map.drive(0.0)[0] == 0.0
+    assert speed_map.drive(10 * speed_map.top_speed_track_s) == speed_map.drive(speed_map.top_speed_track_s)
+    speeds = np.geomspace(1e-3, 2 * speed_map.top_speed_track_s, 200)
+    drives = np.array([speed_map.drive(s) for s in speeds])
+    # a faster speed never takes less voltage nearer to the resonance
+    assert np.all(np.diff(drives[:, 0]) >= 0) and np.all(np.diff(drives[:, 1]) <= 0)
+
+
+def test_a_speed_map_rejects_speeds_that_do_not_rise():
+    with pytest.raises(ValueError, match="increasing"):
+        SpeedMap((1.0, 1.0), (1.0, 2.0), (121e3, 121e3))
+    with pytest.raises(ValueError, match="two or more"):
+        SpeedMap((1.0,), (1.0,), (121e3,))
 
 
 def test_servo_params_reject_nonsense():

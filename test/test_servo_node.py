@@ -20,14 +20,12 @@ from trum_ros.nodes.sim import SimNode  # noqa: E402
 from trum_ros.servo.controller import ServoParams, realtime_params  # noqa: E402
 from trum_ros.servo.loop import evaluate, run_in_process, seek_script  # noqa: E402
 
-#: the averaged model at its 10 µs step (the 20 µs default diverges after ~10 ms at 0 V)
-STEP = "averaged.time_step_s=1e-5"
 SEEKS, DWELL_S = [10.0], 4.5e-3
 
 
 def test_node_and_in_process_give_the_same_seek(tmp_path):
     sp = ServoParams()
-    params = load_params(None, [STEP, "solver.initial_spin_rad_s=0"])
+    params = load_params(None, ["solver.initial_spin_rad_s=0"])
     offline = run_in_process(AveragedStepper(params), sp, seek_script(SEEKS, sp, DWELL_S))
     offline_seek = evaluate(offline, sp, 0)[0][0]
 
@@ -37,7 +35,7 @@ def test_node_and_in_process_give_the_same_seek(tmp_path):
             Parameter("model", value="averaged"), Parameter("timing", value="lockstep"),
             Parameter("control_period_s", value=sp.sample_period_s),
             Parameter("publish_rate_Hz", value=sp.sample_rate_Hz),
-            Parameter("averaged.time_step_s", value=1e-5), Parameter("solver.initial_spin_rad_s", value=0.0)]))
+            Parameter("solver.initial_spin_rad_s", value=0.0)]))
         import rclpy
         from diagnostic_msgs.msg import DiagnosticArray
         diagnostics: dict[str, str] = {}

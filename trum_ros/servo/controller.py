@@ -1,14 +1,23 @@
 """Track-seek and track-following controller for a TRUM-driven HDD arm.
 
 Units: positions in tracks, speeds in tracks/s; positive tracks are positive θz (the drive
-phase φ = −90° turns the rotor that way). The controller is a mode-switching servo:
+phase φ = −90° turns the rotor that way). The controller is a mode-switching servo whose
+law depends on what the drive mode makes of the TRUM:
 
-* **seek and settle**: a proximate time-optimal servo (PTOS, Workman 1987): the speed
-  reference is √(2·a·|e|) − a/(2·k1) far from the target (a =
-  ``profile_acceleration_track_s2``) and k1·e near it, and the effort is proportional to
-  the speed error.
-  Near the target a speed integral (``integral_band_track``) cancels the slow push of the
-  standing wave, and a phase lead cancels the lag of the stator's wave envelope.
+* **phase mode: a floating double integrator.** At full voltage the standing part of the
+  wave (cos φ) lifts the rotor off the teeth and the travelling part (sin φ) pushes it. The
+  law is a proximate time-optimal servo (PTOS, Workman 1987): the speed reference is
+  √(2·a·|e|) − a/(2·k1) far from the target (a = ``profile_acceleration_track_s2``) and
+  k1·e near it, and the effort is proportional to the speed error. Near the target a speed
+  integral (``integral_band_track``) cancels the slow push of the standing wave, and a
+  phase lead cancels the lag of the stator's wave envelope.
+* **amplitude and frequency modes: a speed source.** With a travelling wave the teeth grip
+  the rotor and drag it to the wave's no-load speed within ≈ 0.3 ms at small speeds
+  (:mod:`trum_ros.servo.speed_map`). The same PTOS reference, with its own slope
+  ``source_position_gain_1_s``, is the speed command, plus ``source_speed_feedback`` times
+  the speed error; the mode's measured speed map turns it into the drive whose steady speed
+  it is. At the target the command, and with it the voltage, goes to 0 and friction holds
+  the rotor.
 * **hold** (optional, off by default): when the point where the rotor would stop with the
   drive off (the position plus speed × ``coast_time_s``) lies within ``hold_band_track``
   of the target, and the speed is below ``hold_speed_track_s``, the drive is switched off:
@@ -18,9 +27,12 @@ phase φ = −90° turns the rotor that way). The controller is a mode-switching
   (phase mode) holds the PES within ±0.01 track; hence off by default.
 
 The effort u ∈ [−1, 1] becomes a drive command by :class:`DriveMap` in one of three ways a
-TRUM is driven: the voltage amplitude of both phases, the phase difference magnitude (sin φ
-scales the travelling part of the wave) or the drive frequency (the speed falls away from
-the resonance); the direction is the sign of φ in every mode.
+TRUM is driven: the phase difference magnitude (sin φ scales the travelling part of the
+wave), the voltage amplitude of both phases, or the drive frequency (the speed falls above
+the resonance; the slowest fifth of the speed range is reached by the voltage at the
+highest frequency, see :mod:`trum_ros.servo.speed_map`). In the speed-source modes u is the
+commanded speed as a fraction of the map's fastest. The direction is the sign of φ in every
+mode.
 """
 
 from __future__ import annotations
@@ -31,6 +43,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from trum_ros.model.stepper import DriveCommand
+from trum_ros.servo.speed_map import SPEED_MAPS
 
 DRIVE_MODES = ("amplitude", "phase", "frequency")
 
@@ -48,15 +61,16 @@ class ServoParams:
     sample_rate_Hz : servo sample rate (servo sectors per second). 25 kHz: a 2.5" drive at
         7200 rpm with ≈ 210 servo sectors; 40 µs is a whole number of the averaged model's step.
     spindle_rpm : spindle speed; one revolution is the period of the repeatable runout.
-    drive_mode : ``amplitude``, ``phase`` or ``frequency`` (see :class:`DriveMap`).
-    max_voltage_V : amplitude of both phases at full effort (the motor's 50 V rating).
-    dead_voltage_V : amplitude at the smallest effort (``amplitude`` mode). 0: the model
-        has no starting voltage: from rest at 121 kHz the rotor turns at 0.13 mrad/s at
-        0.25 V, 2.3 mrad/s at 1 V and 82 mrad/s (22000 tracks/s) at 4 V, the no-load speed
-        growing as ≈ V^2.2 (measured; the friction drags the rotor at the wave's crest
-        speed whatever its size).
-    frequency_Hz : drive frequency at full effort (just below the loaded resonance).
-    far_frequency_Hz : drive frequency at the smallest effort (``frequency`` mode).
+    drive_mode : ``amplitude`` (the default), ``phase`` or ``frequency`` (see
+        :class:`DriveMap`). Amplitude: the speed-source law settles every benchmark seek on
+        both springs with and without the imperfections of cases 3 and 4, and the rotor
+        stands still on the track with the drive off; phase: the floating rotor settles
+        faster over one track but is moved by the imperfections (the 100-track seek of
+        case 3 and the 10- and 100-track seeks of case 4 do not settle in 5 ms).
+    max_voltage_V : amplitude of both phases at full effort (the motor's 50 V rating); in
+        the speed-source modes a limit on the speed map's voltages.
+    frequency_Hz : drive frequency of the ``phase`` mode (just below the loaded resonance;
+        the speed maps are measured from the same 121 kHz).
     min_sin_phase : sin φ at the smallest effort (``phase`` mode).
     acceleration_track_s2 : A, the acceleration per unit effort at small effort (measured
         in ``phase`` mode on the default motor: ≈ 9000 rad/s² per unit sin φ, 2.5·10⁹
@@ -76,6 +90,15 @@ class ServoParams:
         wind-up during a seek) and is cleared outside it.
     lead_time_s : phase lead on the effort, u + τ·du/dt: cancels the lag of the stator's
         wave envelope (τ = 2Q/ω ≈ 0.3 ms for Q = 120 at 121 kHz).
+    source_position_gain_1_s : k1 of the speed-source modes (``amplitude``, ``frequency``):
+        the slope of the speed command's linear part. The plant is the speed map behind the
+        envelope's lag (90 % of a speed step in 0.3 ms): 5000 1/s settles the 1- to
+        1000-track seeks with no overshoot on both springs, with and without the
+        imperfections of cases 3 and 4; 8000 1/s overshoots a 10-track seek by half a track
+        (measured, 25 kHz).
+    source_speed_feedback : the speed command is the reference plus this times the speed
+        error (dimensionless): 4 makes the loop 5× less sensitive to a speed map that is
+        off (another motor, a load), at the same settling.
     coast_time_s : stopping distance over speed after the drive is switched off (the wave
         decays and friction stops the rotor; measured on the default motor: 0.8–1.4 ms
         after a steady or accelerating drive; 0.5 ms, shorter, as the servo switches off
@@ -90,11 +113,9 @@ class ServoParams:
     arm_length_m: float = 20e-3
     sample_rate_Hz: float = 25e3
     spindle_rpm: float = 7200.0
-    drive_mode: str = "phase"
+    drive_mode: str = "amplitude"
     max_voltage_V: float = 50.0
-    dead_voltage_V: float = 0.0
     frequency_Hz: float = 121e3
-    far_frequency_Hz: float = 130e3
     min_sin_phase: float = 0.0
     acceleration_track_s2: float = 2.5e9
     profile_acceleration_track_s2: float = 4e8
@@ -103,6 +124,8 @@ class ServoParams:
     speed_integral_gain_1_s2: float = 1.67e7
     integral_band_track: float = 20.0
     lead_time_s: float = 0.3e-3
+    source_position_gain_1_s: float = 5000.0
+    source_speed_feedback: float = 4.0
     coast_time_s: float = 0.5e-3
     hold_band_track: float = 0.0
     hold_speed_track_s: float = 1000.0
@@ -113,18 +136,16 @@ class ServoParams:
             raise ValueError(f"drive_mode = {self.drive_mode!r} is not one of {', '.join(DRIVE_MODES)}")
         for name in ("track_pitch_m", "arm_length_m", "sample_rate_Hz", "spindle_rpm", "max_voltage_V",
                      "frequency_Hz", "acceleration_track_s2", "profile_acceleration_track_s2", "position_gain_1_s",
-                     "speed_gain_1_s", "integral_band_track", "release_band_track"):
+                     "speed_gain_1_s", "integral_band_track", "release_band_track", "source_position_gain_1_s"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"{name} = {value!r} must be a positive number")
         if not (math.isfinite(self.speed_integral_gain_1_s2) and self.speed_integral_gain_1_s2 >= 0):
             raise ValueError(f"speed_integral_gain_1_s2 = {self.speed_integral_gain_1_s2!r} must be >= 0")
-        for name in ("lead_time_s", "coast_time_s", "hold_band_track"):
+        for name in ("lead_time_s", "coast_time_s", "hold_band_track", "source_speed_feedback"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise ValueError(f"{name} = {value!r} must be >= 0")
-        if not 0 <= self.dead_voltage_V <= self.max_voltage_V:
-            raise ValueError(f"dead_voltage_V = {self.dead_voltage_V} must lie in [0, max_voltage_V]")
         if not 0 <= self.min_sin_phase <= 1:
             raise ValueError(f"min_sin_phase = {self.min_sin_phase} must lie in [0, 1]")
         if self.release_band_track < self.hold_band_track:
@@ -161,14 +182,24 @@ class ServoParams:
 #: 10⁶ tracks): at this bandwidth the standing wave's push (≈ 0.1 % effort, 7 rad/s²) would
 #: otherwise throw the head tens of tracks after every long seek, so the integral is kept as
 #: the estimate of that push; the lead-in on track 0 (the node's ``lead_s``) lets it learn
-#: the push before the first seek.
+#: the push before the first seek. The drive mode is ``phase``: at the target the floating
+#: rotor touches few teeth and the sim's model takes ≈ 0.4 ms of its 2 ms period (measured
+#: in-process), while in ``amplitude`` mode the rotor rests on every tooth at ≈ 0 V and the
+#: model takes ≈ 1.1 ms, so that with rclpy's share the sim node cannot catch up after a
+#: hiccup and ran 6–44 ms behind the wall clock (median state latency; 0.8–0.9 ms in phase
+#: mode). The speed-source modes, a pure integrator behind the delay, take k1 = 120 1/s and
+#: no speed feedback (measured in-process with the delay: 150 1/s overshoots a 10-track seek
+#: by 0.07 track, 0.5 speed feedback at 150 1/s by 0.4 track).
 REALTIME_GAINS = {
+    "drive_mode": "phase",
     "sample_rate_Hz": 500.0,
     "position_gain_1_s": 107.0,
     "speed_gain_1_s": 210.0,
     "speed_integral_gain_1_s2": 4.5e4,
     "lead_time_s": 2e-3,
     "integral_band_track": 1e6,
+    "source_position_gain_1_s": 120.0,
+    "source_speed_feedback": 0.0,
 }
 
 
@@ -195,14 +226,13 @@ class DriveMap:
         if magnitude == 0.0:
             return DriveCommand(0.0, 0.0, -math.pi / 2, p.frequency_Hz)
         direction = -math.copysign(1.0, effort)  # φ = −90° turns the rotor in +z
-        if p.drive_mode == "amplitude":
-            volts = p.dead_voltage_V + (p.max_voltage_V - p.dead_voltage_V) * magnitude
-            return DriveCommand(volts, volts, direction * math.pi / 2, p.frequency_Hz)
         if p.drive_mode == "phase":
             sin_phi = p.min_sin_phase + (1.0 - p.min_sin_phase) * magnitude
             return DriveCommand(p.max_voltage_V, p.max_voltage_V, direction * math.asin(sin_phi), p.frequency_Hz)
-        frequency = p.far_frequency_Hz + (p.frequency_Hz - p.far_frequency_Hz) * magnitude
-        return DriveCommand(p.max_voltage_V, p.max_voltage_V, direction * math.pi / 2, frequency)
+        speed_map = SPEED_MAPS[p.drive_mode]
+        volts, frequency = speed_map.drive(magnitude * speed_map.top_speed_track_s)
+        volts = min(volts, p.max_voltage_V)
+        return DriveCommand(volts, volts, direction * math.pi / 2, frequency)
 
 
 @dataclass(frozen=True)
@@ -270,11 +300,11 @@ class TrackServo:
             raise ValueError(f"target track {track!r} must be finite")
         self.state.target_track = float(track)
 
-    def speed_reference(self, error_track: float) -> float:
-        """PTOS speed reference (tracks/s) for the error target − head (tracks)."""
-        p = self.params
-        a = p.profile_acceleration_track_s2
-        k1 = p.position_gain_1_s
+    def speed_reference(self, error_track: float, position_gain_1_s: float) -> float:
+        """PTOS speed reference (tracks/s) for the error target − head (tracks), linear
+        zone of slope ``position_gain_1_s``."""
+        a = self.params.profile_acceleration_track_s2
+        k1 = position_gain_1_s
         linear = a / (2.0 * k1 * k1)  # where √(2 a |e|) − a / (2 k1) meets k1·e with equal slope
         if abs(error_track) <= linear:
             return k1 * error_track
@@ -297,16 +327,29 @@ class TrackServo:
             s.mode = "hold"
         if s.mode == "hold":
             s.effort = s.integral = s.command = 0.0
+        elif p.drive_mode == "phase":
+            s.effort = self._push_effort(error, speed)
         else:
-            speed_error = (self.speed_reference(error) - speed) / p.acceleration_track_s2
-            integral = 0.0
-            if abs(error) < p.integral_band_track:
-                integral = s.integral + p.speed_integral_gain_1_s2 * speed_error * p.sample_period_s
-            u = p.speed_gain_1_s * speed_error + integral
-            s.effort = float(np.clip(u, -1.0, 1.0))
-            if s.effort == u:  # no wind-up while saturated
-                s.integral = integral
-            previous, s.command = s.command, s.effort
-            s.effort = float(np.clip(s.command + p.lead_time_s * p.sample_rate_Hz * (s.command - previous),
-                                     -1.0, 1.0))
+            s.effort = self._speed_effort(error, speed)
         return self.drive_map(s.effort)
+
+    def _push_effort(self, error: float, speed: float) -> float:
+        """Phase mode: the effort accelerates the floating rotor (PTOS, speed integral, lead)."""
+        p, s = self.params, self.state
+        speed_error = (self.speed_reference(error, p.position_gain_1_s) - speed) / p.acceleration_track_s2
+        integral = 0.0
+        if abs(error) < p.integral_band_track:
+            integral = s.integral + p.speed_integral_gain_1_s2 * speed_error * p.sample_period_s
+        u = p.speed_gain_1_s * speed_error + integral
+        effort = float(np.clip(u, -1.0, 1.0))
+        if effort == u:  # no wind-up while saturated
+            s.integral = integral
+        previous, s.command = s.command, effort
+        return float(np.clip(s.command + p.lead_time_s * p.sample_rate_Hz * (s.command - previous), -1.0, 1.0))
+
+    def _speed_effort(self, error: float, speed: float) -> float:
+        """Speed-source modes: the effort is the commanded speed over the map's fastest."""
+        p = self.params
+        reference = self.speed_reference(error, p.source_position_gain_1_s)
+        command = reference + p.source_speed_feedback * (reference - speed)
+        return float(np.clip(command / SPEED_MAPS[p.drive_mode].top_speed_track_s, -1.0, 1.0))
