@@ -1,8 +1,9 @@
 """The servo report: seeks and track following for both springs, with and without the
-thesis's imperfections, beside the VCM figures (``trum servo --report DIR``).
+thesis's imperfections, in each drive mode, beside the VCM figures (``trum servo --report DIR``).
 
 Writes ``DIR/servo_report.md`` (tables and assumptions), ``DIR/servo_seeks.png`` (seek
-profiles) and ``DIR/servo_pes.png`` (PES over the whole run and in track following).
+profiles) and ``DIR/servo_pes.png`` (PES over the whole run and in track following), the
+plots of the report's own drive mode.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from trum_ros.servo.controller import ServoParams
+from trum_ros.servo.controller import DRIVE_MODES, ServoParams
 from trum_ros.servo.loop import ScriptStep, evaluate, run_in_process, seek_script
 from trum_ros.servo.metrics import metrics_dict
 
@@ -28,9 +29,8 @@ CASES = (
     ("cylinder spring", "hdd_cylinder_spring.yaml", "none"),
     ("cylinder spring, case 4", "thesis_case4.yaml", "tilt 1e-5 rad + bias 2e-4 N·m about y"),
 )
-#: model numerics of every run: the averaged model at 10 µs (its 20 µs default diverges
-#: after ~10 ms with the drive off; the servo itself keeps the drive on)
-OVERRIDES = ("averaged.time_step_s=1e-5", "solver.initial_spin_rad_s=0")
+#: every run starts from rest
+OVERRIDES = ("solver.initial_spin_rad_s=0",)
 #: an average seek: a third of a 2.5" drive's stroke (heads over r = 15–31 mm with a 20 mm
 #: arm: ≈ 0.8 rad; a third is 0.27 rad)
 AVERAGE_SEEK_RAD = 0.27
@@ -70,21 +70,27 @@ def write_report(directory: str | Path, params: ServoParams, seeks: Sequence[flo
     out.mkdir(parents=True, exist_ok=True)
     script = seek_script(seeks, params, dwell_s, revolutions)
     average_tracks = round(AVERAGE_SEEK_RAD * params.track_per_rad)
-    jobs = [(config, params, script, revolutions) for _, config, _ in CASES]
-    jobs.append((CASES[0][1], params, seek_script([average_tracks], params, average_dwell_s), 0))
+    modes = (params.drive_mode,) + tuple(m for m in DRIVE_MODES if m != params.drive_mode)
+    jobs = []
+    for mode in modes:
+        sp = dataclasses.replace(params, drive_mode=mode)
+        jobs += [(config, sp, script, revolutions) for _, config, _ in CASES]
+        jobs.append((CASES[0][1], sp, seek_script([average_tracks], sp, average_dwell_s), 0))
     if workers > 1:
         with ProcessPoolExecutor(max_workers=workers) as pool:
             results = list(pool.map(_run, jobs))
     else:
         results = [_run(job) for job in jobs]
-    _plot_seeks(out / "servo_seeks.png", results[:len(CASES)], seeks)
-    _plot_pes(out / "servo_pes.png", results[:len(CASES)], params, revolutions)
+    per_mode = len(CASES) + 1
+    by_mode = {mode: results[k * per_mode:(k + 1) * per_mode] for k, mode in enumerate(modes)}
+    _plot_seeks(out / "servo_seeks.png", by_mode[params.drive_mode][:len(CASES)], seeks, params.drive_mode)
+    _plot_pes(out / "servo_pes.png", by_mode[params.drive_mode][:len(CASES)], params, revolutions)
     path = out / "servo_report.md"
-    path.write_text(_markdown(results, params, seeks, dwell_s, revolutions, average_tracks))
+    path.write_text(_markdown(by_mode, params, seeks, dwell_s, revolutions, average_tracks))
     return path
 
 
-def _plot_seeks(path: Path, results: list, seeks: Sequence[float]) -> None:
+def _plot_seeks(path: Path, results: list, seeks: Sequence[float], mode: str) -> None:
     fig = Figure(figsize=(11, 7), dpi=110)
     axes = fig.subplots(2, (len(seeks) + 1) // 2, squeeze=False).ravel()
     for (label, _, _), (metrics, a, _) in zip(CASES, results):
@@ -100,7 +106,7 @@ def _plot_seeks(path: Path, results: list, seeks: Sequence[float]) -> None:
         ax.set_ylabel("PES (track)")
         ax.set_ylim(-1.2 * abs(seek["distance_track"]) - 0.2, 0.6 + 0.05 * abs(seek["distance_track"]))
     axes[0].legend(fontsize=8)
-    fig.suptitle("Seek profiles (grey: ±0.1 track, the write window)")
+    fig.suptitle(f"Seek profiles, {mode} drive (grey: ±0.1 track, the write window)")
     fig.tight_layout()
     fig.savefig(path)
 
@@ -119,28 +125,33 @@ def _plot_pes(path: Path, results: list, params: ServoParams, revolutions: int) 
     whole.set_title("PES of the whole run (seeks, then track following)")
     follow.set_xlabel("spindle revolutions")
     follow.set_ylabel("PES (track)")
-    follow.set_title(f"Track following ({revolutions} revolutions at {params.spindle_rpm:g} rpm)")
+    follow.set_title(f"Track following, {params.drive_mode} drive ({revolutions} revolutions at "
+                     f"{params.spindle_rpm:g} rpm)")
     whole.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path)
 
 
-def _markdown(results: list, p: ServoParams, seeks: Sequence[float], dwell_s: float, revolutions: int,
+def _markdown(by_mode: dict, p: ServoParams, seeks: Sequence[float], dwell_s: float, revolutions: int,
               average_tracks: int) -> str:
     nm = p.track_pitch_m * 1e9
-    head = "| case | imperfections | " + " | ".join(f"{s:g}-track settle write / read (ms)" for s in seeks)
+    head = "| drive | case | imperfections | " + " | ".join(f"{s:g}-track settle write / read (ms)" for s in seeks)
     head += " | max overshoot (track) | PES 3σ (track) | RRO 3σ | NRRO 3σ | PES 3σ (nm) |"
-    rows = [head, "|" + "---|" * (len(seeks) + 7)]
-    for (label, _, imperfections), (metrics, _, _) in zip(CASES, results):
-        f = metrics["following"]
-        cells = [f"{_ms(s['settle_write_s'])} / {_ms(s['settle_read_s'])}" for s in metrics["seeks"]]
-        over = max(s["overshoot_track"] for s in metrics["seeks"])
-        rows.append(f"| {label} | {imperfections} | " + " | ".join(cells)
-                    + f" | {over:.3f} | {f['pes_3sigma_track']:.4f} | {f['rro_3sigma_track']:.4f} | "
-                      f"{f['nrro_3sigma_track']:.4f} | {f['pes_3sigma_track'] * nm:.2f} |")
-    average = results[-1][0]["seeks"][0]
-    peak_speed = float(np.max(np.abs(results[-1][1]["omega_z_rad_s"])))
-    wall = sum(r[2] for r in results)
+    rows = [head, "|" + "---|" * (len(seeks) + 8)]
+    for mode, results in by_mode.items():
+        for (label, _, imperfections), (metrics, _, _) in zip(CASES, results):
+            f = metrics["following"]
+            cells = [f"{_ms(s['settle_write_s'])} / {_ms(s['settle_read_s'])}" for s in metrics["seeks"]]
+            over = max(s["overshoot_track"] for s in metrics["seeks"])
+            rows.append(f"| {mode} | {label} | {imperfections} | " + " | ".join(cells)
+                        + f" | {over:.3f} | {f['pes_3sigma_track']:.4f} | {f['rro_3sigma_track']:.4f} | "
+                          f"{f['nrro_3sigma_track']:.4f} | {f['pes_3sigma_track'] * nm:.2f} |")
+    average = {mode: results[-1][0]["seeks"][0] for mode, results in by_mode.items()}
+    average_rows = "\n".join(f"| {mode} | {_ms(a['settle_write_s'])} | {_ms(a['settle_read_s'])} | "
+                             f"{a['overshoot_track']:.3f} |" for mode, a in average.items())
+    main = by_mode[p.drive_mode]
+    peak_speed = float(np.max(np.abs(main[-1][1]["omega_z_rad_s"])))
+    wall = sum(r[2] for results in by_mode.values() for r in results)
     omega_n = math.sqrt(p.position_gain_1_s * p.speed_gain_1_s)
     zeta = math.sqrt(p.speed_gain_1_s / (4.0 * p.position_gain_1_s))
     fields = "\n".join(f"| `{f.name}` | {getattr(p, f.name)} |" for f in dataclasses.fields(p))
@@ -149,7 +160,8 @@ def _markdown(results: list, p: ServoParams, seeks: Sequence[float], dwell_s: fl
 Generated by `trum servo --report DIR` (in-process, averaged model; {wall:.0f} s of worker
 wall time). Each run: track 0, then seeks of {', '.join(f'{s:g}' for s in seeks)} tracks,
 each followed for {dwell_s * 1e3:g} ms (twice that for 1000 tracks), then {revolutions}
-spindle revolutions of track following on the last track.
+spindle revolutions of track following on the last track; in each of the three ways a
+TRUM is driven.
 Settle: from the seek command until the PES is within ±10 % (write) or ±15 % (read) of a
 track and stays there until the next seek (— : not within the dwell). Overshoot: past the
 target in the seek's direction. PES 3σ over the whole revolutions, split as in the IEEJ HDD
@@ -158,17 +170,29 @@ spindle angle) and the non-repeatable rest.
 
 {chr(10).join(rows)}
 
-The two springs give the same figures without imperfections: the perfect motor has no
-lateral force or moment, so the spring's radial and tilt modes are not excited. With the
-tilt and the bias torque (cases 3 and 4) the rotor's lateral motion on the spring moves the
-head across the tracks: the ≈ 1 kHz radial mode of the pull spring leaves a few
-hundredths of a track, the softer cylinder spring's ≈ 330 Hz mode (damping ratio 0.02)
-is rung by the seeks' accelerations and near the loop's bandwidth: after the 1000-track
-seek it rings for about two revolutions.
+**Two plants.** In the amplitude and frequency modes (a travelling wave, φ = ±90°) the
+teeth grip the rotor: it runs within ≈ 0.3 ms to the no-load speed the wave sets, so the
+TRUM is a speed source, and the servo commands a speed through the measured speed map
+(`trum_ros.servo.speed_map`). At the target the voltage goes to zero and friction holds
+the rotor still, which rejects the tilt, the bias torque and the spring's modes: these
+modes settle every seek in all four cases. In the phase mode at full voltage the standing
+part of the wave (cos φ) lifts the rotor and the travelling part (sin φ) pushes it: the
+rotor floats, a double integrator behind the envelope's lag, and the imperfections' forces
+move it (the radial mode of the pull spring leaves a few hundredths of a track, the softer
+cylinder spring's ≈ 330 Hz mode, damping ratio 0.02, is rung by the seeks' accelerations
+near the loop's bandwidth). The frequency mode sets the speed with the frequency over its
+fastest fifth (121–128 kHz at {p.max_voltage_V:g} V) and with the voltage at 128 kHz below:
+above the resonance the speed is not a unique function of the frequency (see the speed
+map's docstring), and the frequency alone gives no speed below ≈ 26 rad/s.
 
 Average seek (a third of the stroke: {average_tracks} tracks = {AVERAGE_SEEK_RAD} rad,
-pull spring): settle write {_ms(average['settle_write_s'])} ms, read
-{_ms(average['settle_read_s'])} ms, overshoot {average['overshoot_track']:.3f} track.
+pull spring):
+
+| drive | settle write (ms) | settle read (ms) | overshoot (track) |
+|---|---|---|---|
+{average_rows}
+
+The plots are of the {p.drive_mode} mode:
 
 ![seek profiles](servo_seeks.png)
 
@@ -176,24 +200,24 @@ pull spring): settle write {_ms(average['settle_write_s'])} ms, read
 
 ## Beside the VCM
 
-| | TRUM here | VCM |
+| | TRUM here ({p.drive_mode} drive) | VCM |
 |---|---|---|
 | speed, torque | no-load ≈ 130 rad/s (1240 rpm), stall ≈ 1.8 mN·m | thesis reference: 900 rpm at 4 N·mm |
-| single-track seek | {_ms(results[0][0]['seeks'][0]['settle_write_s'])} ms (pull spring, write) | about 1 ms (typical drive) |
-| average seek | {_ms(average['settle_write_s'])} ms (write) | 8–12 ms (typical drive) |
+| single-track seek | {_ms(main[0][0]['seeks'][0]['settle_write_s'])} ms (pull spring, write) | about 1 ms (typical drive) |
+| average seek | {_ms(average[p.drive_mode]['settle_write_s'])} ms (write) | 8–12 ms (typical drive) |
 
 The TRUM gives less torque than the VCM (1.8 against 4 mN·m at the thesis's figures); its
 speed is not the limit in any of these seeks (the average seek peaks at
 {peak_speed:.0f} rad/s of its 130). A long seek follows the PTOS profile at
 {p.profile_acceleration_track_s2 / p.track_per_rad:.0f} rad/s², half of the ≈ 3000 rad/s² the motor gives
 at full effort: at full effort the average seek would still take ≈ 2·√(θ/a) ≈ 19 ms, twice
-the VCM's. Short seeks are the TRUM's strength: the single-track seek settles in well
-under the VCM's millisecond. What limits the servo is the wave envelope: the stator answers
-a drive change with its mechanical time constant 2Q/ω ≈ 0.3 ms, and at full amplitude the
-rotor rides the standing part of the wave almost without friction, so the motor is a
-double integrator (effort to acceleration) behind that lag. A phase lead cancels part of
-it; the loop closes at ωn = {omega_n:.0f} rad/s (≈ {omega_n / (2 * math.pi):.0f} Hz, ζ = {zeta:.2f}), which
-sets the settling over the last tracks. A VCM loop crosses over at 1–2 kHz.
+the VCM's. Short seeks are the TRUM's strength: the single-track seek settles in under the
+VCM's millisecond. What limits the servo is the wave envelope: the stator answers a drive
+change with its mechanical time constant 2Q/ω ≈ 0.3 ms. As a speed source the loop closes
+at k1 = {p.source_position_gain_1_s:g} 1/s (≈ {p.source_position_gain_1_s / (2 * math.pi):.0f} Hz)
+with {p.source_speed_feedback:g}× speed feedback; as a double integrator (phase mode) a phase
+lead cancels part of the lag and the loop closes at ωn = {omega_n:.0f} rad/s
+(≈ {omega_n / (2 * math.pi):.0f} Hz, ζ = {zeta:.2f}). A VCM loop crosses over at 1–2 kHz.
 
 ## Assumptions
 
@@ -206,19 +230,16 @@ sets the settling over the last tracks. A VCM loop crosses over at 1–2 kHz.
   own runout on top.
 * Servo rate {p.sample_rate_Hz / 1e3:g} kHz ({p.samples_per_revolution:.0f} servo sectors
   at {p.spindle_rpm:g} rpm), zero computation delay, the state read at each sample.
-* Drive: {p.drive_mode} mode (the magnitude of the effort is sin φ at {p.max_voltage_V:g} V
-  per phase, its sign the sign of φ; {p.frequency_Hz / 1e3:g} kHz). The amplitude and
-  frequency modes are in `trum_ros.servo.controller.DriveMap` but not tuned: with these
-  gains neither settles a 10-track seek within 5 ms (measured overshoot 5.5 tracks in
-  amplitude mode, whose dead zone below ≈ 4 V leaves the rotor stuck on friction and then
-  jumping, and 15 tracks in frequency mode); in phase mode the standing part of the wave
-  lifts the rotor and the travelling part pushes it in proportion to sin φ, with no dead
-  zone. The friction hold (`hold_band_track`) is off, see the controller's docstring for
-  why.
-* Model: the averaged integrator at a 10 µs step, `solver.initial_spin_rad_s=0`; the
-  motor's parameters are the configs' own (`config/*.yaml`).
+* Drives: amplitude mode, both phases at the speed map's voltage (up to {p.max_voltage_V:g} V)
+  at 121 kHz; frequency mode, the speed map's frequency (121–128 kHz) and voltage; phase
+  mode, sin φ = the effort at {p.max_voltage_V:g} V and {p.frequency_Hz / 1e3:g} kHz. The
+  direction is the sign of φ. The speed maps are measured on the default motor and used
+  unchanged on the other configs (the speed feedback covers the difference). The friction
+  hold (`hold_band_track`) is off, see the controller's docstring for why.
+* Model: the averaged integrator at its default numerics, `solver.initial_spin_rad_s=0`;
+  the motor's parameters are the configs' own (`config/*.yaml`).
 
-## Servo parameters
+## Servo parameters ({p.drive_mode} mode; the others differ only in `drive_mode`)
 
 | parameter | value |
 |---|---|
