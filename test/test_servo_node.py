@@ -65,6 +65,21 @@ def test_node_and_in_process_give_the_same_seek(tmp_path):
     assert "metrics" in reader.metadata()["servo"]
 
 
+def test_servo_parameters_are_described_read_only_and_validated():
+    ros = Ros()
+    try:
+        servo = ros.add(ServoNode(parameter_overrides=[Parameter("drive_mode", value="frequency")]))
+        pitch = servo.describe_parameter("track_pitch_m")
+        assert "track pitch" in pitch.description and pitch.additional_constraints == "> 0" and pitch.read_only
+        assert "phase" in servo.describe_parameter("drive_mode").additional_constraints
+        assert servo.params.drive_mode == "frequency"
+        assert not servo.set_parameters([Parameter("track_pitch_m", value=1e-7)])[0].successful
+        with pytest.raises(ValueError, match="sample_rate_Hz"):
+            ServoNode(node_name="bad_servo", parameter_overrides=[Parameter("sample_rate_Hz", value=-1.0)])
+    finally:
+        ros.close()
+
+
 def test_realtime_servo_samples_each_new_state_pair_once_steady_and_takes_topic_targets():
     import rclpy
     from geometry_msgs.msg import PointStamped

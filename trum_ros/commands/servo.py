@@ -17,6 +17,7 @@ HELP = "closed-loop HDD servo: scripted seeks and track following, with metrics 
 EPILOG = """examples:
   trum servo --in-process --seeks 1,10,100,1000 --revolutions 3 --out runs/servo.mcap
   trum servo --with-sim --seeks 10,100 --revolutions 2       # servo and sim nodes, lockstep
+  trum servo --in-process --servo-set drive_mode=phase        # drive by the phase difference
   trum servo --with-sim --timing realtime --seeks 10,100      # both paced to the wall clock, 500 Hz
   trum servo --in-process --timing realtime --seeks 10,100    # what realtime should give, offline
   trum servo --report docs                                    # docs/servo_report.md and plots

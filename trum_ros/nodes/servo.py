@@ -48,6 +48,7 @@ import numpy as np
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PointStamped
+from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from sensor_msgs.msg import JointState
@@ -103,8 +104,12 @@ class ServoNode(Node):
         if self.timing not in TIMINGS:
             raise ValueError(f"timing = {self.timing!r} is not one of {', '.join(TIMINGS)}")
         defaults = default_servo_params(self.timing)
+        docs = ServoParams.field_docs()
         for f in dataclasses.fields(ServoParams):
-            self.declare_parameter(f.name, getattr(defaults, f.name))
+            # read only: the controller is built from them once, at start-up
+            self.declare_parameter(f.name, getattr(defaults, f.name), ParameterDescriptor(
+                name=f.name, description=docs[f.name], additional_constraints=defaults.constraint(f.name),
+                read_only=True))
         for name, value in {**NODE_PARAMS, **SCRIPT_TIMING[self.timing]}.items():
             self.declare_parameter(name, value)
         self.params = ServoParams(**{f.name: self.get_parameter(f.name).value

@@ -37,6 +37,7 @@ mode.
 
 from __future__ import annotations
 
+import inspect
 import math
 from dataclasses import dataclass
 
@@ -46,6 +47,14 @@ from trum_ros.model.stepper import DriveCommand
 from trum_ros.servo.speed_map import SPEED_MAPS
 
 DRIVE_MODES = ("amplitude", "phase", "frequency")
+
+
+#: :class:`ServoParams` fields that must be positive, and those that must not be negative
+POSITIVE_FIELDS = ("track_pitch_m", "arm_length_m", "sample_rate_Hz", "spindle_rpm", "max_voltage_V", "frequency_Hz",
+                   "acceleration_track_s2", "profile_acceleration_track_s2", "position_gain_1_s", "speed_gain_1_s",
+                   "integral_band_track", "release_band_track", "source_position_gain_1_s")
+NON_NEGATIVE_FIELDS = ("speed_integral_gain_1_s2", "lead_time_s", "coast_time_s", "hold_band_track",
+                       "source_speed_feedback", "hold_speed_track_s")
 
 
 @dataclass
@@ -134,15 +143,11 @@ class ServoParams:
     def __post_init__(self) -> None:
         if self.drive_mode not in DRIVE_MODES:
             raise ValueError(f"drive_mode = {self.drive_mode!r} is not one of {', '.join(DRIVE_MODES)}")
-        for name in ("track_pitch_m", "arm_length_m", "sample_rate_Hz", "spindle_rpm", "max_voltage_V",
-                     "frequency_Hz", "acceleration_track_s2", "profile_acceleration_track_s2", "position_gain_1_s",
-                     "speed_gain_1_s", "integral_band_track", "release_band_track", "source_position_gain_1_s"):
+        for name in POSITIVE_FIELDS:
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"{name} = {value!r} must be a positive number")
-        if not (math.isfinite(self.speed_integral_gain_1_s2) and self.speed_integral_gain_1_s2 >= 0):
-            raise ValueError(f"speed_integral_gain_1_s2 = {self.speed_integral_gain_1_s2!r} must be >= 0")
-        for name in ("lead_time_s", "coast_time_s", "hold_band_track", "source_speed_feedback"):
+        for name in NON_NEGATIVE_FIELDS:
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise ValueError(f"{name} = {value!r} must be >= 0")
@@ -150,6 +155,32 @@ class ServoParams:
             raise ValueError(f"min_sin_phase = {self.min_sin_phase} must lie in [0, 1]")
         if self.release_band_track < self.hold_band_track:
             raise ValueError("release_band_track must not be below hold_band_track")
+
+    @staticmethod
+    def field_docs() -> dict[str, str]:
+        """Each field's description, from the Attributes section of this docstring."""
+        docs: dict[str, str] = {}
+        lines = inspect.cleandoc(ServoParams.__doc__).split("Attributes\n----------\n", 1)[1].splitlines()
+        for line in lines:
+            name, sep, text = line.partition(" : ")
+            if sep and not line.startswith(" "):
+                docs[name] = text.strip()
+            elif docs and line.strip():
+                last = next(reversed(docs))
+                docs[last] += " " + line.strip()
+        return docs
+
+    def constraint(self, name: str) -> str:
+        """What :meth:`__post_init__` accepts for field ``name``, in words."""
+        if name == "drive_mode":
+            return f"one of {', '.join(DRIVE_MODES)}"
+        if name in POSITIVE_FIELDS:
+            return "> 0"
+        if name in NON_NEGATIVE_FIELDS:
+            return ">= 0"
+        if name == "min_sin_phase":
+            return "in [0, 1]"
+        return ""
 
     @property
     def sample_period_s(self) -> float:
