@@ -87,17 +87,18 @@ class ServoParams:
     profile_acceleration_track_s2 : deceleration the PTOS profile asks for: half the
         ≈ 3000 rad/s² (8·10⁸ tracks/s²) the motor gives at full effort (stall torque over
         the rotor inertia).
-    position_gain_1_s : k1, the slope of the linear part of the speed reference.
-    speed_gain_1_s : k2: the effort is k2·(speed reference − speed)/A. With
+    position_gain_1_s : k1 of the ``phase`` mode, the slope of the linear part of the speed
+        reference.
+    speed_gain_1_s : k2 (``phase`` mode): the effort is k2·(speed reference − speed)/A. With
         k1 = ωn/(2ζ) and k2 = 2ζωn the linear zone is a double integrator closed at ωn
         (5000 rad/s, ζ = 0.9 by default: 7000 rad/s overshoots a
         10-track seek by half a track, 3000 rad/s settles it 0.8 ms later).
-    speed_integral_gain_1_s2 : ki: the integral of ki·(speed reference − speed)/A is added
+    speed_integral_gain_1_s2 : ki (``phase`` mode): the integral of ki·(speed reference − speed)/A is added
         to the effort; it cancels the small push of the standing wave (≈ 0.1 % effort)
         that would otherwise leave a static PES.
     integral_band_track : the speed integral runs only while |PES| is below this (no
         wind-up during a seek) and is cleared outside it.
-    lead_time_s : phase lead on the effort, u + τ·du/dt: cancels the lag of the stator's
+    lead_time_s : phase lead on the effort (``phase`` mode), u + τ·du/dt: cancels the lag of the stator's
         wave envelope (τ = 2Q/ω ≈ 0.3 ms for Q = 120 at 121 kHz).
     source_position_gain_1_s : k1 of the speed-source modes (``amplitude``, ``frequency``):
         the slope of the speed command's linear part. The plant is the speed map behind the
