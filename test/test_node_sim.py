@@ -195,10 +195,13 @@ def test_command_timeout_and_demo_profile(ros, fast):
     plays a (shortened) profile through the topics and says when it is done."""
     sim, probe, _ = fast
     sim.set_parameters([Parameter("command_timeout_s", value=0.005)])
+    # a drive left on by an earlier test times out first (when it does depends on the load)
+    wait_for(lambda: sim.drive.amplitude_A_V == 0.0, 60, "an earlier drive's timeout")
+    before = int(diagnostic_values(sim)["command_timeouts"])
     probe.drive.publish(Float64MultiArray(data=RUN))
     wait_for(lambda: sim.drive.amplitude_A_V == 50.0, 10, "the drive")
     wait_for(lambda: sim.drive.amplitude_A_V == 0.0, 60, "the command timeout")
-    assert int(diagnostic_values(sim)["command_timeouts"]) == 1
+    assert int(diagnostic_values(sim)["command_timeouts"]) == before + 1
     sim.set_parameters([Parameter("command_timeout_s", value=0.0)])
 
     start = sim.stepper.t_s
