@@ -146,9 +146,22 @@ def _node_ellipse(nodes, j, xar, xai, xbr, xbi, X0, X1, X2, Rm, P, curved):
     Returns (q0x, q0y, q0z, C, Qzr, Qzi, face): C = (Cx, Cy, Cz) (re, im) the stator-frame
     amplitudes of its displacement, Qz that of its height, ``face`` the face's height
     below it."""
+    q0x, q0y, q0z, C, Qzr, Qzi = _ellipse(nodes[0, j], nodes[1, j], nodes[2, j], nodes[3, j], nodes[4, j],
+                                          nodes[5, j], nodes[6, j], nodes[7, j], nodes[9, j],
+                                          xar, xai, xbr, xbi, X0, X1, X2, Rm)
+    face = -P[P_H_COM]
+    if curved:
+        s = math.sqrt(q0x * q0x + q0y * q0y) - P[P_RHO_REF]
+        face = -P[P_H_COM] + P[P_CONE] * s + P[P_CURV] * s * s
+    return q0x, q0y, q0z, C, Qzr, Qzi, face
+
+
+@njit(nogil=True, error_model="numpy", inline="always")
+def _ellipse(r, ct, st, sn, cn, Rr, lr, lt, rise, xar, xai, xbr, xbi, X0, X1, X2, Rm):
+    """:func:`_node_ellipse` from the node's columns of the node table (r, cos θ, sin θ of
+    its position, the mode shapes' sin nθ, cos nθ, its radial, circumferential and
+    tangential lever factors and its rise), without the face."""
     R00, R01, R02, R10, R11, R12, R20, R21, R22 = Rm
-    r, ct, st, sn, cn = nodes[0, j], nodes[1, j], nodes[2, j], nodes[3, j], nodes[4, j]
-    Rr, lr, lt, rise = nodes[5, j], nodes[6, j], nodes[7, j], nodes[9, j]
     # real arithmetic: numba multiplies a float by a complex as two complex numbers
     Zr, Zi = xar * sn + xbr * cn, xai * sn + xbi * cn        # W(ψ) = Re(Z e^{iψ})
     Ztr, Zti = xar * cn - xbr * sn, xai * cn - xbi * sn      # tangential shape: Wt(ψ) = Re(Zt e^{iψ})
@@ -161,11 +174,7 @@ def _node_ellipse(nodes, j, xar, xai, xbr, xbi, X0, X1, X2, Rm, P, curved):
     q0z = R02 * p0x + R12 * p0y + R22 * p0z
     Qzr = R02 * Cxr + R12 * Cyr + R22 * Czr
     Qzi = R02 * Cxi + R12 * Cyi + R22 * Czi
-    face = -P[P_H_COM]
-    if curved:
-        s = math.sqrt(q0x * q0x + q0y * q0y) - P[P_RHO_REF]
-        face = -P[P_H_COM] + P[P_CONE] * s + P[P_CURV] * s * s
-    return q0x, q0y, q0z, (Cxr, Cxi, Cyr, Cyi, Czr, Czi), Qzr, Qzi, face
+    return q0x, q0y, q0z, (Cxr, Cxi, Cyr, Cyi, Czr, Czi), Qzr, Qzi
 
 
 @njit(nogil=True, error_model="numpy", inline="always")
@@ -386,6 +395,319 @@ def _flat_arc(quad, col, count, q0x, q0y, q0z, Qx, Qy, amplitude, Ur, Ui, dA, Rm
     return _scaled(dA, G0), moment, force_h1, moment_h1, energies, moments, n, lever
 
 
+#: rows of the flat face's per-node work array (:func:`_flat_means`): a structure of arrays,
+#: one row per quantity and one column per node, so that the loops over the nodes vectorise.
+#: Set-up (affine in c = cos θ, s = sin θ): the height q0z + amplitude·c, the normal approach
+#: v·n = d0 + dc·c + ds·s, the tangential slip t = t0 + tc·c + ts·s, the lever
+#: l = L0 + Lc·c + Ls·s, e^{iψ} at the top of the ellipse and the half-arc.
+_W_Q0Z, _W_AMP, _W_D, _W_T0, _W_TC, _W_TS, _W_L0, _W_LC, _W_LS, _W_TOP, _W_HALF = (
+    0, 1, 2, 5, 8, 11, 14, 17, 20, 23, 25)
+#: the point sums over the arc: Σ w·fn·(1, c, s, c², cs, s²), Σ w·ff·(1, c, s, c², cs, s²,
+#: c³, c²s, cs², s³), Σ w·k_touch·(1, c, s, c², cs, s²), (contacts, elastic, d_visc,
+#: d_fric), and (c, s) at the last touching point
+_W_N, _W_T, _W_K, _W_E, _W_LAST = 26, 32, 42, 48, 52
+_W_SUMS, _N_SUMS = 26, 28
+#: the node's results: force and moment of the layer on it, energies, its modal forces'
+#: first harmonics Q_A, Q_B (re, im), the first harmonics of force and moment referred to
+#: the wave phase (re, im per axis), the linearisation's moments and lever, the modal
+#: weights a_A, a_B
+_W_FORCE, _W_MOMENT, _W_ENERGY, _W_QA, _W_QB, _W_FH, _W_MH, _W_MOMENTS, _W_LEVER, _W_AA, _W_AB = (
+    54, 57, 60, 64, 66, 68, 74, 80, 87, 90, 93)
+#: the node table's 10 rows (see :func:`_ellipse`; the area in row 8)
+_W_NODE = 96
+_N_WORK = 106
+#: nodes per block of the work array (``work[b, row, l]`` holds node ``_LANES·b + l``): the
+#: rows of a block lie at fixed distances, so the vectoriser needs no runtime alias checks
+#: between them; the last block is padded with copies of the last node
+_LANES = 8
+
+
+@njit(nogil=True, error_model="numpy", inline="always")
+def _flat_point(work, b, l, c, s, weight, h, kc, cv, mu, reg2, linearise):
+    """Add one quadrature point (cos θ = c, sin θ = s, ``weight``) to node ``j``'s sums on
+    the flat face (see :func:`_flat_means`). Per point only the penetration, the pressure
+    (clipped at 0), |t| and the normal and friction force magnitudes fn, ff are evaluated:
+    the same equations as :func:`node_contact`."""
+    delta = (work[b, _W_Q0Z, l] + work[b, _W_AMP, l] * c) + h
+    ddot = work[b, _W_D, l] + work[b, _W_D + 1, l] * c + work[b, _W_D + 2, l] * s
+    p = kc * delta + cv * ddot
+    touch = delta > 0.0
+    pushes = touch and p > 0.0
+    # selects rather than branches: below the face and where the layer does not push,
+    # the weights vanish
+    w_touch = weight if touch else 0.0
+    p_push = p if pushes else 0.0
+    w_fn = weight * p_push
+    w_k = weight if pushes else 0.0
+    tx = work[b, _W_T0, l] + work[b, _W_TC, l] * c + work[b, _W_TS, l] * s
+    ty = work[b, _W_T0 + 1, l] + work[b, _W_TC + 1, l] * c + work[b, _W_TS + 1, l] * s
+    tz = work[b, _W_T0 + 2, l] + work[b, _W_TC + 2, l] * c + work[b, _W_TS + 2, l] * s
+    slip2 = tx * tx + ty * ty + tz * tz
+    w_ff = mu * w_fn / math.sqrt(slip2 + reg2)
+    cc, cs, ss = c * c, c * s, s * s
+    work[b, _W_E, l] += w_touch
+    work[b, _W_E + 1, l] += w_touch * delta * delta
+    work[b, _W_E + 2, l] += w_touch * (p_push - kc * delta) * ddot
+    work[b, _W_E + 3, l] += w_ff * slip2
+    work[b, _W_N, l] += w_fn
+    work[b, _W_N + 1, l] += w_fn * c
+    work[b, _W_N + 2, l] += w_fn * s
+    work[b, _W_T, l] += w_ff
+    work[b, _W_T + 1, l] += w_ff * c
+    work[b, _W_T + 2, l] += w_ff * s
+    work[b, _W_T + 3, l] += w_ff * cc
+    work[b, _W_T + 4, l] += w_ff * cs
+    work[b, _W_T + 5, l] += w_ff * ss
+    if linearise:
+        work[b, _W_N + 3, l] += w_fn * cc
+        work[b, _W_N + 4, l] += w_fn * cs
+        work[b, _W_N + 5, l] += w_fn * ss
+        work[b, _W_T + 6, l] += w_ff * cc * c
+        work[b, _W_T + 7, l] += w_ff * cc * s
+        work[b, _W_T + 8, l] += w_ff * ss * c
+        work[b, _W_T + 9, l] += w_ff * ss * s
+        work[b, _W_K, l] += w_k
+        work[b, _W_K + 1, l] += w_k * c
+        work[b, _W_K + 2, l] += w_k * s
+        work[b, _W_K + 3, l] += w_k * cc
+        work[b, _W_K + 4, l] += w_k * cs
+        work[b, _W_K + 5, l] += w_k * ss
+        work[b, _W_LAST, l] = c if touch else work[b, _W_LAST, l]
+        work[b, _W_LAST + 1, l] = s if touch else work[b, _W_LAST + 1, l]
+
+
+@njit(nogil=True, inline="always")
+def _clear_sums(work, b, l):
+    """Node ``j``'s point sums back to their start (0; the last touching point at θ = 0)."""
+    for k in range(_N_SUMS):
+        work[b, _W_SUMS + k, l] = 0.0
+    work[b, _W_LAST, l] = 1.0
+
+
+@njit(nogil=True, inline="always")
+def _row3(work, row, b, l):
+    """Rows ``row … row + 2`` of column ``j`` as a 3-tuple."""
+    return work[b, row, l], work[b, row + 1, l], work[b, row + 2, l]
+
+
+@njit(nogil=True, error_model="numpy", inline="always")
+def _flat_means(y, P, nodes, gauss_x, gauss_w, stiff):
+    """:func:`_contact_means` for the flat face, by moments and node-parallel.
+
+    The normal n = R·(0, 0, −1) is the same at every point, and the lever l, the relative
+    velocity v, the normal approach v·n and the tangential slip t = v − (v·n)·n are affine
+    in (cos θ, sin θ) with per-node coefficients. The sums Σ w·fn·(1, c, s, c², cs, s²) and
+    Σ w·ff·(1, c, s, …, s³) (c = cos θ, s = sin θ) over a node's arc then give its force,
+    moment and their first harmonics exactly as the point-by-point sums would (same
+    equations as :func:`node_contact`, summed in another order).
+
+    Each stage runs over all nodes at once into the rows of one work array (see
+    :data:`_N_WORK`), so that its loop vectorises: the set-up, the half-arcs (acos), the
+    quadrature points (node by node within each point, each node's sums in point order),
+    the per-node results; the totals then add up node by node in node order, as the
+    point-by-point path does (the perfect motor's symmetric sums cancel to rounding). Nodes
+    off the face get unused values.
+    """
+    xar, xai = y[S_XI], y[S_XID]           # X_A = xar + i·xai
+    xbr, xbi = y[S_XI + 1], y[S_XID + 1]
+    omega = P[P_OMEGA]
+    X0, X1, X2 = y[S_POS], y[S_POS + 1], y[S_POS + 2]
+    V0, V1, V2 = y[S_VEL], y[S_VEL + 1], y[S_VEL + 2]
+    Rm, w0, w1, w2 = rotor_pose(y)
+    w = (w0, w1, w2)
+    R00, R01, R02, R10, R11, R12, R20, R21, R22 = Rm
+    h, kc, cv, mu = P[P_H_COM], P[P_K_CONTACT], P[P_C_CONTACT], P[P_MU]
+    reg2 = P[P_SLIP_REG] ** 2
+    n = (-R02, -R12, -R22)
+    face = -h
+    n_nodes, n_gauss = nodes.shape[1], gauss_x.shape[0]
+    n_full = 2 * n_gauss
+    linearise = stiff.shape[0] > 0
+    n_blocks = (n_nodes + _LANES - 1) // _LANES
+    work = np.empty((n_blocks, _N_WORK, _LANES))
+    # the node table into the blocks (the loops below then touch no other array), the
+    # last block padded with the last node
+    full = n_nodes // _LANES
+    for k in range(10):
+        for b in range(full):
+            for l in range(_LANES):
+                work[b, _W_NODE + k, l] = nodes[k, _LANES * b + l]
+        for j in range(_LANES * full, _LANES * n_blocks):
+            work[full, _W_NODE + k, j - _LANES * full] = nodes[k, min(j, n_nodes - 1)]
+    for b in range(n_blocks):
+      for l in range(_LANES):
+        q0x, q0y, q0z, C, Qzr, Qzi = _ellipse(
+            work[b, _W_NODE, l], work[b, _W_NODE + 1, l], work[b, _W_NODE + 2, l], work[b, _W_NODE + 3, l],
+            work[b, _W_NODE + 4, l], work[b, _W_NODE + 5, l], work[b, _W_NODE + 6, l], work[b, _W_NODE + 7, l],
+            work[b, _W_NODE + 9, l], xar, xai, xbr, xbi, X0, X1, X2, Rm)
+        Cxr, Cxi, Cyr, Cyi, Czr, Czi = C
+        amplitude = math.sqrt(Qzr * Qzr + Qzi * Qzi)
+        # e^{iψ} at the highest point of the ellipse: θ counts from there on the arc and over
+        # the whole period alike
+        positive = amplitude > 0.0
+        tr = Qzr / amplitude if positive else 1.0
+        ti = -Qzi / amplitude if positive else 0.0
+        # On the arc, e^{iψ} = top·e^{iθ}: each coordinate is q0 + Re(Q'·e^{iθ}) with Q' = Q·top
+        # (for the height, Q'z = |Qz|), each stator velocity −ω·Im(C'·e^{iθ}) with C' = C·top
+        # (the products as numba's complex ones)
+        ar, ai = R00 * Cxr + R10 * Cyr + R20 * Czr, R00 * Cxi + R10 * Cyi + R20 * Czi
+        Qxr, Qxi = ar * tr - ai * ti, ar * ti + ai * tr
+        ar, ai = R01 * Cxr + R11 * Cyr + R21 * Czr, R01 * Cxi + R11 * Cyi + R21 * Czi
+        Qyr, Qyi = ar * tr - ai * ti, ar * ti + ai * tr
+        Ur = (-omega * (Cxr * tr - Cxi * ti), -omega * (Cyr * tr - Cyi * ti), -omega * (Czr * tr - Czi * ti))
+        Ui = (-omega * (Cxr * ti + Cxi * tr), -omega * (Cyr * ti + Cyi * tr), -omega * (Czr * ti + Czi * tr))
+        # lever l = R·(qx, qy, −h) = L0 + Lc·c + Ls·s
+        L0 = (R00 * q0x + R01 * q0y - h * R02, R10 * q0x + R11 * q0y - h * R12, R20 * q0x + R21 * q0y - h * R22)
+        Lc = (R00 * Qxr + R01 * Qyr, R10 * Qxr + R11 * Qyr, R20 * Qxr + R21 * Qyr)
+        Ls = (-(R00 * Qxi + R01 * Qyi), -(R10 * Qxi + R11 * Qyi), -(R20 * Qxi + R21 * Qyi))
+        # relative velocity v = V + ω × l − vs, split into normal approach and tangential slip
+        wL = _cross(w, L0)
+        d0, t0 = _normal_split((V0 + wL[0], V1 + wL[1], V2 + wL[2]), n)
+        wL = _cross(w, Lc)
+        dc, tc = _normal_split((wL[0] - Ui[0], wL[1] - Ui[1], wL[2] - Ui[2]), n)
+        wL = _cross(w, Ls)
+        ds, ts = _normal_split((wL[0] - Ur[0], wL[1] - Ur[1], wL[2] - Ur[2]), n)
+        work[b, _W_Q0Z, l], work[b, _W_AMP, l] = q0z, amplitude
+        work[b, _W_D, l], work[b, _W_D + 1, l], work[b, _W_D + 2, l] = d0, dc, ds
+        work[b, _W_TOP, l], work[b, _W_TOP + 1, l] = tr, ti
+        for k in range(3):
+            work[b, _W_T0 + k, l], work[b, _W_TC + k, l], work[b, _W_TS + k, l] = t0[k], tc[k], ts[k]
+            work[b, _W_L0 + k, l], work[b, _W_LC + k, l], work[b, _W_LS + k, l] = L0[k], Lc[k], Ls[k]
+    # the half-arcs in a loop of their own (acos does not vectorise)
+    whole = False
+    for j in range(n_blocks * _LANES):
+        b, l = j // _LANES, j % _LANES
+        work[b, _W_HALF, l] = _half_arc(work[b, _W_Q0Z, l], work[b, _W_AMP, l], face)
+        whole = whole or work[b, _W_HALF, l] == _WHOLE_PERIOD
+    mirrored = True
+    for g in range(n_gauss):
+        if gauss_x[n_gauss - 1 - g] != -gauss_x[g]:
+            mirrored = False
+    for b in range(n_blocks):
+        for k in range(_N_SUMS):
+            for l in range(_LANES):
+                work[b, _W_SUMS + k, l] = 0.0
+        for l in range(_LANES):
+            work[b, _W_LAST, l] = 1.0
+    # the Gauss points of every arc, each point's cos/sin computed in place (as _fill_arcs
+    # does; the mirrored points' values agree exactly: the series is odd/even)
+    for g in range(n_gauss):
+        x, weight = gauss_x[g], gauss_w[g]
+        for b in range(n_blocks):
+            for l in range(_LANES):
+                half = work[b, _W_HALF, l]
+                c, s = _cos_sin(half * x)
+                _flat_point(work, b, l, c, s, half * weight / (2.0 * math.pi), h, kc, cv, mu, reg2, linearise)
+    if whole:
+        # nodes that touch over the whole period: equally spaced points instead (their
+        # lanes above summed unused points)
+        for j in range(n_nodes):
+            b, l = j // _LANES, j % _LANES
+            if work[b, _W_HALF, l] == _WHOLE_PERIOD:
+                _clear_sums(work, b, l)
+                for g in range(n_full):
+                    offset = 2.0 * math.pi * g / n_full
+                    _flat_point(work, b, l, math.cos(offset), math.sin(offset), 1.0 / n_full,
+                                h, kc, cv, mu, reg2, linearise)
+    for b in range(n_blocks):
+      for l in range(_LANES):
+        dA = work[b, _W_NODE + 8, l]
+        t0, tc, ts = _row3(work, _W_T0, b, l), _row3(work, _W_TC, b, l), _row3(work, _W_TS, b, l)
+        L0, Lc, Ls = _row3(work, _W_L0, b, l), _row3(work, _W_LC, b, l), _row3(work, _W_LS, b, l)
+        N0, Nc, Ns, Ncc, Ncs, Nss = (work[b, _W_N, l], work[b, _W_N + 1, l], work[b, _W_N + 2, l],
+                                     work[b, _W_N + 3, l], work[b, _W_N + 4, l], work[b, _W_N + 5, l])
+        T0, Tc, Ts, Tcc, Tcs, Tss = (work[b, _W_T, l], work[b, _W_T + 1, l], work[b, _W_T + 2, l],
+                                     work[b, _W_T + 3, l], work[b, _W_T + 4, l], work[b, _W_T + 5, l])
+        G0 = _weighted_force(n, t0, tc, ts, N0, T0, Tc, Ts)
+        Gc = _weighted_force(n, t0, tc, ts, Nc, Tc, Tcc, Tcs)
+        Gs = _weighted_force(n, t0, tc, ts, Ns, Ts, Tcs, Tss)
+        force = _scaled(dA, G0)
+        moment = _scaled(dA, _add(_cross(L0, G0), _cross(Lc, Gc), _cross(Ls, Gs)))
+        hFr, hFi = _scaled(2.0 * dA, Gc), _scaled(-2.0 * dA, Gs)
+        for k in range(3):
+            work[b, _W_FORCE + k, l], work[b, _W_MOMENT + k, l] = force[k], moment[k]
+        work[b, _W_ENERGY, l] = work[b, _W_E, l]
+        work[b, _W_ENERGY + 1, l] = 0.5 * kc * dA * work[b, _W_E + 1, l]
+        work[b, _W_ENERGY + 2, l] = dA * work[b, _W_E + 2, l]
+        work[b, _W_ENERGY + 3, l] = dA * work[b, _W_E + 3, l]
+        # the modal forces' weights of the node force (virtual work)
+        ct, st, sn, cn = work[b, _W_NODE + 1, l], work[b, _W_NODE + 2, l], work[b, _W_NODE + 3, l], work[b, _W_NODE + 4, l]
+        Rr, lr, lt = work[b, _W_NODE + 5, l], work[b, _W_NODE + 6, l], work[b, _W_NODE + 7, l]
+        aA = (ct * lr * sn - st * lt * cn, st * lr * sn + ct * lt * cn, Rr * sn)
+        aB = (ct * lr * cn + st * lt * sn, st * lr * cn - ct * lt * sn, Rr * cn)
+        # back to the wave phase: e^{−iψ} = conj(top)·e^{−iθ}
+        br, bi = work[b, _W_TOP, l], -work[b, _W_TOP + 1, l]
+        re = hFr[0] * aA[0] + hFr[1] * aA[1] + hFr[2] * aA[2]
+        im = hFi[0] * aA[0] + hFi[1] * aA[1] + hFi[2] * aA[2]
+        work[b, _W_QA, l], work[b, _W_QA + 1, l] = br * re - bi * im, br * im + bi * re
+        re = hFr[0] * aB[0] + hFr[1] * aB[1] + hFr[2] * aB[2]
+        im = hFi[0] * aB[0] + hFi[1] * aB[1] + hFi[2] * aB[2]
+        work[b, _W_QB, l], work[b, _W_QB + 1, l] = br * re - bi * im, br * im + bi * re
+        if linearise:
+            Tccc, Tccs, Tcss, Tsss = work[b, _W_T + 6, l], work[b, _W_T + 7, l], work[b, _W_T + 8, l], work[b, _W_T + 9, l]
+            # Σ w·e^{−iθ}·l × f with l = L0 + Lc·c + Ls·s
+            Gcc = _weighted_force(n, t0, tc, ts, Ncc, Tcc, Tccc, Tccs)
+            Gcs = _weighted_force(n, t0, tc, ts, Ncs, Tcs, Tccs, Tcss)
+            Gss = _weighted_force(n, t0, tc, ts, Nss, Tss, Tcss, Tsss)
+            hMr = _scaled(2.0 * dA, _add(_cross(L0, Gc), _cross(Lc, Gcc), _cross(Ls, Gcs)))
+            hMi = _scaled(-2.0 * dA, _add(_cross(L0, Gs), _cross(Lc, Gcs), _cross(Ls, Gss)))
+            last_c, last_s = work[b, _W_LAST, l], work[b, _W_LAST + 1, l]
+            lever = _add(L0, _scaled(last_c, Lc), _scaled(last_s, Ls))
+            for k in range(3):
+                work[b, _W_FH + 2 * k, l] = br * hFr[k] - bi * hFi[k]
+                work[b, _W_FH + 2 * k + 1, l] = br * hFi[k] + bi * hFr[k]
+                work[b, _W_MH + 2 * k, l] = br * hMr[k] - bi * hMi[k]
+                work[b, _W_MH + 2 * k + 1, l] = br * hMi[k] + bi * hMr[k]
+                work[b, _W_LEVER + k, l] = lever[k]
+                work[b, _W_AA + k, l], work[b, _W_AB + k, l] = aA[k], aB[k]
+            k_dA = kc * dA
+            for k in range(6):
+                work[b, _W_MOMENTS + k, l] = k_dA * work[b, _W_K + k, l]
+            work[b, _W_MOMENTS + 6, l] = dA * T0
+
+    F0 = F1 = F2 = 0.0
+    M0 = M1 = M2 = 0.0
+    QA = QB = 0j
+    FH0 = FH1 = FH2 = 0j
+    MH0 = MH1 = MH2 = 0j
+    contacts = elastic = d_fric = d_visc = 0.0
+    if linearise:
+        stiff[:] = 0.0
+    for j in range(n_nodes):
+        b, l = j // _LANES, j % _LANES
+        if work[b, _W_HALF, l] == _NO_CONTACT:
+            continue  # never reaches the face during the period
+        # the rotor gets the opposite of the force on the stator node
+        F0 -= work[b, _W_FORCE, l]
+        F1 -= work[b, _W_FORCE + 1, l]
+        F2 -= work[b, _W_FORCE + 2, l]
+        M0 -= work[b, _W_MOMENT, l]
+        M1 -= work[b, _W_MOMENT + 1, l]
+        M2 -= work[b, _W_MOMENT + 2, l]
+        contacts += work[b, _W_ENERGY, l]
+        elastic += work[b, _W_ENERGY + 1, l]
+        d_visc += work[b, _W_ENERGY + 2, l]
+        d_fric += work[b, _W_ENERGY + 3, l]
+        QA += complex(work[b, _W_QA, l], work[b, _W_QA + 1, l])
+        QB += complex(work[b, _W_QB, l], work[b, _W_QB + 1, l])
+        if linearise:
+            FH0 -= complex(work[b, _W_FH, l], work[b, _W_FH + 1, l])
+            FH1 -= complex(work[b, _W_FH + 2, l], work[b, _W_FH + 3, l])
+            FH2 -= complex(work[b, _W_FH + 4, l], work[b, _W_FH + 5, l])
+            MH0 -= complex(work[b, _W_MH, l], work[b, _W_MH + 1, l])
+            MH1 -= complex(work[b, _W_MH + 2, l], work[b, _W_MH + 3, l])
+            MH2 -= complex(work[b, _W_MH + 4, l], work[b, _W_MH + 5, l])
+            s0 = work[b, _W_MOMENTS, l]
+            if s0 > 0.0:
+                _linearise_node(stiff, complex(work[b, _W_TOP, l], work[b, _W_TOP + 1, l]), s0,
+                                work[b, _W_MOMENTS + 1, l], work[b, _W_MOMENTS + 2, l], work[b, _W_MOMENTS + 3, l],
+                                work[b, _W_MOMENTS + 4, l], work[b, _W_MOMENTS + 5, l], work[b, _W_MOMENTS + 6, l],
+                                n[0], n[1], n[2], work[b, _W_LEVER, l], work[b, _W_LEVER + 1, l], work[b, _W_LEVER + 2, l],
+                                work[b, _W_AA, l], work[b, _W_AA + 1, l], work[b, _W_AA + 2, l],
+                                work[b, _W_AB, l], work[b, _W_AB + 1, l], work[b, _W_AB + 2, l])
+    return (F0, F1, F2, M0, M1, M2, QA, QB, FH0, FH1, FH2, MH0, MH1, MH2, contacts, elastic, d_fric, d_visc)
+
+
 @njit(nogil=True, error_model="numpy", inline="always")
 def _contact_means(y, P, nodes, gauss_x, gauss_w, curved, stiff):
     """Period means and first harmonics of the contact of every node, by quadrature over its
@@ -503,7 +825,7 @@ def rhs_averaged(y, P, nodes, gauss_x, gauss_w, dy, aux, stiff):
     if P[P_CONE] != 0.0 or P[P_CURV] != 0.0:
         sums = _contact_means(y, P, nodes, gauss_x, gauss_w, True, stiff)
     else:
-        sums = _contact_means(y, P, nodes, gauss_x, gauss_w, False, stiff)
+        sums = _flat_means(y, P, nodes, gauss_x, gauss_w, stiff)
     F0, F1, F2, M0, M1, M2, QA, QB, FH0, FH1, FH2, MH0, MH1, MH2, contacts, elastic, d_fric, d_visc = sums
     XA = complex(y[S_XI], y[S_XID])
     XB = complex(y[S_XI + 1], y[S_XID + 1])
