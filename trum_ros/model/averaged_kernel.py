@@ -592,12 +592,12 @@ def _flat_means(y, P, nodes, gauss_x, gauss_w, stiff):
     # the Gauss points of every arc, each point's cos/sin computed in place (as _fill_arcs
     # does; the mirrored points' values agree exactly: the series is odd/even)
     for g in range(n_gauss):
-        x, weight = gauss_x[g], gauss_w[g]
+        x, weight = gauss_x[g], gauss_w[g] / (2.0 * math.pi)
         for b in range(n_blocks):
             for l in range(_LANES):
                 half = work[b, _W_HALF, l]
                 c, s = _cos_sin(half * x)
-                _flat_point(work, b, l, c, s, half * weight / (2.0 * math.pi), h, kc, cv, mu, reg2, linearise)
+                _flat_point(work, b, l, c, s, half * weight, h, kc, cv, mu, reg2, linearise)
     if whole:
         # nodes that touch over the whole period: equally spaced points instead (their
         # lanes above summed unused points)
