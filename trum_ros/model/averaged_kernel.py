@@ -177,6 +177,36 @@ def _ellipse(r, ct, st, sn, cn, Rr, lr, lt, rise, xar, xai, xbr, xbi, X0, X1, X2
     return q0x, q0y, q0z, (Cxr, Cxi, Cyr, Cyi, Czr, Czi), Qzr, Qzi
 
 
+#: fdlibm's rational approximation of asin: asin x = x + x·z·P(z)/Q(z), z = x², |x| ≤ ½
+_ASIN_P = (3.47933107596021167570e-05, 7.91534994289814532176e-04, -4.00555345006794114027e-02,
+           2.01212532134862925881e-01, -3.25565818622400915405e-01, 1.66666666666666657415e-01)
+_ASIN_Q = (7.70381505559019352791e-02, -6.88283971605453293030e-01, 2.02094576023350569471e+00,
+           -2.40339491173441421878e+00, 1.0)
+_PIO2_HI, _PIO2_LO = 1.57079632679489655800e+00, 6.12323399573676603587e-17
+
+
+@njit(nogil=True, error_model="numpy", inline="always")
+def _acos(x):
+    """acos x for |x| ≤ 1 within a few ulp (fdlibm's method without its branches): selects
+    only, so that a loop over the nodes vectorises (math.acos does not)."""
+    small = abs(x) < 0.5
+    # |x| < ½: π/2 − asin x; else with z = (1 − |x|)/2: 2·asin √z (x > 0), π − 2·asin √z
+    z = x * x if small else 0.5 * (1.0 - abs(x))
+    p = 0.0
+    for a in _ASIN_P:
+        p = p * z + a
+    q = 0.0
+    for a in _ASIN_Q:
+        q = q * z + a
+    r = z * p / q
+    s = math.sqrt(z)
+    if small:
+        return _PIO2_HI - (x - (_PIO2_LO - x * r))
+    if x > 0.0:
+        return 2.0 * (s + s * r)
+    return 2.0 * _PIO2_HI - 2.0 * (s + (r * s - _PIO2_LO))
+
+
 @njit(nogil=True, error_model="numpy", inline="always")
 def _half_arc(q0z, amplitude, face):
     """Half-width of the arc of the period on which a node of height q0z + amplitude·cos θ
@@ -654,12 +684,16 @@ def _flat_means(y, P, nodes, gauss_x, gauss_w, stiff):
         for k in range(3):
             work[b, _W_T0 + k, l], work[b, _W_TC + k, l], work[b, _W_TS + k, l] = t0[k], tc[k], ts[k]
             work[b, _W_L0 + k, l], work[b, _W_LC + k, l], work[b, _W_LS + k, l] = L0[k], Lc[k], Ls[k]
-    # the half-arcs in a loop of their own (acos does not vectorise)
+    # the half-arcs (as _half_arc, with a vectorising acos)
+    for b in range(n_blocks):
+        for l in range(_LANES):
+            q0z, amplitude = work[b, _W_Q0Z, l], work[b, _W_AMP, l]
+            arc = _acos(min(max((face - q0z) / amplitude, -1.0), 1.0))
+            above = q0z - amplitude > face
+            work[b, _W_HALF, l] = _NO_CONTACT if q0z + amplitude <= face else (_WHOLE_PERIOD if above else arc)
     whole = False
-    for j in range(n_blocks * _LANES):
-        b, l = j // _LANES, j % _LANES
-        work[b, _W_HALF, l] = _half_arc(work[b, _W_Q0Z, l], work[b, _W_AMP, l], face)
-        whole = whole or work[b, _W_HALF, l] == _WHOLE_PERIOD
+    for j in range(n_nodes):
+        whole = whole or work[j // _LANES, _W_HALF, j % _LANES] == _WHOLE_PERIOD
     mirrored = True
     for g in range(n_gauss):
         if gauss_x[n_gauss - 1 - g] != -gauss_x[g]:
