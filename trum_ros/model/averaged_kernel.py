@@ -446,7 +446,7 @@ _W_FORCE, _W_MOMENT, _W_ENERGY, _W_QA, _W_QB, _W_FH, _W_MH, _W_MOMENTS, _W_LEVER
 #: the node table's 10 rows (see :func:`_ellipse`; the area in row 8)
 _W_NODE = 96
 #: the node's terms of the linearisation (:func:`_linearise_terms`)
-_W_STIFF = 106
+_W_STIFF, _N_TERMS = 106, 60
 _N_WORK = 166
 #: nodes per block of the work array (``work[b, row, l]`` holds node ``_LANES·b + l``): the
 #: rows of a block lie at fixed distances, so the vectoriser needs no runtime alias checks
@@ -509,11 +509,11 @@ def _flat_point(work, b, l, c, s, weight, h, kc, cv, mu, reg2, linearise):
 
 
 @njit(nogil=True, error_model="numpy", inline="always")
-def _linearise_terms(work, b, l, top_r, top_i, s0, sc, ss, scc, scs, sss, slip, n0, n1, n2, l0, l1, l2, aA, aB):
+def _linearise_terms(work, b, l, use, top_r, top_i, s0, sc, ss, scc, scs, sss, slip, n0, n1, n2, l0, l1, l2, aA, aB):
     """:func:`_linearise_node`'s terms of node (b, l) into its rows from :data:`_W_STIFF`:
     the upper triangle of the 10×10 stiffness row by row (entry (i, j), j ≥ i, in row
-    ``i·10 − i(i−1)/2 + j − i``), then the five slip dampings; written out (no loops, no
-    tuple indexing) so that the loop over the nodes vectorises."""
+    ``i·10 − i(i−1)/2 + j − i``), then the five slip dampings; 0 unless ``use``. Written
+    out (no loops, no tuple indexing) so that the loop over the nodes vectorises."""
     tr, ti = top_r, top_i
     c1, s1 = tr * sc - ti * ss, ti * sc + tr * ss            # Σ k·cos ψ, Σ k·sin ψ
     cc = tr * tr * scc - 2.0 * tr * ti * scs + ti * ti * sss  # Σ k·cos² ψ
@@ -524,67 +524,67 @@ def _linearise_terms(work, b, l, top_r, top_i, s0, sc, ss, scc, scs, sss, slip, 
     g3, g4, g5 = l1 * n2 - l2 * n1, l2 * n0 - l0 * n2, l0 * n1 - l1 * n0
     # the envelope gradient is (−gA cos ψ, gA sin ψ, −gB cos ψ, gB sin ψ)
     mode_g0, mode_g1, mode_g2, mode_g3 = -gA, gA, -gB, gB
-    work[b, _W_STIFF + 0, l] = s0 * n0 * n0
-    work[b, _W_STIFF + 1, l] = s0 * n0 * n1
-    work[b, _W_STIFF + 2, l] = s0 * n0 * n2
-    work[b, _W_STIFF + 3, l] = s0 * n0 * g3
-    work[b, _W_STIFF + 4, l] = s0 * n0 * g4
-    work[b, _W_STIFF + 5, l] = s0 * n0 * g5
-    work[b, _W_STIFF + 6, l] = n0 * mode_g0 * c1
-    work[b, _W_STIFF + 7, l] = n0 * mode_g1 * s1
-    work[b, _W_STIFF + 8, l] = n0 * mode_g2 * c1
-    work[b, _W_STIFF + 9, l] = n0 * mode_g3 * s1
-    work[b, _W_STIFF + 10, l] = s0 * n1 * n1
-    work[b, _W_STIFF + 11, l] = s0 * n1 * n2
-    work[b, _W_STIFF + 12, l] = s0 * n1 * g3
-    work[b, _W_STIFF + 13, l] = s0 * n1 * g4
-    work[b, _W_STIFF + 14, l] = s0 * n1 * g5
-    work[b, _W_STIFF + 15, l] = n1 * mode_g0 * c1
-    work[b, _W_STIFF + 16, l] = n1 * mode_g1 * s1
-    work[b, _W_STIFF + 17, l] = n1 * mode_g2 * c1
-    work[b, _W_STIFF + 18, l] = n1 * mode_g3 * s1
-    work[b, _W_STIFF + 19, l] = s0 * n2 * n2
-    work[b, _W_STIFF + 20, l] = s0 * n2 * g3
-    work[b, _W_STIFF + 21, l] = s0 * n2 * g4
-    work[b, _W_STIFF + 22, l] = s0 * n2 * g5
-    work[b, _W_STIFF + 23, l] = n2 * mode_g0 * c1
-    work[b, _W_STIFF + 24, l] = n2 * mode_g1 * s1
-    work[b, _W_STIFF + 25, l] = n2 * mode_g2 * c1
-    work[b, _W_STIFF + 26, l] = n2 * mode_g3 * s1
-    work[b, _W_STIFF + 27, l] = s0 * g3 * g3
-    work[b, _W_STIFF + 28, l] = s0 * g3 * g4
-    work[b, _W_STIFF + 29, l] = s0 * g3 * g5
-    work[b, _W_STIFF + 30, l] = g3 * mode_g0 * c1
-    work[b, _W_STIFF + 31, l] = g3 * mode_g1 * s1
-    work[b, _W_STIFF + 32, l] = g3 * mode_g2 * c1
-    work[b, _W_STIFF + 33, l] = g3 * mode_g3 * s1
-    work[b, _W_STIFF + 34, l] = s0 * g4 * g4
-    work[b, _W_STIFF + 35, l] = s0 * g4 * g5
-    work[b, _W_STIFF + 36, l] = g4 * mode_g0 * c1
-    work[b, _W_STIFF + 37, l] = g4 * mode_g1 * s1
-    work[b, _W_STIFF + 38, l] = g4 * mode_g2 * c1
-    work[b, _W_STIFF + 39, l] = g4 * mode_g3 * s1
-    work[b, _W_STIFF + 40, l] = s0 * g5 * g5
-    work[b, _W_STIFF + 41, l] = g5 * mode_g0 * c1
-    work[b, _W_STIFF + 42, l] = g5 * mode_g1 * s1
-    work[b, _W_STIFF + 43, l] = g5 * mode_g2 * c1
-    work[b, _W_STIFF + 44, l] = g5 * mode_g3 * s1
-    work[b, _W_STIFF + 45, l] = mode_g0 * mode_g0 * cc
-    work[b, _W_STIFF + 46, l] = mode_g0 * mode_g1 * cs
-    work[b, _W_STIFF + 47, l] = mode_g0 * mode_g2 * cc
-    work[b, _W_STIFF + 48, l] = mode_g0 * mode_g3 * cs
-    work[b, _W_STIFF + 49, l] = mode_g1 * mode_g1 * s2
-    work[b, _W_STIFF + 50, l] = mode_g1 * mode_g2 * cs
-    work[b, _W_STIFF + 51, l] = mode_g1 * mode_g3 * s2
-    work[b, _W_STIFF + 52, l] = mode_g2 * mode_g2 * cc
-    work[b, _W_STIFF + 53, l] = mode_g2 * mode_g3 * cs
-    work[b, _W_STIFF + 54, l] = mode_g3 * mode_g3 * s2
-    work[b, _W_STIFF + 55, l] = slip
-    work[b, _W_STIFF + 56, l] = slip * (l0 * l0 + l1 * l1)
+    work[b, _W_STIFF + 0, l] = (s0 * n0 * n0) if use else 0.0
+    work[b, _W_STIFF + 1, l] = (s0 * n0 * n1) if use else 0.0
+    work[b, _W_STIFF + 2, l] = (s0 * n0 * n2) if use else 0.0
+    work[b, _W_STIFF + 3, l] = (s0 * n0 * g3) if use else 0.0
+    work[b, _W_STIFF + 4, l] = (s0 * n0 * g4) if use else 0.0
+    work[b, _W_STIFF + 5, l] = (s0 * n0 * g5) if use else 0.0
+    work[b, _W_STIFF + 6, l] = (n0 * mode_g0 * c1) if use else 0.0
+    work[b, _W_STIFF + 7, l] = (n0 * mode_g1 * s1) if use else 0.0
+    work[b, _W_STIFF + 8, l] = (n0 * mode_g2 * c1) if use else 0.0
+    work[b, _W_STIFF + 9, l] = (n0 * mode_g3 * s1) if use else 0.0
+    work[b, _W_STIFF + 10, l] = (s0 * n1 * n1) if use else 0.0
+    work[b, _W_STIFF + 11, l] = (s0 * n1 * n2) if use else 0.0
+    work[b, _W_STIFF + 12, l] = (s0 * n1 * g3) if use else 0.0
+    work[b, _W_STIFF + 13, l] = (s0 * n1 * g4) if use else 0.0
+    work[b, _W_STIFF + 14, l] = (s0 * n1 * g5) if use else 0.0
+    work[b, _W_STIFF + 15, l] = (n1 * mode_g0 * c1) if use else 0.0
+    work[b, _W_STIFF + 16, l] = (n1 * mode_g1 * s1) if use else 0.0
+    work[b, _W_STIFF + 17, l] = (n1 * mode_g2 * c1) if use else 0.0
+    work[b, _W_STIFF + 18, l] = (n1 * mode_g3 * s1) if use else 0.0
+    work[b, _W_STIFF + 19, l] = (s0 * n2 * n2) if use else 0.0
+    work[b, _W_STIFF + 20, l] = (s0 * n2 * g3) if use else 0.0
+    work[b, _W_STIFF + 21, l] = (s0 * n2 * g4) if use else 0.0
+    work[b, _W_STIFF + 22, l] = (s0 * n2 * g5) if use else 0.0
+    work[b, _W_STIFF + 23, l] = (n2 * mode_g0 * c1) if use else 0.0
+    work[b, _W_STIFF + 24, l] = (n2 * mode_g1 * s1) if use else 0.0
+    work[b, _W_STIFF + 25, l] = (n2 * mode_g2 * c1) if use else 0.0
+    work[b, _W_STIFF + 26, l] = (n2 * mode_g3 * s1) if use else 0.0
+    work[b, _W_STIFF + 27, l] = (s0 * g3 * g3) if use else 0.0
+    work[b, _W_STIFF + 28, l] = (s0 * g3 * g4) if use else 0.0
+    work[b, _W_STIFF + 29, l] = (s0 * g3 * g5) if use else 0.0
+    work[b, _W_STIFF + 30, l] = (g3 * mode_g0 * c1) if use else 0.0
+    work[b, _W_STIFF + 31, l] = (g3 * mode_g1 * s1) if use else 0.0
+    work[b, _W_STIFF + 32, l] = (g3 * mode_g2 * c1) if use else 0.0
+    work[b, _W_STIFF + 33, l] = (g3 * mode_g3 * s1) if use else 0.0
+    work[b, _W_STIFF + 34, l] = (s0 * g4 * g4) if use else 0.0
+    work[b, _W_STIFF + 35, l] = (s0 * g4 * g5) if use else 0.0
+    work[b, _W_STIFF + 36, l] = (g4 * mode_g0 * c1) if use else 0.0
+    work[b, _W_STIFF + 37, l] = (g4 * mode_g1 * s1) if use else 0.0
+    work[b, _W_STIFF + 38, l] = (g4 * mode_g2 * c1) if use else 0.0
+    work[b, _W_STIFF + 39, l] = (g4 * mode_g3 * s1) if use else 0.0
+    work[b, _W_STIFF + 40, l] = (s0 * g5 * g5) if use else 0.0
+    work[b, _W_STIFF + 41, l] = (g5 * mode_g0 * c1) if use else 0.0
+    work[b, _W_STIFF + 42, l] = (g5 * mode_g1 * s1) if use else 0.0
+    work[b, _W_STIFF + 43, l] = (g5 * mode_g2 * c1) if use else 0.0
+    work[b, _W_STIFF + 44, l] = (g5 * mode_g3 * s1) if use else 0.0
+    work[b, _W_STIFF + 45, l] = (mode_g0 * mode_g0 * cc) if use else 0.0
+    work[b, _W_STIFF + 46, l] = (mode_g0 * mode_g1 * cs) if use else 0.0
+    work[b, _W_STIFF + 47, l] = (mode_g0 * mode_g2 * cc) if use else 0.0
+    work[b, _W_STIFF + 48, l] = (mode_g0 * mode_g3 * cs) if use else 0.0
+    work[b, _W_STIFF + 49, l] = (mode_g1 * mode_g1 * s2) if use else 0.0
+    work[b, _W_STIFF + 50, l] = (mode_g1 * mode_g2 * cs) if use else 0.0
+    work[b, _W_STIFF + 51, l] = (mode_g1 * mode_g3 * s2) if use else 0.0
+    work[b, _W_STIFF + 52, l] = (mode_g2 * mode_g2 * cc) if use else 0.0
+    work[b, _W_STIFF + 53, l] = (mode_g2 * mode_g3 * cs) if use else 0.0
+    work[b, _W_STIFF + 54, l] = (mode_g3 * mode_g3 * s2) if use else 0.0
+    work[b, _W_STIFF + 55, l] = (slip) if use else 0.0
+    work[b, _W_STIFF + 56, l] = (slip * (l0 * l0 + l1 * l1)) if use else 0.0
     # tangential parts of the modal displacements: a·b − (a·n)(b·n)
-    work[b, _W_STIFF + 57, l] = slip * (aA[0] * aA[0] + aA[1] * aA[1] + aA[2] * aA[2] - gA * gA)
-    work[b, _W_STIFF + 58, l] = slip * (aA[0] * aB[0] + aA[1] * aB[1] + aA[2] * aB[2] - gA * gB)
-    work[b, _W_STIFF + 59, l] = slip * (aB[0] * aB[0] + aB[1] * aB[1] + aB[2] * aB[2] - gB * gB)
+    work[b, _W_STIFF + 57, l] = (slip * (aA[0] * aA[0] + aA[1] * aA[1] + aA[2] * aA[2] - gA * gA)) if use else 0.0
+    work[b, _W_STIFF + 58, l] = (slip * (aA[0] * aB[0] + aA[1] * aB[1] + aA[2] * aB[2] - gA * gB)) if use else 0.0
+    work[b, _W_STIFF + 59, l] = (slip * (aB[0] * aB[0] + aB[1] * aB[1] + aB[2] * aB[2] - gB * gB)) if use else 0.0
 
 
 @njit(nogil=True, inline="always")
@@ -779,7 +779,9 @@ def _flat_means(y, P, nodes, gauss_x, gauss_w, stiff):
             for k in range(6):
                 work[b, _W_MOMENTS + k, l] = k_dA * work[b, _W_K + k, l]
             work[b, _W_MOMENTS + 6, l] = dA * T0
-            _linearise_terms(work, b, l, work[b, _W_TOP, l], work[b, _W_TOP + 1, l], k_dA * work[b, _W_K, l],
+            # the nodes that add to it: on the face, pushed (s0 > 0), not padding
+            use = (work[b, _W_HALF, l] != _NO_CONTACT) & (k_dA * work[b, _W_K, l] > 0.0) & (_LANES * b + l < n_nodes)
+            _linearise_terms(work, b, l, use, work[b, _W_TOP, l], work[b, _W_TOP + 1, l], k_dA * work[b, _W_K, l],
                              k_dA * work[b, _W_K + 1, l], k_dA * work[b, _W_K + 2, l], k_dA * work[b, _W_K + 3, l],
                              k_dA * work[b, _W_K + 4, l], k_dA * work[b, _W_K + 5, l], dA * T0,
                              n[0], n[1], n[2], lever[0], lever[1], lever[2], aA, aB)
@@ -816,15 +818,23 @@ def _flat_means(y, P, nodes, gauss_x, gauss_w, stiff):
             MH0 -= complex(work[b, _W_MH, l], work[b, _W_MH + 1, l])
             MH1 -= complex(work[b, _W_MH + 2, l], work[b, _W_MH + 3, l])
             MH2 -= complex(work[b, _W_MH + 4, l], work[b, _W_MH + 5, l])
-            if work[b, _W_MOMENTS, l] > 0.0:
-                # the node's linearisation (_linearise_node's sums; its terms from above)
-                row = _W_STIFF
-                for a in range(N_COORDS):
-                    for col in range(a, N_COORDS):
-                        stiff[a * N_COORDS + col] += work[b, row, l]
-                        row += 1
-                for k in range(5):
-                    stiff[STIFF_SLIP_LATERAL + k] += work[b, _W_STIFF + 55 + k, l]
+    if linearise:
+        # the linearisation as _linearise_node's sums, node by node in node order per entry
+        # (the nodes that do not add hold 0), eight nodes of a block at a time
+        terms = np.zeros(_N_TERMS)
+        for b in range(n_blocks):
+            for e in range(_N_TERMS):
+                s = terms[e]
+                for l in range(_LANES):
+                    s += work[b, _W_STIFF + e, l]
+                terms[e] = s
+        e = 0
+        for a in range(N_COORDS):
+            for col in range(a, N_COORDS):
+                stiff[a * N_COORDS + col] = terms[e]
+                e += 1
+        for k in range(5):
+            stiff[STIFF_SLIP_LATERAL + k] = terms[e + k]
     return (F0, F1, F2, M0, M1, M2, QA, QB, FH0, FH1, FH2, MH0, MH1, MH2, contacts, elastic, d_fric, d_visc)
 
 
