@@ -588,6 +588,16 @@ def _linearise_terms(work, b, l, use, top_r, top_i, s0, sc, ss, scc, scs, sss, s
 
 
 @njit(nogil=True, inline="always")
+def _move_node(work, b, l, to_b, to_l):
+    """Copy node (b, l)'s table rows, height, amplitude and half-arc to (to_b, to_l)."""
+    for k in range(10):
+        work[to_b, _W_NODE + k, to_l] = work[b, _W_NODE + k, l]
+    work[to_b, _W_Q0Z, to_l] = work[b, _W_Q0Z, l]
+    work[to_b, _W_AMP, to_l] = work[b, _W_AMP, l]
+    work[to_b, _W_HALF, to_l] = work[b, _W_HALF, l]
+
+
+@njit(nogil=True, inline="always")
 def _clear_sums(work, b, l):
     """Node ``j``'s point sums back to their start (0; the last touching point at θ = 0)."""
     for k in range(_N_SUMS):
@@ -645,6 +655,31 @@ def _flat_means(y, P, nodes, gauss_x, gauss_w, stiff):
                 work[b, _W_NODE + k, l] = nodes[k, _LANES * b + l]
         for j in range(_LANES * full, _LANES * n_blocks):
             work[full, _W_NODE + k, j - _LANES * full] = nodes[k, min(j, n_nodes - 1)]
+    # every node's arc (as _half_arc, with a vectorising acos)
+    for b in range(n_blocks):
+        for l in range(_LANES):
+            q0x, q0y, q0z, C, Qzr, Qzi = _ellipse(
+                work[b, _W_NODE, l], work[b, _W_NODE + 1, l], work[b, _W_NODE + 2, l], work[b, _W_NODE + 3, l],
+                work[b, _W_NODE + 4, l], work[b, _W_NODE + 5, l], work[b, _W_NODE + 6, l], work[b, _W_NODE + 7, l],
+                work[b, _W_NODE + 9, l], xar, xai, xbr, xbi, X0, X1, X2, Rm)
+            amplitude = math.sqrt(Qzr * Qzr + Qzi * Qzi)
+            arc = _acos(min(max((face - q0z) / amplitude, -1.0), 1.0))
+            above = q0z - amplitude > face
+            work[b, _W_HALF, l] = _NO_CONTACT if q0z + amplitude <= face else (_WHOLE_PERIOD if above else arc)
+            work[b, _W_Q0Z, l], work[b, _W_AMP, l] = q0z, amplitude
+    # from here on only the nodes that touch the face, in node order (moved forward in
+    # place), the last block padded with the last of them
+    m = 0
+    for j in range(n_nodes):
+        b, l = j // _LANES, j % _LANES
+        if work[b, _W_HALF, l] != _NO_CONTACT:
+            if m != j:
+                _move_node(work, b, l, m // _LANES, m % _LANES)
+            m += 1
+    m_blocks = (m + _LANES - 1) // _LANES
+    for j in range(m, _LANES * m_blocks):
+        _move_node(work, (m - 1) // _LANES, (m - 1) % _LANES, j // _LANES, j % _LANES)
+    n_blocks = m_blocks
     for b in range(n_blocks):
       for l in range(_LANES):
         q0x, q0y, q0z, C, Qzr, Qzi = _ellipse(
@@ -652,7 +687,7 @@ def _flat_means(y, P, nodes, gauss_x, gauss_w, stiff):
             work[b, _W_NODE + 4, l], work[b, _W_NODE + 5, l], work[b, _W_NODE + 6, l], work[b, _W_NODE + 7, l],
             work[b, _W_NODE + 9, l], xar, xai, xbr, xbi, X0, X1, X2, Rm)
         Cxr, Cxi, Cyr, Cyi, Czr, Czi = C
-        amplitude = math.sqrt(Qzr * Qzr + Qzi * Qzi)
+        amplitude = work[b, _W_AMP, l]
         # e^{iψ} at the highest point of the ellipse: θ counts from there on the arc and over
         # the whole period alike
         positive = amplitude > 0.0
@@ -678,26 +713,14 @@ def _flat_means(y, P, nodes, gauss_x, gauss_w, stiff):
         dc, tc = _normal_split((wL[0] - Ui[0], wL[1] - Ui[1], wL[2] - Ui[2]), n)
         wL = _cross(w, Ls)
         ds, ts = _normal_split((wL[0] - Ur[0], wL[1] - Ur[1], wL[2] - Ur[2]), n)
-        work[b, _W_Q0Z, l], work[b, _W_AMP, l] = q0z, amplitude
         work[b, _W_D, l], work[b, _W_D + 1, l], work[b, _W_D + 2, l] = d0, dc, ds
         work[b, _W_TOP, l], work[b, _W_TOP + 1, l] = tr, ti
         for k in range(3):
             work[b, _W_T0 + k, l], work[b, _W_TC + k, l], work[b, _W_TS + k, l] = t0[k], tc[k], ts[k]
             work[b, _W_L0 + k, l], work[b, _W_LC + k, l], work[b, _W_LS + k, l] = L0[k], Lc[k], Ls[k]
-    # the half-arcs (as _half_arc, with a vectorising acos)
-    for b in range(n_blocks):
-        for l in range(_LANES):
-            q0z, amplitude = work[b, _W_Q0Z, l], work[b, _W_AMP, l]
-            arc = _acos(min(max((face - q0z) / amplitude, -1.0), 1.0))
-            above = q0z - amplitude > face
-            work[b, _W_HALF, l] = _NO_CONTACT if q0z + amplitude <= face else (_WHOLE_PERIOD if above else arc)
     whole = False
-    for j in range(n_nodes):
+    for j in range(m):
         whole = whole or work[j // _LANES, _W_HALF, j % _LANES] == _WHOLE_PERIOD
-    mirrored = True
-    for g in range(n_gauss):
-        if gauss_x[n_gauss - 1 - g] != -gauss_x[g]:
-            mirrored = False
     for b in range(n_blocks):
         for k in range(_N_SUMS):
             for l in range(_LANES):
@@ -716,7 +739,7 @@ def _flat_means(y, P, nodes, gauss_x, gauss_w, stiff):
     if whole:
         # nodes that touch over the whole period: equally spaced points instead (their
         # lanes above summed unused points)
-        for j in range(n_nodes):
+        for j in range(m):
             b, l = j // _LANES, j % _LANES
             if work[b, _W_HALF, l] == _WHOLE_PERIOD:
                 _clear_sums(work, b, l)
@@ -779,8 +802,8 @@ def _flat_means(y, P, nodes, gauss_x, gauss_w, stiff):
             for k in range(6):
                 work[b, _W_MOMENTS + k, l] = k_dA * work[b, _W_K + k, l]
             work[b, _W_MOMENTS + 6, l] = dA * T0
-            # the nodes that add to it: on the face, pushed (s0 > 0), not padding
-            use = (work[b, _W_HALF, l] != _NO_CONTACT) & (k_dA * work[b, _W_K, l] > 0.0) & (_LANES * b + l < n_nodes)
+            # the nodes that add to it: pushed (s0 > 0), not padding
+            use = (k_dA * work[b, _W_K, l] > 0.0) & (_LANES * b + l < m)
             _linearise_terms(work, b, l, use, work[b, _W_TOP, l], work[b, _W_TOP + 1, l], k_dA * work[b, _W_K, l],
                              k_dA * work[b, _W_K + 1, l], k_dA * work[b, _W_K + 2, l], k_dA * work[b, _W_K + 3, l],
                              k_dA * work[b, _W_K + 4, l], k_dA * work[b, _W_K + 5, l], dA * T0,
@@ -794,10 +817,8 @@ def _flat_means(y, P, nodes, gauss_x, gauss_w, stiff):
     contacts = elastic = d_fric = d_visc = 0.0
     if linearise:
         stiff[:] = 0.0
-    for j in range(n_nodes):
+    for j in range(m):
         b, l = j // _LANES, j % _LANES
-        if work[b, _W_HALF, l] == _NO_CONTACT:
-            continue  # never reaches the face during the period
         # the rotor gets the opposite of the force on the stator node
         F0 -= work[b, _W_FORCE, l]
         F1 -= work[b, _W_FORCE + 1, l]
