@@ -322,109 +322,6 @@ def _weighted_force(n, t0, tc, ts, N, T, Tc, Ts):
             N * n[2] + T * t0[2] + Tc * tc[2] + Ts * ts[2])
 
 
-@njit(nogil=True, error_model="numpy", inline="always")
-def _flat_arc(quad, col, count, q0x, q0y, q0z, Qx, Qy, amplitude, Ur, Ui, dA, Rm, V, w, P, linearise):
-    """:func:`_general_arc` for the flat face, by moments.
-
-    The normal n = R·(0, 0, −1) is the same at every point, and the lever l, the relative
-    velocity v, the normal approach v·n and the tangential slip t = v − (v·n)·n are affine
-    in (cos θ, sin θ) with per-node coefficients. Per point only the penetration, the
-    pressure (clipped at 0), |t| and the normal and friction force magnitudes fn, ff are
-    evaluated; the sums Σ w·fn·(1, c, s, c², cs, s²) and Σ w·ff·(1, c, s, …, s³) (c = cos θ,
-    s = sin θ) then give the force, moment and their first harmonics exactly as the
-    point-by-point sums would (same equations as :func:`node_contact`, summed in another
-    order).
-    """
-    R00, R01, R02, R10, R11, R12, R20, R21, R22 = Rm
-    h, kc, cv, mu = P[P_H_COM], P[P_K_CONTACT], P[P_C_CONTACT], P[P_MU]
-    reg2 = P[P_SLIP_REG] ** 2
-    n = (-R02, -R12, -R22)
-    # lever l = R·(qx, qy, −h) = L0 + Lc·c + Ls·s
-    L0 = (R00 * q0x + R01 * q0y - h * R02, R10 * q0x + R11 * q0y - h * R12, R20 * q0x + R21 * q0y - h * R22)
-    Lc = (R00 * Qx.real + R01 * Qy.real, R10 * Qx.real + R11 * Qy.real, R20 * Qx.real + R21 * Qy.real)
-    Ls = (-(R00 * Qx.imag + R01 * Qy.imag), -(R10 * Qx.imag + R11 * Qy.imag), -(R20 * Qx.imag + R21 * Qy.imag))
-    # relative velocity v = V + ω × l − vs, split into normal approach and tangential slip
-    wL = _cross(w, L0)
-    d0, t0 = _normal_split((V[0] + wL[0], V[1] + wL[1], V[2] + wL[2]), n)
-    wL = _cross(w, Lc)
-    dc, tc = _normal_split((wL[0] - Ui[0], wL[1] - Ui[1], wL[2] - Ui[2]), n)
-    wL = _cross(w, Ls)
-    ds, ts = _normal_split((wL[0] - Ur[0], wL[1] - Ur[1], wL[2] - Ur[2]), n)
-    N0 = Nc = Ns = Ncc = Ncs = Nss = 0.0
-    T0 = Tc = Ts = Tcc = Tcs = Tss = Tccc = Tccs = Tcss = Tsss = 0.0
-    K0 = Kc = Ks = Kcc = Kcs = Kss = 0.0
-    contacts = elastic = d_visc = d_fric = 0.0
-    last_c, last_s = 1.0, 0.0
-    for g in range(count):
-        c, s, weight = quad[0, g, col], quad[1, g, col], quad[2, g, col]
-        delta = (q0z + amplitude * c) + h
-        ddot = d0 + dc * c + ds * s
-        p = kc * delta + cv * ddot
-        touch = delta > 0.0
-        pushes = touch and p > 0.0
-        # selects rather than branches: below the face and where the layer does not push,
-        # the weights vanish
-        w_touch = weight if touch else 0.0
-        p_push = p if pushes else 0.0
-        w_fn = weight * p_push
-        w_k = weight if pushes else 0.0
-        tx = t0[0] + tc[0] * c + ts[0] * s
-        ty = t0[1] + tc[1] * c + ts[1] * s
-        tz = t0[2] + tc[2] * c + ts[2] * s
-        slip2 = tx * tx + ty * ty + tz * tz
-        w_ff = mu * w_fn / math.sqrt(slip2 + reg2)
-        cc, cs, ss = c * c, c * s, s * s
-        contacts += w_touch
-        elastic += w_touch * delta * delta
-        d_visc += w_touch * (p_push - kc * delta) * ddot
-        d_fric += w_ff * slip2
-        N0 += w_fn
-        Nc += w_fn * c
-        Ns += w_fn * s
-        T0 += w_ff
-        Tc += w_ff * c
-        Ts += w_ff * s
-        Tcc += w_ff * cc
-        Tcs += w_ff * cs
-        Tss += w_ff * ss
-        if linearise:
-            Ncc += w_fn * cc
-            Ncs += w_fn * cs
-            Nss += w_fn * ss
-            Tccc += w_ff * cc * c
-            Tccs += w_ff * cc * s
-            Tcss += w_ff * ss * c
-            Tsss += w_ff * ss * s
-            K0 += w_k
-            Kc += w_k * c
-            Ks += w_k * s
-            Kcc += w_k * cc
-            Kcs += w_k * cs
-            Kss += w_k * ss
-            last_c = c if touch else last_c
-            last_s = s if touch else last_s
-    G0 = _weighted_force(n, t0, tc, ts, N0, T0, Tc, Ts)
-    Gc = _weighted_force(n, t0, tc, ts, Nc, Tc, Tcc, Tcs)
-    Gs = _weighted_force(n, t0, tc, ts, Ns, Ts, Tcs, Tss)
-    moment = _scaled(dA, _add(_cross(L0, G0), _cross(Lc, Gc), _cross(Ls, Gs)))
-    force_h1 = (_scaled(2.0 * dA, Gc), _scaled(-2.0 * dA, Gs))
-    moment_h1 = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
-    moments = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    lever = (0.0, 0.0, 0.0)
-    if linearise:
-        # Σ w·e^{−iθ}·l × f with l = L0 + Lc·c + Ls·s
-        Gcc = _weighted_force(n, t0, tc, ts, Ncc, Tcc, Tccc, Tccs)
-        Gcs = _weighted_force(n, t0, tc, ts, Ncs, Tcs, Tccs, Tcss)
-        Gss = _weighted_force(n, t0, tc, ts, Nss, Tss, Tcss, Tsss)
-        moment_h1 = (_scaled(2.0 * dA, _add(_cross(L0, Gc), _cross(Lc, Gcc), _cross(Ls, Gcs))),
-                     _scaled(-2.0 * dA, _add(_cross(L0, Gs), _cross(Lc, Gcs), _cross(Ls, Gss))))
-        k = kc * dA
-        moments = (k * K0, k * Kc, k * Ks, k * Kcc, k * Kcs, k * Kss, dA * T0)
-        lever = _add(L0, _scaled(last_c, Lc), _scaled(last_s, Ls))
-    energies = (contacts, 0.5 * kc * dA * elastic, dA * d_visc, dA * d_fric)
-    return _scaled(dA, G0), moment, force_h1, moment_h1, energies, moments, n, lever
-
-
 #: rows of the flat face's per-node work array (:func:`_flat_means`): a structure of arrays,
 #: one row per quantity and one column per node, so that the loops over the nodes vectorise.
 #: Set-up (affine in c = cos θ, s = sin θ): the height q0z + amplitude·c, the normal approach
@@ -439,15 +336,13 @@ _W_N, _W_T, _W_K, _W_E, _W_LAST = 26, 32, 42, 48, 52
 _W_SUMS, _N_SUMS = 26, 28
 #: the node's results: force and moment of the layer on it, energies, its modal forces'
 #: first harmonics Q_A, Q_B (re, im), the first harmonics of force and moment referred to
-#: the wave phase (re, im per axis), the linearisation's moments and lever, the modal
-#: weights a_A, a_B
-_W_FORCE, _W_MOMENT, _W_ENERGY, _W_QA, _W_QB, _W_FH, _W_MH, _W_MOMENTS, _W_LEVER, _W_AA, _W_AB = (
-    54, 57, 60, 64, 66, 68, 74, 80, 87, 90, 93)
+#: the wave phase (re, im per axis)
+_W_FORCE, _W_MOMENT, _W_ENERGY, _W_QA, _W_QB, _W_FH, _W_MH = 54, 57, 60, 64, 66, 68, 74
 #: the node table's 10 rows (see :func:`_ellipse`; the area in row 8)
-_W_NODE = 96
+_W_NODE = 80
 #: the node's terms of the linearisation (:func:`_linearise_terms`)
-_W_STIFF, _N_TERMS = 106, 60
-_N_WORK = 166
+_W_STIFF, _N_TERMS = 90, 60
+_N_WORK = 150
 #: nodes per block of the work array (``work[b, row, l]`` holds node ``_LANES·b + l``): the
 #: rows of a block lie at fixed distances, so the vectoriser needs no runtime alias checks
 #: between them; the last block is padded with copies of the last node
@@ -622,12 +517,15 @@ def _flat_means(y, P, nodes, gauss_x, gauss_w, stiff):
     moment and their first harmonics exactly as the point-by-point sums would (same
     equations as :func:`node_contact`, summed in another order).
 
-    Each stage runs over all nodes at once into the rows of one work array (see
-    :data:`_N_WORK`), so that its loop vectorises: the set-up, the half-arcs (acos), the
-    quadrature points (node by node within each point, each node's sums in point order),
-    the per-node results; the totals then add up node by node in node order, as the
-    point-by-point path does (the perfect motor's symmetric sums cancel to rounding). Nodes
-    off the face get unused values.
+    Each stage runs over the nodes at once, in blocks of :data:`_LANES` in the rows of one
+    work array (see :data:`_N_WORK`), so that its loop vectorises: every node's arc (its
+    height amplitude and half-arc, with :func:`_acos`); then, for the nodes that touch the
+    face only (moved forward, in node order), the set-up, the quadrature points (node by
+    node within each point, each node's sums in point order) and the per-node results
+    including the linearisation's terms. The totals then add up node by node in node
+    order, as the point-by-point path does (the perfect motor's symmetric sums cancel to
+    rounding). The results agree with the former node-by-node evaluation to rounding
+    (≈ 1e-16 relative).
     """
     xar, xai = y[S_XI], y[S_XID]           # X_A = xar + i·xai
     xbr, xbi = y[S_XI + 1], y[S_XID + 1]
@@ -796,15 +694,12 @@ def _flat_means(y, P, nodes, gauss_x, gauss_w, stiff):
                 work[b, _W_FH + 2 * k + 1, l] = br * hFi[k] + bi * hFr[k]
                 work[b, _W_MH + 2 * k, l] = br * hMr[k] - bi * hMi[k]
                 work[b, _W_MH + 2 * k + 1, l] = br * hMi[k] + bi * hMr[k]
-                work[b, _W_LEVER + k, l] = lever[k]
-                work[b, _W_AA + k, l], work[b, _W_AB + k, l] = aA[k], aB[k]
+            # the linearisation's moments Σ w·k·dA·(1, c, s, c², cs, s²) and Σ w·c_slip
             k_dA = kc * dA
-            for k in range(6):
-                work[b, _W_MOMENTS + k, l] = k_dA * work[b, _W_K + k, l]
-            work[b, _W_MOMENTS + 6, l] = dA * T0
+            s0 = k_dA * work[b, _W_K, l]
             # the nodes that add to it: pushed (s0 > 0), not padding
-            use = (k_dA * work[b, _W_K, l] > 0.0) & (_LANES * b + l < m)
-            _linearise_terms(work, b, l, use, work[b, _W_TOP, l], work[b, _W_TOP + 1, l], k_dA * work[b, _W_K, l],
+            use = (s0 > 0.0) & (_LANES * b + l < m)
+            _linearise_terms(work, b, l, use, work[b, _W_TOP, l], work[b, _W_TOP + 1, l], s0,
                              k_dA * work[b, _W_K + 1, l], k_dA * work[b, _W_K + 2, l], k_dA * work[b, _W_K + 3, l],
                              k_dA * work[b, _W_K + 4, l], k_dA * work[b, _W_K + 5, l], dA * T0,
                              n[0], n[1], n[2], lever[0], lever[1], lever[2], aA, aB)
@@ -862,9 +757,8 @@ def _flat_means(y, P, nodes, gauss_x, gauss_w, stiff):
 @njit(nogil=True, error_model="numpy", inline="always")
 def _contact_means(y, P, nodes, gauss_x, gauss_w, curved, stiff):
     """Period means and first harmonics of the contact of every node, by quadrature over its
-    contact arc (:func:`_flat_arc` for the flat face, :func:`_general_arc` otherwise).
-    ``curved`` is a constant at each call site, so the flat face compiles without the
-    curved-face branches. A non-empty ``stiff`` asks for everything: the contact's
+    contact arc, point by point (:func:`_general_arc`; :func:`_flat_means` is the flat
+    face's by moments). ``curved`` is a constant at each call site. A non-empty ``stiff`` asks for everything: the contact's
     linearisation into it (see :data:`N_STIFF`) and the first harmonics of the rotor force
     and moment; without it (an inner stage of the step) they are left at 0."""
     xar, xai = y[S_XI], y[S_XID]           # X_A = xar + i·xai
@@ -921,10 +815,7 @@ def _contact_means(y, P, nodes, gauss_x, gauss_w, curved, stiff):
         Ux, Uy, Uz = complex(Cxr, Cxi) * top, complex(Cyr, Cyi) * top, complex(Czr, Czi) * top
         Ur = (-omega * Ux.real, -omega * Uy.real, -omega * Uz.real)
         Ui = (-omega * Ux.imag, -omega * Uy.imag, -omega * Uz.imag)
-        if curved:
-            sums = _general_arc(quad, col, count, q0x, q0y, q0z, Qx, Qy, amplitude, Ur, Ui, dA, Rm, V, w, P, True, linearise)
-        else:
-            sums = _flat_arc(quad, col, count, q0x, q0y, q0z, Qx, Qy, amplitude, Ur, Ui, dA, Rm, V, w, P, linearise)
+        sums = _general_arc(quad, col, count, q0x, q0y, q0z, Qx, Qy, amplitude, Ur, Ui, dA, Rm, V, w, P, curved, linearise)
         force, moment, force_h1, moment_h1, energies, moments, normal, lever = sums
         ct, st, sn, cn = nodes[1, j], nodes[2, j], nodes[3, j], nodes[4, j]
         Rr, lr, lt = nodes[5, j], nodes[6, j], nodes[7, j]
