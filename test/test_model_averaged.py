@@ -254,3 +254,36 @@ def test_flat_face_moments_match_the_point_by_point_sums(name, press_m):
     scale[:n * n] = np.outer(diagonal, diagonal).ravel()
     scale[STIFF_MODAL_SLIP + 1] = np.sqrt(stiff_ref[STIFF_MODAL_SLIP] * stiff_ref[STIFF_MODAL_SLIP + 2])
     assert np.all(np.abs(stiff - stiff_ref) <= 1e-10 * scale)
+
+
+@pytest.mark.parametrize("press_m, tilt_rad", [(-1e-4, 0.0), (1e-6, 3e-4)])
+def test_flat_face_node_parallel_edges_match_the_point_by_point_sums(press_m, tilt_rad):
+    """The flat face's node-parallel evaluation (averaged_kernel._flat_means: blocks of 8
+    nodes, only the touching ones after the arcs) at its edges, against the point-by-point
+    sums (a cone of 1e-300): the rotor lifted off (no node touches: all contact sums 0) and
+    tilted and pressed in (some nodes off the face, some on partial arcs, some over the
+    whole period, in one evaluation)."""
+    from trum_ros.model import layout as L
+    from trum_ros.model.averaged_kernel import N_STIFF, rhs_averaged
+
+    stepper = AveragedStepper(params("hdd_pull_spring", "solver.initial_spin_rad_s=-100"))
+    stepper.advance(3e-3)
+    y = stepper.state.copy()
+    y[S_POS + 2] -= press_m
+    y[L.S_ANG] += tilt_rad
+
+    def evaluate(cone):
+        P = stepper.system.packed.copy()
+        P[L.P_CONE] = cone
+        dy, aux, stiff = np.empty(L.N_STATE), np.empty(L.N_AUX_AVERAGED), np.empty(N_STIFF)
+        rhs_averaged(y, P, stepper.system.nodes.table, stepper.gauss_x, stepper.gauss_w, dy, aux, stiff)
+        return dy, aux, stiff
+
+    (dy, aux, stiff), (dy_ref, aux_ref, stiff_ref) = evaluate(0.0), evaluate(1e-300)
+    if press_m < 0.0:
+        assert aux_ref[L.AA_CONTACTS] == 0.0
+        assert np.all(aux[L.AA_FORCE:L.AA_FORCE + 3] == 0.0) and np.all(stiff == 0.0)
+    else:
+        assert 10.0 < aux_ref[L.AA_CONTACTS] < 100.0
+    for new, ref in ((dy, dy_ref), (aux, aux_ref), (stiff, stiff_ref)):
+        assert np.all(np.abs(new - ref) <= 1e-10 * np.max(np.abs(ref)))
