@@ -146,9 +146,22 @@ def _node_ellipse(nodes, j, xar, xai, xbr, xbi, X0, X1, X2, Rm, P, curved):
     Returns (q0x, q0y, q0z, C, Qzr, Qzi, face): C = (Cx, Cy, Cz) (re, im) the stator-frame
     amplitudes of its displacement, Qz that of its height, ``face`` the face's height
     below it."""
+    q0x, q0y, q0z, C, Qzr, Qzi = _ellipse(nodes[0, j], nodes[1, j], nodes[2, j], nodes[3, j], nodes[4, j],
+                                          nodes[5, j], nodes[6, j], nodes[7, j], nodes[9, j],
+                                          xar, xai, xbr, xbi, X0, X1, X2, Rm)
+    face = -P[P_H_COM]
+    if curved:
+        s = math.sqrt(q0x * q0x + q0y * q0y) - P[P_RHO_REF]
+        face = -P[P_H_COM] + P[P_CONE] * s + P[P_CURV] * s * s
+    return q0x, q0y, q0z, C, Qzr, Qzi, face
+
+
+@njit(nogil=True, error_model="numpy", inline="always")
+def _ellipse(r, ct, st, sn, cn, Rr, lr, lt, rise, xar, xai, xbr, xbi, X0, X1, X2, Rm):
+    """:func:`_node_ellipse` from the node's columns of the node table (r, cos θ, sin θ of
+    its position, the mode shapes' sin nθ, cos nθ, its radial, circumferential and
+    tangential lever factors and its rise), without the face."""
     R00, R01, R02, R10, R11, R12, R20, R21, R22 = Rm
-    r, ct, st, sn, cn = nodes[0, j], nodes[1, j], nodes[2, j], nodes[3, j], nodes[4, j]
-    Rr, lr, lt, rise = nodes[5, j], nodes[6, j], nodes[7, j], nodes[9, j]
     # real arithmetic: numba multiplies a float by a complex as two complex numbers
     Zr, Zi = xar * sn + xbr * cn, xai * sn + xbi * cn        # W(ψ) = Re(Z e^{iψ})
     Ztr, Zti = xar * cn - xbr * sn, xai * cn - xbi * sn      # tangential shape: Wt(ψ) = Re(Zt e^{iψ})
@@ -161,11 +174,37 @@ def _node_ellipse(nodes, j, xar, xai, xbr, xbi, X0, X1, X2, Rm, P, curved):
     q0z = R02 * p0x + R12 * p0y + R22 * p0z
     Qzr = R02 * Cxr + R12 * Cyr + R22 * Czr
     Qzi = R02 * Cxi + R12 * Cyi + R22 * Czi
-    face = -P[P_H_COM]
-    if curved:
-        s = math.sqrt(q0x * q0x + q0y * q0y) - P[P_RHO_REF]
-        face = -P[P_H_COM] + P[P_CONE] * s + P[P_CURV] * s * s
-    return q0x, q0y, q0z, (Cxr, Cxi, Cyr, Cyi, Czr, Czi), Qzr, Qzi, face
+    return q0x, q0y, q0z, (Cxr, Cxi, Cyr, Cyi, Czr, Czi), Qzr, Qzi
+
+
+#: fdlibm's rational approximation of asin: asin x = x + x·z·P(z)/Q(z), z = x², |x| ≤ ½
+_ASIN_P = (3.47933107596021167570e-05, 7.91534994289814532176e-04, -4.00555345006794114027e-02,
+           2.01212532134862925881e-01, -3.25565818622400915405e-01, 1.66666666666666657415e-01)
+_ASIN_Q = (7.70381505559019352791e-02, -6.88283971605453293030e-01, 2.02094576023350569471e+00,
+           -2.40339491173441421878e+00, 1.0)
+_PIO2_HI, _PIO2_LO = 1.57079632679489655800e+00, 6.12323399573676603587e-17
+
+
+@njit(nogil=True, error_model="numpy", inline="always")
+def _acos(x):
+    """acos x for |x| ≤ 1 within a few ulp (fdlibm's method without its branches): selects
+    only, so that a loop over the nodes vectorises (math.acos does not)."""
+    small = abs(x) < 0.5
+    # |x| < ½: π/2 − asin x; else with z = (1 − |x|)/2: 2·asin √z (x > 0), π − 2·asin √z
+    z = x * x if small else 0.5 * (1.0 - abs(x))
+    p = 0.0
+    for a in _ASIN_P:
+        p = p * z + a
+    q = 0.0
+    for a in _ASIN_Q:
+        q = q * z + a
+    r = z * p / q
+    s = math.sqrt(z)
+    if small:
+        return _PIO2_HI - (x - (_PIO2_LO - x * r))
+    if x > 0.0:
+        return 2.0 * (s + s * r)
+    return 2.0 * _PIO2_HI - 2.0 * (s + (r * s - _PIO2_LO))
 
 
 @njit(nogil=True, error_model="numpy", inline="always")
@@ -283,115 +322,443 @@ def _weighted_force(n, t0, tc, ts, N, T, Tc, Ts):
             N * n[2] + T * t0[2] + Tc * tc[2] + Ts * ts[2])
 
 
+#: rows of the flat face's per-node work array (:func:`_flat_means`): a structure of arrays,
+#: one row per quantity and one column per node, so that the loops over the nodes vectorise.
+#: Set-up (affine in c = cos θ, s = sin θ): the height q0z + amplitude·c, the normal approach
+#: v·n = d0 + dc·c + ds·s, the tangential slip t = t0 + tc·c + ts·s, the lever
+#: l = L0 + Lc·c + Ls·s, e^{iψ} at the top of the ellipse and the half-arc.
+_W_Q0Z, _W_AMP, _W_D, _W_T0, _W_TC, _W_TS, _W_L0, _W_LC, _W_LS, _W_TOP, _W_HALF = (
+    0, 1, 2, 5, 8, 11, 14, 17, 20, 23, 25)
+#: the point sums over the arc: Σ w·fn·(1, c, s, c², cs, s²), Σ w·ff·(1, c, s, c², cs, s²,
+#: c³, c²s, cs², s³), Σ w·k_touch·(1, c, s, c², cs, s²), (contacts, elastic, d_visc,
+#: d_fric), and (c, s) at the last touching point
+_W_N, _W_T, _W_K, _W_E, _W_LAST = 26, 32, 42, 48, 52
+_W_SUMS, _N_SUMS = 26, 28
+#: the node's results: force and moment of the layer on it, energies, its modal forces'
+#: first harmonics Q_A, Q_B (re, im), the first harmonics of force and moment referred to
+#: the wave phase (re, im per axis)
+_W_FORCE, _W_MOMENT, _W_ENERGY, _W_QA, _W_QB, _W_FH, _W_MH = 54, 57, 60, 64, 66, 68, 74
+#: the node table's 10 rows (see :func:`_ellipse`; the area in row 8)
+_W_NODE = 80
+#: the node's terms of the linearisation (:func:`_linearise_terms`)
+_W_STIFF, _N_TERMS = 90, 60
+_N_WORK = 150
+#: nodes per block of the work array (``work[b, row, l]`` holds node ``_LANES·b + l``): the
+#: rows of a block lie at fixed distances, so the vectoriser needs no runtime alias checks
+#: between them; the last block is padded with copies of the last node
+_LANES = 8
+
+
 @njit(nogil=True, error_model="numpy", inline="always")
-def _flat_arc(quad, col, count, q0x, q0y, q0z, Qx, Qy, amplitude, Ur, Ui, dA, Rm, V, w, P, linearise):
-    """:func:`_general_arc` for the flat face, by moments.
+def _flat_point(work, b, l, c, s, weight, h, kc, cv, mu, reg2, linearise):
+    """Add one quadrature point (cos θ = c, sin θ = s, ``weight``) to node ``j``'s sums on
+    the flat face (see :func:`_flat_means`). Per point only the penetration, the pressure
+    (clipped at 0), |t| and the normal and friction force magnitudes fn, ff are evaluated:
+    the same equations as :func:`node_contact`."""
+    delta = (work[b, _W_Q0Z, l] + work[b, _W_AMP, l] * c) + h
+    ddot = work[b, _W_D, l] + work[b, _W_D + 1, l] * c + work[b, _W_D + 2, l] * s
+    p = kc * delta + cv * ddot
+    touch = delta > 0.0
+    pushes = touch and p > 0.0
+    # selects rather than branches: below the face and where the layer does not push,
+    # the weights vanish
+    w_touch = weight if touch else 0.0
+    p_push = p if pushes else 0.0
+    w_fn = weight * p_push
+    w_k = weight if pushes else 0.0
+    tx = work[b, _W_T0, l] + work[b, _W_TC, l] * c + work[b, _W_TS, l] * s
+    ty = work[b, _W_T0 + 1, l] + work[b, _W_TC + 1, l] * c + work[b, _W_TS + 1, l] * s
+    tz = work[b, _W_T0 + 2, l] + work[b, _W_TC + 2, l] * c + work[b, _W_TS + 2, l] * s
+    slip2 = tx * tx + ty * ty + tz * tz
+    w_ff = mu * w_fn / math.sqrt(slip2 + reg2)
+    cc, cs, ss = c * c, c * s, s * s
+    work[b, _W_E, l] += w_touch
+    work[b, _W_E + 1, l] += w_touch * delta * delta
+    work[b, _W_E + 2, l] += w_touch * (p_push - kc * delta) * ddot
+    work[b, _W_E + 3, l] += w_ff * slip2
+    work[b, _W_N, l] += w_fn
+    work[b, _W_N + 1, l] += w_fn * c
+    work[b, _W_N + 2, l] += w_fn * s
+    work[b, _W_T, l] += w_ff
+    work[b, _W_T + 1, l] += w_ff * c
+    work[b, _W_T + 2, l] += w_ff * s
+    work[b, _W_T + 3, l] += w_ff * cc
+    work[b, _W_T + 4, l] += w_ff * cs
+    work[b, _W_T + 5, l] += w_ff * ss
+    if linearise:
+        work[b, _W_N + 3, l] += w_fn * cc
+        work[b, _W_N + 4, l] += w_fn * cs
+        work[b, _W_N + 5, l] += w_fn * ss
+        work[b, _W_T + 6, l] += w_ff * cc * c
+        work[b, _W_T + 7, l] += w_ff * cc * s
+        work[b, _W_T + 8, l] += w_ff * ss * c
+        work[b, _W_T + 9, l] += w_ff * ss * s
+        work[b, _W_K, l] += w_k
+        work[b, _W_K + 1, l] += w_k * c
+        work[b, _W_K + 2, l] += w_k * s
+        work[b, _W_K + 3, l] += w_k * cc
+        work[b, _W_K + 4, l] += w_k * cs
+        work[b, _W_K + 5, l] += w_k * ss
+        work[b, _W_LAST, l] = c if touch else work[b, _W_LAST, l]
+        work[b, _W_LAST + 1, l] = s if touch else work[b, _W_LAST + 1, l]
+
+
+@njit(nogil=True, error_model="numpy", inline="always")
+def _linearise_terms(work, b, l, use, top_r, top_i, s0, sc, ss, scc, scs, sss, slip, n0, n1, n2, l0, l1, l2, aA, aB):
+    """:func:`_linearise_node`'s terms of node (b, l) into its rows from :data:`_W_STIFF`:
+    the upper triangle of the 10×10 stiffness row by row (entry (i, j), j ≥ i, in row
+    ``i·10 − i(i−1)/2 + j − i``), then the five slip dampings; 0 unless ``use``. Written
+    out (no loops, no tuple indexing) so that the loop over the nodes vectorises."""
+    tr, ti = top_r, top_i
+    c1, s1 = tr * sc - ti * ss, ti * sc + tr * ss            # Σ k·cos ψ, Σ k·sin ψ
+    cc = tr * tr * scc - 2.0 * tr * ti * scs + ti * ti * sss  # Σ k·cos² ψ
+    cs = tr * ti * scc + (tr * tr - ti * ti) * scs - tr * ti * sss
+    s2 = ti * ti * scc + 2.0 * tr * ti * scs + tr * tr * sss
+    gA = n0 * aA[0] + n1 * aA[1] + n2 * aA[2]
+    gB = n0 * aB[0] + n1 * aB[1] + n2 * aB[2]
+    g3, g4, g5 = l1 * n2 - l2 * n1, l2 * n0 - l0 * n2, l0 * n1 - l1 * n0
+    # the envelope gradient is (−gA cos ψ, gA sin ψ, −gB cos ψ, gB sin ψ)
+    mode_g0, mode_g1, mode_g2, mode_g3 = -gA, gA, -gB, gB
+    work[b, _W_STIFF + 0, l] = (s0 * n0 * n0) if use else 0.0
+    work[b, _W_STIFF + 1, l] = (s0 * n0 * n1) if use else 0.0
+    work[b, _W_STIFF + 2, l] = (s0 * n0 * n2) if use else 0.0
+    work[b, _W_STIFF + 3, l] = (s0 * n0 * g3) if use else 0.0
+    work[b, _W_STIFF + 4, l] = (s0 * n0 * g4) if use else 0.0
+    work[b, _W_STIFF + 5, l] = (s0 * n0 * g5) if use else 0.0
+    work[b, _W_STIFF + 6, l] = (n0 * mode_g0 * c1) if use else 0.0
+    work[b, _W_STIFF + 7, l] = (n0 * mode_g1 * s1) if use else 0.0
+    work[b, _W_STIFF + 8, l] = (n0 * mode_g2 * c1) if use else 0.0
+    work[b, _W_STIFF + 9, l] = (n0 * mode_g3 * s1) if use else 0.0
+    work[b, _W_STIFF + 10, l] = (s0 * n1 * n1) if use else 0.0
+    work[b, _W_STIFF + 11, l] = (s0 * n1 * n2) if use else 0.0
+    work[b, _W_STIFF + 12, l] = (s0 * n1 * g3) if use else 0.0
+    work[b, _W_STIFF + 13, l] = (s0 * n1 * g4) if use else 0.0
+    work[b, _W_STIFF + 14, l] = (s0 * n1 * g5) if use else 0.0
+    work[b, _W_STIFF + 15, l] = (n1 * mode_g0 * c1) if use else 0.0
+    work[b, _W_STIFF + 16, l] = (n1 * mode_g1 * s1) if use else 0.0
+    work[b, _W_STIFF + 17, l] = (n1 * mode_g2 * c1) if use else 0.0
+    work[b, _W_STIFF + 18, l] = (n1 * mode_g3 * s1) if use else 0.0
+    work[b, _W_STIFF + 19, l] = (s0 * n2 * n2) if use else 0.0
+    work[b, _W_STIFF + 20, l] = (s0 * n2 * g3) if use else 0.0
+    work[b, _W_STIFF + 21, l] = (s0 * n2 * g4) if use else 0.0
+    work[b, _W_STIFF + 22, l] = (s0 * n2 * g5) if use else 0.0
+    work[b, _W_STIFF + 23, l] = (n2 * mode_g0 * c1) if use else 0.0
+    work[b, _W_STIFF + 24, l] = (n2 * mode_g1 * s1) if use else 0.0
+    work[b, _W_STIFF + 25, l] = (n2 * mode_g2 * c1) if use else 0.0
+    work[b, _W_STIFF + 26, l] = (n2 * mode_g3 * s1) if use else 0.0
+    work[b, _W_STIFF + 27, l] = (s0 * g3 * g3) if use else 0.0
+    work[b, _W_STIFF + 28, l] = (s0 * g3 * g4) if use else 0.0
+    work[b, _W_STIFF + 29, l] = (s0 * g3 * g5) if use else 0.0
+    work[b, _W_STIFF + 30, l] = (g3 * mode_g0 * c1) if use else 0.0
+    work[b, _W_STIFF + 31, l] = (g3 * mode_g1 * s1) if use else 0.0
+    work[b, _W_STIFF + 32, l] = (g3 * mode_g2 * c1) if use else 0.0
+    work[b, _W_STIFF + 33, l] = (g3 * mode_g3 * s1) if use else 0.0
+    work[b, _W_STIFF + 34, l] = (s0 * g4 * g4) if use else 0.0
+    work[b, _W_STIFF + 35, l] = (s0 * g4 * g5) if use else 0.0
+    work[b, _W_STIFF + 36, l] = (g4 * mode_g0 * c1) if use else 0.0
+    work[b, _W_STIFF + 37, l] = (g4 * mode_g1 * s1) if use else 0.0
+    work[b, _W_STIFF + 38, l] = (g4 * mode_g2 * c1) if use else 0.0
+    work[b, _W_STIFF + 39, l] = (g4 * mode_g3 * s1) if use else 0.0
+    work[b, _W_STIFF + 40, l] = (s0 * g5 * g5) if use else 0.0
+    work[b, _W_STIFF + 41, l] = (g5 * mode_g0 * c1) if use else 0.0
+    work[b, _W_STIFF + 42, l] = (g5 * mode_g1 * s1) if use else 0.0
+    work[b, _W_STIFF + 43, l] = (g5 * mode_g2 * c1) if use else 0.0
+    work[b, _W_STIFF + 44, l] = (g5 * mode_g3 * s1) if use else 0.0
+    work[b, _W_STIFF + 45, l] = (mode_g0 * mode_g0 * cc) if use else 0.0
+    work[b, _W_STIFF + 46, l] = (mode_g0 * mode_g1 * cs) if use else 0.0
+    work[b, _W_STIFF + 47, l] = (mode_g0 * mode_g2 * cc) if use else 0.0
+    work[b, _W_STIFF + 48, l] = (mode_g0 * mode_g3 * cs) if use else 0.0
+    work[b, _W_STIFF + 49, l] = (mode_g1 * mode_g1 * s2) if use else 0.0
+    work[b, _W_STIFF + 50, l] = (mode_g1 * mode_g2 * cs) if use else 0.0
+    work[b, _W_STIFF + 51, l] = (mode_g1 * mode_g3 * s2) if use else 0.0
+    work[b, _W_STIFF + 52, l] = (mode_g2 * mode_g2 * cc) if use else 0.0
+    work[b, _W_STIFF + 53, l] = (mode_g2 * mode_g3 * cs) if use else 0.0
+    work[b, _W_STIFF + 54, l] = (mode_g3 * mode_g3 * s2) if use else 0.0
+    work[b, _W_STIFF + 55, l] = (slip) if use else 0.0
+    work[b, _W_STIFF + 56, l] = (slip * (l0 * l0 + l1 * l1)) if use else 0.0
+    # tangential parts of the modal displacements: a·b − (a·n)(b·n)
+    work[b, _W_STIFF + 57, l] = (slip * (aA[0] * aA[0] + aA[1] * aA[1] + aA[2] * aA[2] - gA * gA)) if use else 0.0
+    work[b, _W_STIFF + 58, l] = (slip * (aA[0] * aB[0] + aA[1] * aB[1] + aA[2] * aB[2] - gA * gB)) if use else 0.0
+    work[b, _W_STIFF + 59, l] = (slip * (aB[0] * aB[0] + aB[1] * aB[1] + aB[2] * aB[2] - gB * gB)) if use else 0.0
+
+
+@njit(nogil=True, inline="always")
+def _move_node(work, b, l, to_b, to_l):
+    """Copy node (b, l)'s table rows, height, amplitude and half-arc to (to_b, to_l)."""
+    for k in range(10):
+        work[to_b, _W_NODE + k, to_l] = work[b, _W_NODE + k, l]
+    work[to_b, _W_Q0Z, to_l] = work[b, _W_Q0Z, l]
+    work[to_b, _W_AMP, to_l] = work[b, _W_AMP, l]
+    work[to_b, _W_HALF, to_l] = work[b, _W_HALF, l]
+
+
+@njit(nogil=True, inline="always")
+def _clear_sums(work, b, l):
+    """Node ``j``'s point sums back to their start (0; the last touching point at θ = 0)."""
+    for k in range(_N_SUMS):
+        work[b, _W_SUMS + k, l] = 0.0
+    work[b, _W_LAST, l] = 1.0
+
+
+@njit(nogil=True, inline="always")
+def _row3(work, row, b, l):
+    """Rows ``row … row + 2`` of column ``j`` as a 3-tuple."""
+    return work[b, row, l], work[b, row + 1, l], work[b, row + 2, l]
+
+
+@njit(nogil=True, error_model="numpy", inline="always")
+def _flat_means(y, P, nodes, gauss_x, gauss_w, stiff):
+    """:func:`_contact_means` for the flat face, by moments and node-parallel.
 
     The normal n = R·(0, 0, −1) is the same at every point, and the lever l, the relative
     velocity v, the normal approach v·n and the tangential slip t = v − (v·n)·n are affine
-    in (cos θ, sin θ) with per-node coefficients. Per point only the penetration, the
-    pressure (clipped at 0), |t| and the normal and friction force magnitudes fn, ff are
-    evaluated; the sums Σ w·fn·(1, c, s, c², cs, s²) and Σ w·ff·(1, c, s, …, s³) (c = cos θ,
-    s = sin θ) then give the force, moment and their first harmonics exactly as the
-    point-by-point sums would (same equations as :func:`node_contact`, summed in another
-    order).
+    in (cos θ, sin θ) with per-node coefficients. The sums Σ w·fn·(1, c, s, c², cs, s²) and
+    Σ w·ff·(1, c, s, …, s³) (c = cos θ, s = sin θ) over a node's arc then give its force,
+    moment and their first harmonics exactly as the point-by-point sums would (same
+    equations as :func:`node_contact`, summed in another order).
+
+    Each stage runs over the nodes at once, in blocks of :data:`_LANES` in the rows of one
+    work array (see :data:`_N_WORK`), so that its loop vectorises: every node's arc (its
+    height amplitude and half-arc, with :func:`_acos`); then, for the nodes that touch the
+    face only (moved forward, in node order), the set-up, the quadrature points (node by
+    node within each point, each node's sums in point order) and the per-node results
+    including the linearisation's terms. The totals then add up node by node in node
+    order, as the point-by-point path does (the perfect motor's symmetric sums cancel to
+    rounding). The results agree with the former node-by-node evaluation to rounding
+    (≈ 1e-16 relative).
     """
+    xar, xai = y[S_XI], y[S_XID]           # X_A = xar + i·xai
+    xbr, xbi = y[S_XI + 1], y[S_XID + 1]
+    omega = P[P_OMEGA]
+    X0, X1, X2 = y[S_POS], y[S_POS + 1], y[S_POS + 2]
+    V0, V1, V2 = y[S_VEL], y[S_VEL + 1], y[S_VEL + 2]
+    Rm, w0, w1, w2 = rotor_pose(y)
+    w = (w0, w1, w2)
     R00, R01, R02, R10, R11, R12, R20, R21, R22 = Rm
     h, kc, cv, mu = P[P_H_COM], P[P_K_CONTACT], P[P_C_CONTACT], P[P_MU]
     reg2 = P[P_SLIP_REG] ** 2
     n = (-R02, -R12, -R22)
-    # lever l = R·(qx, qy, −h) = L0 + Lc·c + Ls·s
-    L0 = (R00 * q0x + R01 * q0y - h * R02, R10 * q0x + R11 * q0y - h * R12, R20 * q0x + R21 * q0y - h * R22)
-    Lc = (R00 * Qx.real + R01 * Qy.real, R10 * Qx.real + R11 * Qy.real, R20 * Qx.real + R21 * Qy.real)
-    Ls = (-(R00 * Qx.imag + R01 * Qy.imag), -(R10 * Qx.imag + R11 * Qy.imag), -(R20 * Qx.imag + R21 * Qy.imag))
-    # relative velocity v = V + ω × l − vs, split into normal approach and tangential slip
-    wL = _cross(w, L0)
-    d0, t0 = _normal_split((V[0] + wL[0], V[1] + wL[1], V[2] + wL[2]), n)
-    wL = _cross(w, Lc)
-    dc, tc = _normal_split((wL[0] - Ui[0], wL[1] - Ui[1], wL[2] - Ui[2]), n)
-    wL = _cross(w, Ls)
-    ds, ts = _normal_split((wL[0] - Ur[0], wL[1] - Ur[1], wL[2] - Ur[2]), n)
-    N0 = Nc = Ns = Ncc = Ncs = Nss = 0.0
-    T0 = Tc = Ts = Tcc = Tcs = Tss = Tccc = Tccs = Tcss = Tsss = 0.0
-    K0 = Kc = Ks = Kcc = Kcs = Kss = 0.0
-    contacts = elastic = d_visc = d_fric = 0.0
-    last_c, last_s = 1.0, 0.0
-    for g in range(count):
-        c, s, weight = quad[0, g, col], quad[1, g, col], quad[2, g, col]
-        delta = (q0z + amplitude * c) + h
-        ddot = d0 + dc * c + ds * s
-        p = kc * delta + cv * ddot
-        touch = delta > 0.0
-        pushes = touch and p > 0.0
-        # selects rather than branches: below the face and where the layer does not push,
-        # the weights vanish
-        w_touch = weight if touch else 0.0
-        p_push = p if pushes else 0.0
-        w_fn = weight * p_push
-        w_k = weight if pushes else 0.0
-        tx = t0[0] + tc[0] * c + ts[0] * s
-        ty = t0[1] + tc[1] * c + ts[1] * s
-        tz = t0[2] + tc[2] * c + ts[2] * s
-        slip2 = tx * tx + ty * ty + tz * tz
-        w_ff = mu * w_fn / math.sqrt(slip2 + reg2)
-        cc, cs, ss = c * c, c * s, s * s
-        contacts += w_touch
-        elastic += w_touch * delta * delta
-        d_visc += w_touch * (p_push - kc * delta) * ddot
-        d_fric += w_ff * slip2
-        N0 += w_fn
-        Nc += w_fn * c
-        Ns += w_fn * s
-        T0 += w_ff
-        Tc += w_ff * c
-        Ts += w_ff * s
-        Tcc += w_ff * cc
-        Tcs += w_ff * cs
-        Tss += w_ff * ss
+    face = -h
+    n_nodes, n_gauss = nodes.shape[1], gauss_x.shape[0]
+    n_full = 2 * n_gauss
+    linearise = stiff.shape[0] > 0
+    n_blocks = (n_nodes + _LANES - 1) // _LANES
+    work = np.empty((n_blocks, _N_WORK, _LANES))
+    # the node table into the blocks (the loops below then touch no other array), the
+    # last block padded with the last node
+    full = n_nodes // _LANES
+    for k in range(10):
+        for b in range(full):
+            for l in range(_LANES):
+                work[b, _W_NODE + k, l] = nodes[k, _LANES * b + l]
+        for j in range(_LANES * full, _LANES * n_blocks):
+            work[full, _W_NODE + k, j - _LANES * full] = nodes[k, min(j, n_nodes - 1)]
+    # every node's arc (as _half_arc, with a vectorising acos)
+    for b in range(n_blocks):
+        for l in range(_LANES):
+            q0x, q0y, q0z, C, Qzr, Qzi = _ellipse(
+                work[b, _W_NODE, l], work[b, _W_NODE + 1, l], work[b, _W_NODE + 2, l], work[b, _W_NODE + 3, l],
+                work[b, _W_NODE + 4, l], work[b, _W_NODE + 5, l], work[b, _W_NODE + 6, l], work[b, _W_NODE + 7, l],
+                work[b, _W_NODE + 9, l], xar, xai, xbr, xbi, X0, X1, X2, Rm)
+            amplitude = math.sqrt(Qzr * Qzr + Qzi * Qzi)
+            arc = _acos(min(max((face - q0z) / amplitude, -1.0), 1.0))
+            above = q0z - amplitude > face
+            work[b, _W_HALF, l] = _NO_CONTACT if q0z + amplitude <= face else (_WHOLE_PERIOD if above else arc)
+            work[b, _W_Q0Z, l], work[b, _W_AMP, l] = q0z, amplitude
+    # from here on only the nodes that touch the face, in node order (moved forward in
+    # place), the last block padded with the last of them
+    m = 0
+    for j in range(n_nodes):
+        b, l = j // _LANES, j % _LANES
+        if work[b, _W_HALF, l] != _NO_CONTACT:
+            if m != j:
+                _move_node(work, b, l, m // _LANES, m % _LANES)
+            m += 1
+    m_blocks = (m + _LANES - 1) // _LANES
+    for j in range(m, _LANES * m_blocks):
+        _move_node(work, (m - 1) // _LANES, (m - 1) % _LANES, j // _LANES, j % _LANES)
+    n_blocks = m_blocks
+    for b in range(n_blocks):
+      for l in range(_LANES):
+        q0x, q0y, q0z, C, Qzr, Qzi = _ellipse(
+            work[b, _W_NODE, l], work[b, _W_NODE + 1, l], work[b, _W_NODE + 2, l], work[b, _W_NODE + 3, l],
+            work[b, _W_NODE + 4, l], work[b, _W_NODE + 5, l], work[b, _W_NODE + 6, l], work[b, _W_NODE + 7, l],
+            work[b, _W_NODE + 9, l], xar, xai, xbr, xbi, X0, X1, X2, Rm)
+        Cxr, Cxi, Cyr, Cyi, Czr, Czi = C
+        amplitude = work[b, _W_AMP, l]
+        # e^{iψ} at the highest point of the ellipse: θ counts from there on the arc and over
+        # the whole period alike
+        positive = amplitude > 0.0
+        tr = Qzr / amplitude if positive else 1.0
+        ti = -Qzi / amplitude if positive else 0.0
+        # On the arc, e^{iψ} = top·e^{iθ}: each coordinate is q0 + Re(Q'·e^{iθ}) with Q' = Q·top
+        # (for the height, Q'z = |Qz|), each stator velocity −ω·Im(C'·e^{iθ}) with C' = C·top
+        # (the products as numba's complex ones)
+        ar, ai = R00 * Cxr + R10 * Cyr + R20 * Czr, R00 * Cxi + R10 * Cyi + R20 * Czi
+        Qxr, Qxi = ar * tr - ai * ti, ar * ti + ai * tr
+        ar, ai = R01 * Cxr + R11 * Cyr + R21 * Czr, R01 * Cxi + R11 * Cyi + R21 * Czi
+        Qyr, Qyi = ar * tr - ai * ti, ar * ti + ai * tr
+        Ur = (-omega * (Cxr * tr - Cxi * ti), -omega * (Cyr * tr - Cyi * ti), -omega * (Czr * tr - Czi * ti))
+        Ui = (-omega * (Cxr * ti + Cxi * tr), -omega * (Cyr * ti + Cyi * tr), -omega * (Czr * ti + Czi * tr))
+        # lever l = R·(qx, qy, −h) = L0 + Lc·c + Ls·s
+        L0 = (R00 * q0x + R01 * q0y - h * R02, R10 * q0x + R11 * q0y - h * R12, R20 * q0x + R21 * q0y - h * R22)
+        Lc = (R00 * Qxr + R01 * Qyr, R10 * Qxr + R11 * Qyr, R20 * Qxr + R21 * Qyr)
+        Ls = (-(R00 * Qxi + R01 * Qyi), -(R10 * Qxi + R11 * Qyi), -(R20 * Qxi + R21 * Qyi))
+        # relative velocity v = V + ω × l − vs, split into normal approach and tangential slip
+        wL = _cross(w, L0)
+        d0, t0 = _normal_split((V0 + wL[0], V1 + wL[1], V2 + wL[2]), n)
+        wL = _cross(w, Lc)
+        dc, tc = _normal_split((wL[0] - Ui[0], wL[1] - Ui[1], wL[2] - Ui[2]), n)
+        wL = _cross(w, Ls)
+        ds, ts = _normal_split((wL[0] - Ur[0], wL[1] - Ur[1], wL[2] - Ur[2]), n)
+        work[b, _W_D, l], work[b, _W_D + 1, l], work[b, _W_D + 2, l] = d0, dc, ds
+        work[b, _W_TOP, l], work[b, _W_TOP + 1, l] = tr, ti
+        for k in range(3):
+            work[b, _W_T0 + k, l], work[b, _W_TC + k, l], work[b, _W_TS + k, l] = t0[k], tc[k], ts[k]
+            work[b, _W_L0 + k, l], work[b, _W_LC + k, l], work[b, _W_LS + k, l] = L0[k], Lc[k], Ls[k]
+    whole = False
+    for j in range(m):
+        whole = whole or work[j // _LANES, _W_HALF, j % _LANES] == _WHOLE_PERIOD
+    for b in range(n_blocks):
+        for k in range(_N_SUMS):
+            for l in range(_LANES):
+                work[b, _W_SUMS + k, l] = 0.0
+        for l in range(_LANES):
+            work[b, _W_LAST, l] = 1.0
+    # the Gauss points of every arc, each point's cos/sin computed in place (as _fill_arcs
+    # does; the mirrored points' values agree exactly: the series is odd/even)
+    for g in range(n_gauss):
+        x, weight = gauss_x[g], gauss_w[g] / (2.0 * math.pi)
+        for b in range(n_blocks):
+            for l in range(_LANES):
+                half = work[b, _W_HALF, l]
+                c, s = _cos_sin(half * x)
+                _flat_point(work, b, l, c, s, half * weight, h, kc, cv, mu, reg2, linearise)
+    if whole:
+        # nodes that touch over the whole period: equally spaced points instead (their
+        # lanes above summed unused points)
+        for j in range(m):
+            b, l = j // _LANES, j % _LANES
+            if work[b, _W_HALF, l] == _WHOLE_PERIOD:
+                _clear_sums(work, b, l)
+                for g in range(n_full):
+                    offset = 2.0 * math.pi * g / n_full
+                    _flat_point(work, b, l, math.cos(offset), math.sin(offset), 1.0 / n_full,
+                                h, kc, cv, mu, reg2, linearise)
+    for b in range(n_blocks):
+      for l in range(_LANES):
+        dA = work[b, _W_NODE + 8, l]
+        t0, tc, ts = _row3(work, _W_T0, b, l), _row3(work, _W_TC, b, l), _row3(work, _W_TS, b, l)
+        L0, Lc, Ls = _row3(work, _W_L0, b, l), _row3(work, _W_LC, b, l), _row3(work, _W_LS, b, l)
+        N0, Nc, Ns, Ncc, Ncs, Nss = (work[b, _W_N, l], work[b, _W_N + 1, l], work[b, _W_N + 2, l],
+                                     work[b, _W_N + 3, l], work[b, _W_N + 4, l], work[b, _W_N + 5, l])
+        T0, Tc, Ts, Tcc, Tcs, Tss = (work[b, _W_T, l], work[b, _W_T + 1, l], work[b, _W_T + 2, l],
+                                     work[b, _W_T + 3, l], work[b, _W_T + 4, l], work[b, _W_T + 5, l])
+        G0 = _weighted_force(n, t0, tc, ts, N0, T0, Tc, Ts)
+        Gc = _weighted_force(n, t0, tc, ts, Nc, Tc, Tcc, Tcs)
+        Gs = _weighted_force(n, t0, tc, ts, Ns, Ts, Tcs, Tss)
+        force = _scaled(dA, G0)
+        moment = _scaled(dA, _add(_cross(L0, G0), _cross(Lc, Gc), _cross(Ls, Gs)))
+        hFr, hFi = _scaled(2.0 * dA, Gc), _scaled(-2.0 * dA, Gs)
+        for k in range(3):
+            work[b, _W_FORCE + k, l], work[b, _W_MOMENT + k, l] = force[k], moment[k]
+        work[b, _W_ENERGY, l] = work[b, _W_E, l]
+        work[b, _W_ENERGY + 1, l] = 0.5 * kc * dA * work[b, _W_E + 1, l]
+        work[b, _W_ENERGY + 2, l] = dA * work[b, _W_E + 2, l]
+        work[b, _W_ENERGY + 3, l] = dA * work[b, _W_E + 3, l]
+        # the modal forces' weights of the node force (virtual work)
+        ct, st, sn, cn = work[b, _W_NODE + 1, l], work[b, _W_NODE + 2, l], work[b, _W_NODE + 3, l], work[b, _W_NODE + 4, l]
+        Rr, lr, lt = work[b, _W_NODE + 5, l], work[b, _W_NODE + 6, l], work[b, _W_NODE + 7, l]
+        aA = (ct * lr * sn - st * lt * cn, st * lr * sn + ct * lt * cn, Rr * sn)
+        aB = (ct * lr * cn + st * lt * sn, st * lr * cn - ct * lt * sn, Rr * cn)
+        # back to the wave phase: e^{−iψ} = conj(top)·e^{−iθ}
+        br, bi = work[b, _W_TOP, l], -work[b, _W_TOP + 1, l]
+        re = hFr[0] * aA[0] + hFr[1] * aA[1] + hFr[2] * aA[2]
+        im = hFi[0] * aA[0] + hFi[1] * aA[1] + hFi[2] * aA[2]
+        work[b, _W_QA, l], work[b, _W_QA + 1, l] = br * re - bi * im, br * im + bi * re
+        re = hFr[0] * aB[0] + hFr[1] * aB[1] + hFr[2] * aB[2]
+        im = hFi[0] * aB[0] + hFi[1] * aB[1] + hFi[2] * aB[2]
+        work[b, _W_QB, l], work[b, _W_QB + 1, l] = br * re - bi * im, br * im + bi * re
         if linearise:
-            Ncc += w_fn * cc
-            Ncs += w_fn * cs
-            Nss += w_fn * ss
-            Tccc += w_ff * cc * c
-            Tccs += w_ff * cc * s
-            Tcss += w_ff * ss * c
-            Tsss += w_ff * ss * s
-            K0 += w_k
-            Kc += w_k * c
-            Ks += w_k * s
-            Kcc += w_k * cc
-            Kcs += w_k * cs
-            Kss += w_k * ss
-            last_c = c if touch else last_c
-            last_s = s if touch else last_s
-    G0 = _weighted_force(n, t0, tc, ts, N0, T0, Tc, Ts)
-    Gc = _weighted_force(n, t0, tc, ts, Nc, Tc, Tcc, Tcs)
-    Gs = _weighted_force(n, t0, tc, ts, Ns, Ts, Tcs, Tss)
-    moment = _scaled(dA, _add(_cross(L0, G0), _cross(Lc, Gc), _cross(Ls, Gs)))
-    force_h1 = (_scaled(2.0 * dA, Gc), _scaled(-2.0 * dA, Gs))
-    moment_h1 = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
-    moments = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    lever = (0.0, 0.0, 0.0)
+            Tccc, Tccs, Tcss, Tsss = work[b, _W_T + 6, l], work[b, _W_T + 7, l], work[b, _W_T + 8, l], work[b, _W_T + 9, l]
+            # Σ w·e^{−iθ}·l × f with l = L0 + Lc·c + Ls·s
+            Gcc = _weighted_force(n, t0, tc, ts, Ncc, Tcc, Tccc, Tccs)
+            Gcs = _weighted_force(n, t0, tc, ts, Ncs, Tcs, Tccs, Tcss)
+            Gss = _weighted_force(n, t0, tc, ts, Nss, Tss, Tcss, Tsss)
+            hMr = _scaled(2.0 * dA, _add(_cross(L0, Gc), _cross(Lc, Gcc), _cross(Ls, Gcs)))
+            hMi = _scaled(-2.0 * dA, _add(_cross(L0, Gs), _cross(Lc, Gcs), _cross(Ls, Gss)))
+            last_c, last_s = work[b, _W_LAST, l], work[b, _W_LAST + 1, l]
+            lever = _add(L0, _scaled(last_c, Lc), _scaled(last_s, Ls))
+            for k in range(3):
+                work[b, _W_FH + 2 * k, l] = br * hFr[k] - bi * hFi[k]
+                work[b, _W_FH + 2 * k + 1, l] = br * hFi[k] + bi * hFr[k]
+                work[b, _W_MH + 2 * k, l] = br * hMr[k] - bi * hMi[k]
+                work[b, _W_MH + 2 * k + 1, l] = br * hMi[k] + bi * hMr[k]
+            # the linearisation's moments Σ w·k·dA·(1, c, s, c², cs, s²) and Σ w·c_slip
+            k_dA = kc * dA
+            s0 = k_dA * work[b, _W_K, l]
+            # the nodes that add to it: pushed (s0 > 0), not padding
+            use = (s0 > 0.0) & (_LANES * b + l < m)
+            _linearise_terms(work, b, l, use, work[b, _W_TOP, l], work[b, _W_TOP + 1, l], s0,
+                             k_dA * work[b, _W_K + 1, l], k_dA * work[b, _W_K + 2, l], k_dA * work[b, _W_K + 3, l],
+                             k_dA * work[b, _W_K + 4, l], k_dA * work[b, _W_K + 5, l], dA * T0,
+                             n[0], n[1], n[2], lever[0], lever[1], lever[2], aA, aB)
+
+    F0 = F1 = F2 = 0.0
+    M0 = M1 = M2 = 0.0
+    QA = QB = 0j
+    FH0 = FH1 = FH2 = 0j
+    MH0 = MH1 = MH2 = 0j
+    contacts = elastic = d_fric = d_visc = 0.0
     if linearise:
-        # Σ w·e^{−iθ}·l × f with l = L0 + Lc·c + Ls·s
-        Gcc = _weighted_force(n, t0, tc, ts, Ncc, Tcc, Tccc, Tccs)
-        Gcs = _weighted_force(n, t0, tc, ts, Ncs, Tcs, Tccs, Tcss)
-        Gss = _weighted_force(n, t0, tc, ts, Nss, Tss, Tcss, Tsss)
-        moment_h1 = (_scaled(2.0 * dA, _add(_cross(L0, Gc), _cross(Lc, Gcc), _cross(Ls, Gcs))),
-                     _scaled(-2.0 * dA, _add(_cross(L0, Gs), _cross(Lc, Gcs), _cross(Ls, Gss))))
-        k = kc * dA
-        moments = (k * K0, k * Kc, k * Ks, k * Kcc, k * Kcs, k * Kss, dA * T0)
-        lever = _add(L0, _scaled(last_c, Lc), _scaled(last_s, Ls))
-    energies = (contacts, 0.5 * kc * dA * elastic, dA * d_visc, dA * d_fric)
-    return _scaled(dA, G0), moment, force_h1, moment_h1, energies, moments, n, lever
+        stiff[:] = 0.0
+    for j in range(m):
+        b, l = j // _LANES, j % _LANES
+        # the rotor gets the opposite of the force on the stator node
+        F0 -= work[b, _W_FORCE, l]
+        F1 -= work[b, _W_FORCE + 1, l]
+        F2 -= work[b, _W_FORCE + 2, l]
+        M0 -= work[b, _W_MOMENT, l]
+        M1 -= work[b, _W_MOMENT + 1, l]
+        M2 -= work[b, _W_MOMENT + 2, l]
+        contacts += work[b, _W_ENERGY, l]
+        elastic += work[b, _W_ENERGY + 1, l]
+        d_visc += work[b, _W_ENERGY + 2, l]
+        d_fric += work[b, _W_ENERGY + 3, l]
+        QA += complex(work[b, _W_QA, l], work[b, _W_QA + 1, l])
+        QB += complex(work[b, _W_QB, l], work[b, _W_QB + 1, l])
+        if linearise:
+            FH0 -= complex(work[b, _W_FH, l], work[b, _W_FH + 1, l])
+            FH1 -= complex(work[b, _W_FH + 2, l], work[b, _W_FH + 3, l])
+            FH2 -= complex(work[b, _W_FH + 4, l], work[b, _W_FH + 5, l])
+            MH0 -= complex(work[b, _W_MH, l], work[b, _W_MH + 1, l])
+            MH1 -= complex(work[b, _W_MH + 2, l], work[b, _W_MH + 3, l])
+            MH2 -= complex(work[b, _W_MH + 4, l], work[b, _W_MH + 5, l])
+    if linearise:
+        # the linearisation as _linearise_node's sums, node by node in node order per entry
+        # (the nodes that do not add hold 0), eight nodes of a block at a time
+        terms = np.zeros(_N_TERMS)
+        for b in range(n_blocks):
+            for e in range(_N_TERMS):
+                s = terms[e]
+                for l in range(_LANES):
+                    s += work[b, _W_STIFF + e, l]
+                terms[e] = s
+        e = 0
+        for a in range(N_COORDS):
+            for col in range(a, N_COORDS):
+                stiff[a * N_COORDS + col] = terms[e]
+                e += 1
+        for k in range(5):
+            stiff[STIFF_SLIP_LATERAL + k] = terms[e + k]
+    return (F0, F1, F2, M0, M1, M2, QA, QB, FH0, FH1, FH2, MH0, MH1, MH2, contacts, elastic, d_fric, d_visc)
 
 
 @njit(nogil=True, error_model="numpy", inline="always")
 def _contact_means(y, P, nodes, gauss_x, gauss_w, curved, stiff):
     """Period means and first harmonics of the contact of every node, by quadrature over its
-    contact arc (:func:`_flat_arc` for the flat face, :func:`_general_arc` otherwise).
-    ``curved`` is a constant at each call site, so the flat face compiles without the
-    curved-face branches. A non-empty ``stiff`` asks for everything: the contact's
+    contact arc, point by point (:func:`_general_arc`; :func:`_flat_means` is the flat
+    face's by moments). ``curved`` is a constant at each call site. A non-empty ``stiff`` asks for everything: the contact's
     linearisation into it (see :data:`N_STIFF`) and the first harmonics of the rotor force
     and moment; without it (an inner stage of the step) they are left at 0."""
     xar, xai = y[S_XI], y[S_XID]           # X_A = xar + i·xai
@@ -448,10 +815,7 @@ def _contact_means(y, P, nodes, gauss_x, gauss_w, curved, stiff):
         Ux, Uy, Uz = complex(Cxr, Cxi) * top, complex(Cyr, Cyi) * top, complex(Czr, Czi) * top
         Ur = (-omega * Ux.real, -omega * Uy.real, -omega * Uz.real)
         Ui = (-omega * Ux.imag, -omega * Uy.imag, -omega * Uz.imag)
-        if curved:
-            sums = _general_arc(quad, col, count, q0x, q0y, q0z, Qx, Qy, amplitude, Ur, Ui, dA, Rm, V, w, P, True, linearise)
-        else:
-            sums = _flat_arc(quad, col, count, q0x, q0y, q0z, Qx, Qy, amplitude, Ur, Ui, dA, Rm, V, w, P, linearise)
+        sums = _general_arc(quad, col, count, q0x, q0y, q0z, Qx, Qy, amplitude, Ur, Ui, dA, Rm, V, w, P, curved, linearise)
         force, moment, force_h1, moment_h1, energies, moments, normal, lever = sums
         ct, st, sn, cn = nodes[1, j], nodes[2, j], nodes[3, j], nodes[4, j]
         Rr, lr, lt = nodes[5, j], nodes[6, j], nodes[7, j]
@@ -503,7 +867,7 @@ def rhs_averaged(y, P, nodes, gauss_x, gauss_w, dy, aux, stiff):
     if P[P_CONE] != 0.0 or P[P_CURV] != 0.0:
         sums = _contact_means(y, P, nodes, gauss_x, gauss_w, True, stiff)
     else:
-        sums = _contact_means(y, P, nodes, gauss_x, gauss_w, False, stiff)
+        sums = _flat_means(y, P, nodes, gauss_x, gauss_w, stiff)
     F0, F1, F2, M0, M1, M2, QA, QB, FH0, FH1, FH2, MH0, MH1, MH2, contacts, elastic, d_fric, d_visc = sums
     XA = complex(y[S_XI], y[S_XID])
     XB = complex(y[S_XI + 1], y[S_XID + 1])
