@@ -358,7 +358,7 @@ def _flat_point(work, b, l, c, s, weight, h, kc, cv, mu, reg2, linearise):
     delta = (work[b, _W_Q0Z, l] + work[b, _W_AMP, l] * c) + h
     ddot = work[b, _W_D, l] + work[b, _W_D + 1, l] * c + work[b, _W_D + 2, l] * s
     p = kc * delta + cv * ddot
-    touch = delta > 0.0
+    touch = delta > 0.0 and weight > 0.0  # weight 0: a point of another kind of node
     pushes = touch and p > 0.0
     # selects rather than branches: below the face and where the layer does not push,
     # the weights vanish
@@ -493,14 +493,6 @@ def _move_node(work, b, l, to_b, to_l):
 
 
 @njit(nogil=True, inline="always")
-def _clear_sums(work, b, l):
-    """Node ``j``'s point sums back to their start (0; the last touching point at θ = 0)."""
-    for k in range(_N_SUMS):
-        work[b, _W_SUMS + k, l] = 0.0
-    work[b, _W_LAST, l] = 1.0
-
-
-@njit(nogil=True, inline="always")
 def _row3(work, row, b, l):
     """Rows ``row … row + 2`` of column ``j`` as a 3-tuple."""
     return work[b, row, l], work[b, row + 1, l], work[b, row + 2, l]
@@ -626,25 +618,26 @@ def _flat_means(y, P, nodes, gauss_x, gauss_w, stiff):
         for l in range(_LANES):
             work[b, _W_LAST, l] = 1.0
     # the Gauss points of every arc, each point's cos/sin computed in place (as _fill_arcs
-    # does; the mirrored points' values agree exactly: the series is odd/even)
+    # does; the mirrored points' values agree exactly: the series is odd/even); the nodes
+    # that touch over the whole period take weight 0 here
     for g in range(n_gauss):
         x, weight = gauss_x[g], gauss_w[g] / (2.0 * math.pi)
         for b in range(n_blocks):
             for l in range(_LANES):
                 half = work[b, _W_HALF, l]
                 c, s = _cos_sin(half * x)
-                _flat_point(work, b, l, c, s, half * weight, h, kc, cv, mu, reg2, linearise)
+                arc_weight = half * weight if half != _WHOLE_PERIOD else 0.0
+                _flat_point(work, b, l, c, s, arc_weight, h, kc, cv, mu, reg2, linearise)
     if whole:
-        # nodes that touch over the whole period: equally spaced points instead (their
-        # lanes above summed unused points)
-        for j in range(m):
-            b, l = j // _LANES, j % _LANES
-            if work[b, _W_HALF, l] == _WHOLE_PERIOD:
-                _clear_sums(work, b, l)
-                for g in range(n_full):
-                    offset = 2.0 * math.pi * g / n_full
-                    _flat_point(work, b, l, math.cos(offset), math.sin(offset), 1.0 / n_full,
-                                h, kc, cv, mu, reg2, linearise)
+        # the nodes that touch over the whole period: equally spaced points, the others
+        # weight 0 (a rotor at rest on the teeth has every node here: one pass over all)
+        for g in range(n_full):
+            offset = 2.0 * math.pi * g / n_full
+            c, s = math.cos(offset), math.sin(offset)
+            for b in range(n_blocks):
+                for l in range(_LANES):
+                    period_weight = 1.0 / n_full if work[b, _W_HALF, l] == _WHOLE_PERIOD else 0.0
+                    _flat_point(work, b, l, c, s, period_weight, h, kc, cv, mu, reg2, linearise)
     for b in range(n_blocks):
       for l in range(_LANES):
         dA = work[b, _W_NODE + 8, l]
