@@ -149,8 +149,9 @@ def test_realtime_servo_and_sim_settle_a_ten_track_seek_like_the_in_process_loop
     """Both nodes paced to the wall clock, as ``trum servo --with-sim --timing realtime``
     runs them (the servo in its process, the sim in one of its own): the seek settles and
     stays. The in-process loop with the realtime sim's one-period delay is the ideal timing;
-    over ROS a state that comes late costs its command one period more, so the realtime
-    seek settles no earlier and somewhat later (44–100 ms in six runs here, 44 ms ideal)."""
+    over ROS a state that comes late costs its command one period more or changes which
+    state a command answers, so the realtime seek settles near it (18–22 ms in five runs
+    here, 22 ms ideal, amplitude drive)."""
     import json
     import subprocess
     import sys
@@ -169,5 +170,5 @@ def test_realtime_servo_and_sim_settle_a_ten_track_seek_like_the_in_process_loop
     seek, realtime = metrics["seeks"][0], metrics["realtime"]
     assert seek["distance_track"] == 10.0
     assert abs(seek["final_pes_track"]) < 0.1
-    assert expected.settle_write_s - 2 * sp.sample_period_s <= seek["settle_write_s"] < timing["dwell_s"]
+    assert expected.settle_write_s - 3 * sp.sample_period_s <= seek["settle_write_s"] < timing["dwell_s"]
     assert realtime["interval_mean_s"] == pytest.approx(sp.sample_period_s, rel=0.25)  # stamps: sim time

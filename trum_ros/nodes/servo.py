@@ -27,8 +27,8 @@ to the wall clock: a sample is taken as soon as a ``joint_states`` and an
 sample's, have arrived; the script starts once the states of the last ``steady_s`` have
 come regularly and on time (not while the sim starts up or catches up with the wall clock),
 and the node gives up after ``start_timeout_s`` without that; the servo parameters default to
-:data:`~trum_ros.servo.controller.REALTIME_GAINS` (500 Hz, phase drive: the sim must run 2 ms
-control periods and publish at 500 Hz); the metrics add the sample intervals and the delivery latency, receipt minus
+:data:`~trum_ros.servo.controller.REALTIME_GAINS` (500 Hz: the sim must run 2 ms control
+periods and publish at 500 Hz); the metrics add the sample intervals and the delivery latency, receipt minus
 stamp). The scripted seek list (``seeks``, tracks, each held ``dwell_s``, then
 ``follow_revolutions`` of track following, after ``lead_s`` on track 0) runs from the start;
 a ``servo/target`` message overrides the script's target from then on. At the end the node

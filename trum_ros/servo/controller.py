@@ -214,16 +214,13 @@ class ServoParams:
 #: 10⁶ tracks): at this bandwidth the standing wave's push (≈ 0.1 % effort, 7 rad/s²) would
 #: otherwise throw the head tens of tracks after every long seek, so the integral is kept as
 #: the estimate of that push; the lead-in on track 0 (the node's ``lead_s``) lets it learn
-#: the push before the first seek. The drive mode is ``phase``: at the target the floating
-#: rotor touches few teeth and the sim's model takes ≈ 0.4 ms of its 2 ms period (measured
-#: in-process), while in ``amplitude`` mode the rotor rests on every tooth at ≈ 0 V and the
-#: model takes ≈ 1.1 ms, so that with rclpy's share the sim node cannot catch up after a
-#: hiccup and ran 6–44 ms behind the wall clock (median state latency; 0.8–0.9 ms in phase
-#: mode). The speed-source modes, a pure integrator behind the delay, take k1 = 120 1/s and
-#: no speed feedback (measured in-process with the delay: 150 1/s overshoots a 10-track seek
-#: by 0.07 track, 0.5 speed feedback at 150 1/s by 0.4 track).
+#: the push before the first seek. The speed-source modes (the default ``amplitude``), a
+#: pure integrator behind the delay, take k1 = 120 1/s and no speed feedback (measured
+#: in-process with the delay: 150 1/s overshoots a 10-track seek by 0.07 track, 0.5 speed
+#: feedback at 150 1/s by 0.4 track) and settle 1-, 10-, 100- and 1000-track seeks in 14,
+#: 22, 32 and 36 ms, against the phase mode's 20, 44, 68 and 102 ms; at the target the
+#: rotor stands on the teeth with the drive off, so a late state does not disturb it.
 REALTIME_GAINS = {
-    "drive_mode": "phase",
     "sample_rate_Hz": 500.0,
     "position_gain_1_s": 107.0,
     "speed_gain_1_s": 210.0,
