@@ -160,8 +160,8 @@ def test_realtime_servo_and_sim_settle_a_ten_track_seek_like_the_in_process_loop
 
     run = subprocess.run([sys.executable, "-m", "trum_ros.cli", "servo", "--with-sim", "--timing", "realtime",
                           "--seeks", "10", "--revolutions", "0", "--json"],
-                         stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, timeout=120)
-    assert run.returncode == 0
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, timeout=120)
+    assert run.returncode == 0, run.stderr[-3000:]
     metrics = json.loads(run.stdout)
     sp, timing = realtime_params(), SCRIPT_TIMING["realtime"]
     offline = run_in_process(AveragedStepper(load_params(None, ["solver.initial_spin_rad_s=0"])), sp,
