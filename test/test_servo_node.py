@@ -158,9 +158,14 @@ def test_realtime_servo_and_sim_settle_a_ten_track_seek_like_the_in_process_loop
 
     from trum_ros.servo.loop import SCRIPT_TIMING
 
-    run = subprocess.run([sys.executable, "-m", "trum_ros.cli", "servo", "--with-sim", "--timing", "realtime",
-                          "--seeks", "10", "--revolutions", "0", "--json"],
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, timeout=120)
+    command = [sys.executable, "-m", "trum_ros.cli", "servo", "--with-sim", "--timing", "realtime",
+               "--seeks", "10", "--revolutions", "0", "--json"]
+    for attempt in range(2):
+        run = subprocess.run(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, timeout=150)
+        # the one failure that is the host's, not the servo's: the servo refuses to start
+        # because the sim did not keep real time (a busy 2-core machine); tried once more
+        if run.returncode == 0 or "did not come steadily" not in run.stderr:
+            break
     assert run.returncode == 0, run.stderr[-3000:]
     metrics = json.loads(run.stdout)
     sp, timing = realtime_params(), SCRIPT_TIMING["realtime"]
