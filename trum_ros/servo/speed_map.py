@@ -26,6 +26,7 @@ import math
 import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -57,6 +58,17 @@ class SpeedMap:
         if min(self.amplitude_V) <= 0 or min(self.frequency_Hz) <= 0:
             raise ValueError("amplitudes and frequencies of a speed map must be positive")
 
+    @classmethod
+    def from_curve(cls, curve: Sequence[tuple[float, float]], speeds_track_s: Sequence[float]) -> "SpeedMap":
+        """The map of a drive curve ((V, Hz) from full effort down) and its speeds, in the
+        curve's order."""
+        return cls(tuple(speeds_track_s[::-1]), tuple(v for v, _ in curve[::-1]), tuple(f for _, f in curve[::-1]))
+
+    @cached_property
+    def _log_table(self) -> tuple[np.ndarray, np.ndarray]:
+        """log speed and log amplitude of the points (interpolated once per servo sample)."""
+        return np.log(self.speed_track_s), np.log(self.amplitude_V)
+
     @property
     def top_speed_track_s(self) -> float:
         """The fastest point's speed: full effort."""
@@ -76,8 +88,8 @@ class SpeedMap:
         if speed >= self.top_speed_track_s:
             return self.amplitude_V[-1], self.frequency_Hz[-1]
         x = math.log(speed)
-        log_speed = np.log(self.speed_track_s)
-        return (math.exp(float(np.interp(x, log_speed, np.log(self.amplitude_V)))),
+        log_speed, log_amplitude = self._log_table
+        return (math.exp(float(np.interp(x, log_speed, log_amplitude))),
                 float(np.interp(x, log_speed, self.frequency_Hz)))
 
 
@@ -124,20 +136,16 @@ def measure_speed_map(params: ModelParams, curve: Sequence[tuple[float, float]],
             progress(k + 1, len(curve))
     if np.any(np.diff(speeds) >= 0):
         raise ValueError(f"the speed does not fall along the curve {list(curve)}: {speeds} tracks/s")
-    return SpeedMap(tuple(speeds[::-1]), tuple(v for v, _ in curve[::-1]), tuple(f for _, f in curve[::-1]))
+    return SpeedMap.from_curve(curve, speeds)
 
 
 #: measured on ``hdd_pull_spring.yaml`` (solver.initial_spin_rad_s = 0) at 75 nm tracks on
 #: the 20 mm arm by ``python -m trum_ros.servo.speed_map``
-AMPLITUDE_SPEED_MAP = SpeedMap(
-    speed_track_s=(5.7023, 35.751, 144.61, 604.76, 2887.1, 21800, 1.8198e5, 1.3166e6, 1.2798e7, 3.4001e7),
-    amplitude_V=tuple(v for v, _ in AMPLITUDE_CURVE[::-1]),
-    frequency_Hz=tuple(f for _, f in AMPLITUDE_CURVE[::-1]))
-FREQUENCY_SPEED_MAP = SpeedMap(
-    speed_track_s=(6.4675, 40.591, 164.82, 700.41, 3608.6, 47668, 2.1241e6, 3.1095e6, 4.6975e6, 6.9137e6,
-                   1.0068e7, 1.7874e7, 3.4001e7),
-    amplitude_V=tuple(v for v, _ in FREQUENCY_CURVE[::-1]),
-    frequency_Hz=tuple(f for _, f in FREQUENCY_CURVE[::-1]))
+AMPLITUDE_SPEED_MAP = SpeedMap.from_curve(
+    AMPLITUDE_CURVE, (3.4001e7, 1.2798e7, 1.3166e6, 1.8198e5, 21800, 2887.1, 604.76, 144.61, 35.751, 5.7023))
+FREQUENCY_SPEED_MAP = SpeedMap.from_curve(
+    FREQUENCY_CURVE, (3.4001e7, 1.7874e7, 1.0068e7, 6.9137e6, 4.6975e6, 3.1095e6, 2.1241e6, 47668, 3608.6, 700.41,
+                      164.82, 40.591, 6.4675))
 #: the map of each speed-source drive mode
 SPEED_MAPS = {"amplitude": AMPLITUDE_SPEED_MAP, "frequency": FREQUENCY_SPEED_MAP}
 
@@ -160,7 +168,8 @@ def main(argv: list[str] | None = None) -> int:
     for name, curve in (("amplitude", AMPLITUDE_CURVE), ("frequency", FREQUENCY_CURVE)):
         speed_map = measure_speed_map(params, curve, track_per_rad,
                                       lambda k, n: print(f"{name}: {k}/{n} points", file=sys.stderr, flush=True))
-        print(f"{name}_speed_track_s = ({', '.join(f'{s:.5g}' for s in speed_map.speed_track_s)})")
+        print(f"{name} speeds from full effort down (tracks/s): "
+              f"({', '.join(f'{s:.5g}' for s in speed_map.speed_track_s[::-1])})")
     return 0
 
 
