@@ -214,20 +214,18 @@ def test_contact_linearisation_matches_finite_differences():
     assert -slope(S_XI, 1e-10, AA_QMODAL) == pytest.approx(2 * K[6, 6], rel=0.25)
 
 
-@pytest.mark.parametrize("name", ["hdd_pull_spring", "thesis_case1"])
-@pytest.mark.parametrize("press_m", [0.0, 3e-6])
-def test_flat_face_moments_match_the_point_by_point_sums(name, press_m):
-    """The flat face's period means by moments (averaged_kernel._flat_arc) against the
-    point-by-point sums over node_contact (_general_arc, which a cone of 1e-300 selects:
-    the same face to rounding), on partial arcs (running) and, pressed in, over the whole
-    period: means, first harmonics, energies, rates and the linearisation agree to rounding."""
+def _flat_and_point_by_point(name, press_m, tilt_rad=0.0):
+    """The averaged rates, averages and linearisation of a running state, pressed in by
+    ``press_m`` and tilted by ``tilt_rad``, by the flat face's node-parallel path and by the
+    point-by-point sums (a cone of 1e-300 selects them: the same face to rounding)."""
     from trum_ros.model import layout as L
-    from trum_ros.model.averaged_kernel import N_COORDS, N_STIFF, STIFF_MODAL_SLIP, rhs_averaged
+    from trum_ros.model.averaged_kernel import N_STIFF, rhs_averaged
 
     stepper = AveragedStepper(params(name, "solver.initial_spin_rad_s=-100"))
     stepper.advance(3e-3)
     y = stepper.state.copy()
     y[S_POS + 2] -= press_m
+    y[L.S_ANG] += tilt_rad
 
     def evaluate(cone):
         P = stepper.system.packed.copy()
@@ -236,7 +234,20 @@ def test_flat_face_moments_match_the_point_by_point_sums(name, press_m):
         rhs_averaged(y, P, stepper.system.nodes.table, stepper.gauss_x, stepper.gauss_w, dy, aux, stiff)
         return dy, aux, stiff
 
-    (dy, aux, stiff), (dy_ref, aux_ref, stiff_ref) = evaluate(0.0), evaluate(1e-300)
+    return stepper, evaluate(0.0), evaluate(1e-300)
+
+
+@pytest.mark.parametrize("name", ["hdd_pull_spring", "thesis_case1"])
+@pytest.mark.parametrize("press_m", [0.0, 3e-6])
+def test_flat_face_moments_match_the_point_by_point_sums(name, press_m):
+    """The flat face's period means by moments (averaged_kernel._flat_means) against the
+    point-by-point sums over node_contact (_general_arc, which a cone of 1e-300 selects:
+    the same face to rounding), on partial arcs (running) and, pressed in, over the whole
+    period: means, first harmonics, energies, rates and the linearisation agree to rounding."""
+    from trum_ros.model import layout as L
+    from trum_ros.model.averaged_kernel import N_COORDS, STIFF_MODAL_SLIP
+
+    stepper, (dy, aux, stiff), (dy_ref, aux_ref, stiff_ref) = _flat_and_point_by_point(name, press_m)
     assert aux_ref[L.AA_CONTACTS] > (100.0 if press_m else 5.0)
     force = abs(aux_ref[L.AA_FORCE + 2])
     # rounding-level scales: the perfect motor's lateral force and tilting moment vanish
@@ -264,22 +275,8 @@ def test_flat_face_node_parallel_edges_match_the_point_by_point_sums(press_m, ti
     tilted and pressed in (some nodes off the face, some on partial arcs, some over the
     whole period, in one evaluation)."""
     from trum_ros.model import layout as L
-    from trum_ros.model.averaged_kernel import N_STIFF, rhs_averaged
 
-    stepper = AveragedStepper(params("hdd_pull_spring", "solver.initial_spin_rad_s=-100"))
-    stepper.advance(3e-3)
-    y = stepper.state.copy()
-    y[S_POS + 2] -= press_m
-    y[L.S_ANG] += tilt_rad
-
-    def evaluate(cone):
-        P = stepper.system.packed.copy()
-        P[L.P_CONE] = cone
-        dy, aux, stiff = np.empty(L.N_STATE), np.empty(L.N_AUX_AVERAGED), np.empty(N_STIFF)
-        rhs_averaged(y, P, stepper.system.nodes.table, stepper.gauss_x, stepper.gauss_w, dy, aux, stiff)
-        return dy, aux, stiff
-
-    (dy, aux, stiff), (dy_ref, aux_ref, stiff_ref) = evaluate(0.0), evaluate(1e-300)
+    _, (dy, aux, stiff), (dy_ref, aux_ref, stiff_ref) = _flat_and_point_by_point("hdd_pull_spring", press_m, tilt_rad)
     if press_m < 0.0:
         assert aux_ref[L.AA_CONTACTS] == 0.0
         assert np.all(aux[L.AA_FORCE:L.AA_FORCE + 3] == 0.0) and np.all(stiff == 0.0)
