@@ -88,7 +88,8 @@ solver:
   prescribed_spin_rad_s: .nan  # NaN = free rotor; a number holds the spin at that speed (speed–torque points)
   steady_window_fraction: 0.5  # share of the run at its end used for steady-state means
 averaged:
-  time_step_s: 0.0002  # measured: the largest step of the step-size control (where the motion is smooth; the tilted cases run at 20–40 µs under the tolerance); per period a 1 kHz mode (the lateral ripple) keeps 96.5 % of its amplitude at 0.2 ms, 99.5 % at 0.1 ms; the agreement tests pass
+  time_step_s: 0.0002  # measured: the largest step of the step-size control while the rotor moves laterally, axially or in tilt (where the motion is smooth; the tilted cases run at 20–40 µs under the tolerance); per period a 1 kHz mode (the lateral ripple) keeps 96.5 % of its amplitude at 0.2 ms, 99.5 % at 0.1 ms; the agreement tests pass
+  quiet_time_step_s: 0.001  # measured: the largest step while the rotor's lateral offset and tilt are still (their step error below 1e-4 of the tolerance: a perfect motor, by symmetry); the default motor's steady spin and axial position at 1 ms steps agree with 0.2 ms to 1e-6; the sim node's control period, so nothing is gained beyond it there
   tolerance: 0.01  # measured: local error per step (of the embedded first-order solution) as a fraction of each state's natural scale (averaged_kernel._error_scales); case 1's 3.3 kHz tilt whirl peaks 12 % below the resolved model's at 1e-2 and 1e-3, 40 % at 1e-1
   nodes_per_tooth: 1  # measured: the period averages of 1 and 8 circumferential nodes per tooth agree to 1e-5 (the wave-phase quadrature samples what the fine grid samples); radial nodes as contact.nodes_radial
   arc_points: 6  # measured: 6 and 16 Gauss points over each contact arc agree to 0.1 % in torque

@@ -147,13 +147,14 @@ def test_detuning_has_the_resonance_shape_and_never_blows_up():
     assert amps[0] < 0.1 * amps[peak] and amps[-1] < 0.1 * amps[peak]
 
 
-@pytest.mark.parametrize("step_s", [1e-5, 1e-4])
+@pytest.mark.parametrize("step_s", [1e-5, 1e-4, 1e-3])
 def test_drive_off_rotor_rests_on_still_teeth(step_s):
     """0 V from rest: the rotor sinks into the friction layer until it carries the preload
     and stays there, also at a largest step far beyond the ≈ 25 kHz full-contact axial
-    mode (0.1 ms: ω·h ≈ 16), which the Rosenbrock-W step takes implicitly."""
+    mode (0.1 ms: ω·h ≈ 16; 1 ms, the quiet step: 160), which the Rosenbrock-W step takes
+    implicitly."""
     stepper = AveragedStepper(params("hdd_pull_spring", "drive.amplitude_A_V=0", "drive.amplitude_B_V=0",
-                                     f"averaged.time_step_s={step_s}"))
+                                     f"averaged.time_step_s={step_s}", f"averaged.quiet_time_step_s={step_s}"))
     tr = stepper.advance(0.02)
     steps = stepper.integrate(0.01)[0].size
     assert steps == pytest.approx(0.01 / step_s, abs=2)  # at rest the step-size control takes the largest step
@@ -176,6 +177,39 @@ def test_step_refinement_converges():
     for field in ("position_m", "tilt_rad"):
         spread = [np.std(getattr(tr, field)[:, :2], axis=0).sum() for tr in (coarse, fine)]
         assert spread[0] == pytest.approx(spread[1], rel=0.05), field
+
+
+def _steps_s(*overrides):
+    """Step lengths over 10 ms of steady spin on the default motor."""
+    stepper = AveragedStepper(params("hdd_pull_spring", "solver.initial_spin_rad_s=-128", *overrides))
+    stepper.advance(20e-3)
+    return np.diff(stepper.integrate(10e-3)[0])
+
+
+def test_long_steps_only_while_the_rotor_is_laterally_still():
+    """The perfect motor spins laterally still (by symmetry) and steps up to
+    ``averaged.quiet_time_step_s``; a 10 nm tooth-height scatter or a 1 µm misaligned axis
+    make the rotor ripple, and the step stays within the ripple step ``averaged.time_step_s``."""
+    a = params().averaged
+    assert _steps_s().max() > 0.5 * a.quiet_time_step_s > a.time_step_s
+    for imperfection in ("teeth.height_error_rms_m=1e-8", "imperfection.radial_misalignment_m=1e-6"):
+        assert _steps_s(imperfection).max() <= a.time_step_s * (1 + 1e-9), imperfection
+
+
+def test_long_steps_and_the_samples_between_them_follow_a_fine_reference():
+    """Start-up from rest on the perfect motor in 1 ms chunks, as the sim node runs it,
+    against a largest step of 20 µs at a hundred times tighter tolerance: speed within
+    1e-4, and θz at every output sample within 5e-5 rad (1 µm at the arm tip; measured
+    3.3e-5, 1.3e-5 with the ripple step throughout). Spinning up at ≈ 3000 rad/s², a long
+    step that only watched the spin rate drifts 1.2e-4 rad in 30 ms, and samples
+    interpolated linearly between 0.76 ms steps would be 1.4e-4 rad off mid-step."""
+    runs = [simulate_averaged(params("hdd_pull_spring", *extra), 0.03, chunk_s=1e-3)[0] for extra in
+            ((), ("averaged.time_step_s=2e-5", "averaged.quiet_time_step_s=2e-5", "averaged.tolerance=1e-4"))]
+    default, fine = runs
+    np.testing.assert_array_equal(default.t_s, fine.t_s)
+    speed = [tr.angular_velocity_rad_s[-1, 2] for tr in runs]
+    assert speed[0] == pytest.approx(speed[1], rel=1e-4)
+    assert np.abs(default.theta_z_rad - fine.theta_z_rad).max() < 5e-5
 
 
 def test_contact_linearisation_matches_finite_differences():

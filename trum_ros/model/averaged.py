@@ -56,8 +56,9 @@ class AveragedStepper:
         self.state = self.system.initial_state()
         self.t_s = 0.0
         self._next_dt = self.params.averaged.time_step_s / 100.0  # the controller grows it in a few steps
-        self._last = None  # (t, state, aux) of the last step, the left end for interpolation
-        # the full evaluation at the current state, carried from chunk to chunk
+        self._quiet = False  # whether the next step may be a quiet one (integrate_averaged)
+        # the full evaluation at the current state, carried from chunk to chunk: the next
+        # step's first stage and the left end of the output interpolation
         self._f0, self._aux0, self._stiff0 = np.empty(L.N_STATE), np.empty(L.N_AUX_AVERAGED), np.empty(N_STIFF)
         self._fresh = False
 
@@ -77,18 +78,20 @@ class AveragedStepper:
 
     @property
     def time_step_s(self) -> float:
-        """``averaged.time_step_s``: the Rosenbrock-W step takes the fast linear rates (the
-        rotor's axial and tilt modes on the contact layer, ≈ 25 kHz with the drive off; the
-        envelopes' detuning) implicitly, so no stability cap applies."""
+        """``averaged.time_step_s``, the largest step while the rotor moves: the
+        Rosenbrock-W step takes the fast linear rates (the rotor's axial and tilt modes on
+        the contact layer, ≈ 25 kHz with the drive off; the envelopes' detuning)
+        implicitly, so no stability cap applies. While it is still the step may grow to
+        ``averaged.quiet_time_step_s``."""
         return self.params.averaged.time_step_s
 
     @property
     def sample_period_s(self) -> float:
         return 1.0 / self.params.averaged.output_rate_Hz
 
-    def integrate(self, duration_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
-        """Accepted steps up to ``t_s + duration_s``: (times, states, period averages, wall
-        seconds); advances the state."""
+    def integrate(self, duration_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
+        """Accepted steps up to ``t_s + duration_s``: (times, states, their rates of change,
+        period averages, wall seconds); advances the state."""
         a = self.params.averaged
         t_end = self.t_s + duration_s
         parts = []
@@ -97,44 +100,45 @@ class AveragedStepper:
         t = self.t_s
         while t < t_end:
             rows = int(math.ceil((t_end - t) / a.time_step_s)) * 2 + 16
-            times, states, aux = np.empty(rows), np.empty((rows, L.N_STATE)), np.empty((rows, L.N_AUX_AVERAGED))
-            written, self._next_dt, sound = integrate_averaged(
+            times, states = np.empty(rows), np.empty((rows, L.N_STATE))
+            rates, aux = np.empty((rows, L.N_STATE)), np.empty((rows, L.N_AUX_AVERAGED))
+            written, self._next_dt, sound, self._quiet = integrate_averaged(
                 y, self.system.packed, self.system.nodes.table, self.gauss_x, self.gauss_w, t, t_end,
-                self._next_dt, a.time_step_s, a.tolerance, self._f0, self._aux0, self._stiff0, self._fresh,
-                times, states, aux, DIVERGENCE_LIMITS[1], DIVERGENCE_LIMITS[2])
+                self._next_dt, a.time_step_s, a.quiet_time_step_s, self._quiet, a.tolerance,
+                self._f0, self._aux0, self._stiff0, self._fresh,
+                times, states, rates, aux, DIVERGENCE_LIMITS[1], DIVERGENCE_LIMITS[2])
             self._fresh = sound
             if not sound:
                 raise DivergenceError(f"averaged integration diverged at t = {times[written]:.9g} s: state "
                                       f"{np.array2string(states[written, :16], precision=4)}")
-            parts.append((times[:written], states[:written], aux[:written]))
+            parts.append((times[:written], states[:written], rates[:written], aux[:written]))
             t = float(times[written - 1]) if written else t
         wall = time.perf_counter() - start
         self.state = y
         self.t_s = t_end
-        times, states, aux = (np.concatenate([part[k] for part in parts]) for k in range(3))
-        return times, states, aux, wall
+        times, states, rates, aux = (np.concatenate([part[k] for part in parts]) for k in range(4))
+        return times, states, rates, aux, wall
 
     def advance(self, duration_s: float) -> Trajectory:
         """Integrate ``duration_s`` and return output samples at ``averaged.output_rate_Hz``."""
-        t0 = self.t_s
-        if self._last is None:
-            # the left end's averages; the evaluation is the first step's first stage too
+        if not self._fresh:
+            # the left end under the commands now in force; also the first step's first stage
             rhs_averaged(self.state, self.system.packed, self.system.nodes.table, self.gauss_x, self.gauss_w,
                          self._f0, self._aux0, self._stiff0)
             self._fresh = True
-            self._last = (t0, self.state.copy(), self._aux0.copy())
-        t, states, aux, wall = self.integrate(duration_s)
-        t_all = np.concatenate([[self._last[0]], t])
-        states_all = np.vstack([self._last[1], states])
-        aux_all = np.vstack([self._last[2], aux])
-        self._last = (t[-1], states[-1].copy(), aux[-1].copy())
+        t0 = self.t_s
+        left = (self.state.copy(), self._f0.copy(), self._aux0.copy())
+        t, states, rates, aux, wall = self.integrate(duration_s)
+        t_all = np.concatenate([[t0], t])
+        states_all, rates_all, aux_all = (np.vstack([first, rest]) for first, rest in zip(left, (states, rates, aux)))
         rate = self.params.averaged.output_rate_Hz
         first = math.floor(t0 * rate + 1e-9) + 1
         last = math.floor(t[-1] * rate + 1e-9)
         t_out = np.arange(first, last + 1) / rate
         if t_out.size == 0:
             t_out = t[-1:]
-        traj = self.system.trajectory(t_out, *rebuild_samples(t_out, t_all, states_all, aux_all, self.system.packed))
+        samples = rebuild_samples(t_out, t_all, states_all, rates_all, aux_all, self.system.packed)
+        traj = self.system.trajectory(t_out, *samples)
         self.last_wall_s = wall
         return traj
 

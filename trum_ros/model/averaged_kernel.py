@@ -917,6 +917,18 @@ _GAMMA = 1.0 - 1.0 / math.sqrt(2.0)
 #: wander by the 1 % of 100 rad/s a fixed scale allowed (measured: 0.2 track, 15 nm, of
 #: chatter at rest with 40 µs chunks)
 SPIN_RATE_FLOOR_RAD_S = 1e-2
+#: a step longer than the ripple step (``averaged.time_step_s``) is taken only while the
+#: rotor spins steadily (:func:`integrate_averaged`) and is laterally still: the error of
+#: its lateral offset and tilt within this fraction
+#: of their error scales (with the default tolerance 1 pm of offset, 0.01 nrad of tilt).
+#: Below that the ROS2 step's damping of the lightly damped spring modes (the 1 kHz ripple,
+#: the 3.3 kHz tilt whirl), which a long step does not resolve, changes nothing anybody
+#: reads (a servo's PES floor is ≈ 20 pm); a perfect motor stays there by symmetry. The
+#: axial motion is left to the tolerance: on the teeth its mode is the ≈ 25 kHz contact
+#: mode that no step resolves, and it follows the spin rate quasi-statically
+QUIET_FRACTION = 1e-4
+#: the state components of the rotor's lateral motion and tilt
+_LATERAL_MOTION = (S_POS, S_POS + 1, S_VEL, S_VEL + 1, S_ANG, S_ANG + 1, S_OMB, S_OMB + 1)
 
 
 @njit(nogil=True, inline="always")
@@ -1065,20 +1077,23 @@ def _error_scales(P, tolerance, scale):
 
 
 @njit(cache=True, nogil=True)
-def integrate_averaged(y, P, nodes, gauss_x, gauss_w, t_s, t_end_s, dt, max_dt, tolerance, f0, aux, stiff, fresh,
-                       out_t, out_y, out_aux, limit_offset_m, limit_tilt_rad):
+def integrate_averaged(y, P, nodes, gauss_x, gauss_w, t_s, t_end_s, dt, max_dt, quiet_dt, quiet, tolerance, f0, aux,
+                       stiff, fresh, out_t, out_y, out_f, out_aux, limit_offset_m, limit_tilt_rad):
     """Advance ``y`` in place from ``t_s`` towards ``t_end_s`` by steps of the Rosenbrock-W
     method ROS2 (two evaluations a step, see :func:`_factor_w`) under step-size control,
-    writing the time, state and period averages after each accepted step.
+    writing the time, state, its rate of change and the period averages after each
+    accepted step.
 
     The local error is estimated against the embedded first-order solution y + h·k1 and
     kept within :func:`_error_scales`; ``dt`` is the first step tried, ``max_dt`` the
-    largest allowed. ``f0``, ``aux`` and ``stiff`` hold the full evaluation at ``y`` (the
-    next step's first stage) on return, and on entry too if ``fresh`` (the caller changed
-    neither ``y`` nor ``P`` since): consecutive chunks then evaluate once per step. Stops at ``t_end_s``, or when the output rows are full, or when the
-    state becomes non-finite, leaves the offset/tilt limits or needs a step below 1 ns
-    (last row: that state). Returns (rows written, the next step to try, whether the state
-    is sound).
+    largest allowed while the rotor moves, ``quiet_dt`` while it is still (laterally,
+    :data:`QUIET_FRACTION`, and in a steady spin); ``quiet`` says whether the last step
+    predicted that for the next. ``f0``, ``aux`` and ``stiff`` hold the full evaluation at ``y`` (the next step's
+    first stage) on return, and on entry too if ``fresh`` (the caller changed neither ``y``
+    nor ``P`` since): consecutive chunks then evaluate once per step. Stops at
+    ``t_end_s``, or when the output rows are full, or when the state becomes non-finite,
+    leaves the offset/tilt limits or needs a step below 1 ns (last row: that state).
+    Returns (rows written, the next step to try, whether the state is sound, ``quiet``).
     """
     n_state = y.shape[0]
     f1 = np.empty(n_state)
@@ -1096,8 +1111,10 @@ def integrate_averaged(y, P, nodes, gauss_x, gauss_w, t_s, t_end_s, dt, max_dt, 
     if not fresh:
         rhs_averaged(y, P, nodes, gauss_x, gauss_w, f0, aux, stiff)
     row = 0
+    quiet_dt = max(quiet_dt, max_dt)
     while row < out_y.shape[0] and t_s < t_end_s:
-        h = min(dt, max_dt)
+        h = min(dt, quiet_dt if quiet else max_dt)
+        long_step = h > max_dt
         last = t_s + h >= t_end_s - 1e-15
         if last:
             h = t_end_s - t_s
@@ -1117,6 +1134,14 @@ def integrate_averaged(y, P, nodes, gauss_x, gauss_w, t_s, t_end_s, dt, max_dt, 
                 error = e
         if not math.isfinite(error):
             error = 1e30
+        # a long step keeps the rotor laterally still and the spin angle within the
+        # tolerance of the angle it travels (the spin rate's own estimate, ½h²·d²ω/dt²,
+        # lets a steady acceleration through: measured 1.2·10⁻⁴ rad of drift after a 30 ms
+        # start-up at 1 ms steps)
+        travel = tolerance * (abs(y[S_OMB + 2]) + SPIN_RATE_FLOOR_RAD_S) * h
+        motion = abs(0.5 * h * (k1[S_ANG + 2] + k2[S_ANG + 2])) / travel
+        for i in _LATERAL_MOTION:
+            motion = max(motion, abs(0.5 * h * (k1[i] + k2[i])) / (scale[i] * QUIET_FRACTION))
         # proportional control for an order-1 estimate: h ∝ error^(−1/2)
         grow = 0.9 / math.sqrt(max(error, 1e-12))
         if error > 1.0:
@@ -1124,17 +1149,25 @@ def integrate_averaged(y, P, nodes, gauss_x, gauss_w, t_s, t_end_s, dt, max_dt, 
             if dt < 1e-9:
                 out_t[row] = t_s
                 out_y[row, :] = y
+                out_f[row, :] = f0
                 out_aux[row, :] = aux
-                return row, dt, False
+                return row, dt, False, quiet
+            continue
+        if long_step and not motion <= 1.0:
+            # the rotor moves (laterally, or its spin is not steady): back to the ripple step
+            quiet, dt = False, max_dt
             continue
         if not last:
             dt = h * min(grow, 2.0)
+        # the estimates grow as h² (the angle's ratio as h) while the step resolves the motion
+        quiet = motion * (min(dt, quiet_dt) / h) ** 2 <= 1.0
         for i in range(n_state):
             y[i] += h * (1.5 * k1[i] + 0.5 * k2[i])
         t_s = t_end_s if last else t_s + h
         rhs_averaged(y, P, nodes, gauss_x, gauss_w, f0, aux, stiff)
         out_t[row] = t_s
         out_y[row, :] = y
+        out_f[row, :] = f0
         out_aux[row, :] = aux
         ok = True
         for i in range(n_state):
@@ -1147,17 +1180,20 @@ def integrate_averaged(y, P, nodes, gauss_x, gauss_w, t_s, t_end_s, dt, max_dt, 
         if abs(y[S_ANG]) > limit_tilt_rad or abs(y[S_ANG + 1]) > limit_tilt_rad:
             ok = False
         if not ok:
-            return row, dt, False
+            return row, dt, False, quiet
         row += 1
-    return row, dt, True
+    return row, dt, True, quiet
 
 
 @njit(cache=True, nogil=True)
-def rebuild_samples(t_out, t, states, aux, P):
+def rebuild_samples(t_out, t, states, rates, aux, P):
     """Instantaneous states and contact outputs at ``t_out`` from the steps (``t``, slow
-    ``states``, period averages ``aux``; ``t`` ascending and spanning ``t_out``).
+    ``states`` and their ``rates`` of change, period averages ``aux``; ``t`` ascending and
+    spanning ``t_out``).
 
-    The slow state and the averages are interpolated linearly between steps; the stator
+    The slow state is interpolated by cubic Hermite polynomials between steps (linear
+    interpolation is off by h²/8·dω/dt in θz mid-step: 1.5·10⁻⁵ rad, 0.3 µm at the arm
+    tip, for a 0.2 ms step in a start-up's 3000 rad/s²), the averages linearly; the stator
     coordinates are Re(X·e^{iψ}); the rotor's drive-frequency motion is its response on the
     spring to the first harmonics of the contact force and moment (at ~120 kHz the rotor is
     mass-dominated). Returns (states, aux) in the resolved model's layouts.
@@ -1179,9 +1215,14 @@ def rebuild_samples(t_out, t, states, aux, P):
     for i in range(n):
         while a < t.shape[0] - 2 and t[a + 1] < t_out[i]:
             a += 1
-        w = (t_out[i] - t[a]) / (t[a + 1] - t[a])
+        h = t[a + 1] - t[a]
+        w = (t_out[i] - t[a]) / h
+        v = 1.0 - w
+        left, right = (1.0 + 2.0 * w) * v * v, w * w * (3.0 - 2.0 * w)
+        left_rate, right_rate = h * w * v * v, -h * w * w * v
         for k in range(states.shape[1]):
-            out[i, k] = states[a, k] * (1.0 - w) + states[a + 1, k] * w
+            out[i, k] = (left * states[a, k] + right * states[a + 1, k]
+                         + left_rate * rates[a, k] + right_rate * rates[a + 1, k])
         for k in range(aux.shape[1]):
             mean[k] = aux[a, k] * (1.0 - w) + aux[a + 1, k] * w
         phase = complex(math.cos(out[i, S_PHASE]), math.sin(out[i, S_PHASE]))
