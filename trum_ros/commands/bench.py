@@ -23,12 +23,16 @@ EPILOG = """examples:
   trum bench resolved --numba-ms 0.2 --scipy-ms 0.002 --json
   trum bench averaged                 # real-time factors of both integrators, default config, 1 ms chunks
   trum bench averaged --config config/thesis_case3.yaml --averaged-ms 100
+  trum bench averaged --set averaged.output_rate_Hz=20000   # samples up to 10 kHz, no drive line
 """
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("model", choices=("resolved", "averaged"), help="integrator to benchmark")
     parser.add_argument("--config", default=None, help="parameter YAML (default: packaged default)")
+    parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                        help="averaged: override one parameter of both models, e.g. "
+                             "--set averaged.quiet_time_step_s=2e-4 (repeatable)")
     parser.add_argument("--nodes-radial", type=int, default=10, help="radial nodes per tooth (default 10)")
     parser.add_argument("--nodes-per-tooth", type=int, default=111,
                         help="circumferential nodes per tooth (default 111: 36·10·111 = 39,960 nodes)")
@@ -75,11 +79,11 @@ def scipy_wall_s(system: MotorSystem, y0: np.ndarray, duration_s: float, method:
     return time.perf_counter() - start, int(sol.nfev)
 
 
-def streaming_speed(model: str, config, duration_s: float) -> dict[str, float]:
+def streaming_speed(model: str, config, duration_s: float, overrides: list[str]) -> dict[str, float]:
     """Simulated seconds per wall second of ``model`` stepped in 1 ms chunks (as the sim node
     does) from a spinning start, after a 20 ms warm-up: integration alone, and with the
     output samples."""
-    stepper = stepper_class(model)(load_params(config, ["solver.initial_spin_rad_s=-100"]))
+    stepper = stepper_class(model)(load_params(config, ["solver.initial_spin_rad_s=-100", *overrides]))
     stepper.advance(20e-3)
     integrate = 0.0
     start = time.perf_counter()
@@ -92,8 +96,8 @@ def streaming_speed(model: str, config, duration_s: float) -> dict[str, float]:
 
 
 def run_averaged(args: argparse.Namespace) -> int:
-    averaged = streaming_speed("averaged", args.config, args.averaged_ms * 1e-3)
-    resolved = streaming_speed("resolved", args.config, args.resolved_ms * 1e-3)
+    averaged = streaming_speed("averaged", args.config, args.averaged_ms * 1e-3, args.overrides)
+    resolved = streaming_speed("resolved", args.config, args.resolved_ms * 1e-3, args.overrides)
     figures = {"averaged": averaged, "resolved": resolved,
                "ratio": averaged["real_time_factor"] / resolved["real_time_factor"]}
     if args.json:

@@ -137,8 +137,9 @@ class AveragedStepper:
         t_out = np.arange(first, last + 1) / rate
         if t_out.size == 0:
             t_out = t[-1:]
-        samples = rebuild_samples(t_out, t_all, states_all, rates_all, aux_all, self.system.packed)
-        traj = self.system.trajectory(t_out, *samples)
+        samples = rebuild_samples(t_out, t_all, states_all, rates_all, aux_all, self.system.packed,
+                                  *self.system.output_constants)
+        traj = self.system.trajectory_from_columns(t_out, *samples)
         self.last_wall_s = wall
         return traj
 

@@ -24,6 +24,7 @@ import numpy as np
 from numba import njit
 
 from trum_ros.model.kernel import node_contact, rotor_pose, rotor_rates
+from trum_ros.model.outputs import output_arrays, output_row
 from trum_ros.model.layout import (
     A_CONTACTS, A_ELASTIC, A_FORCE, A_HOLD_TORQUE, A_MOMENT, N_AUX, AA_CONTACTS, AA_ELASTIC, AA_FORCE, AA_FORCE_H1, AA_HOLD_TORQUE, AA_MOMENT, AA_MOMENT_H1, AA_QMODAL,
     N_AUX_AVERAGED, P_C_CONTACT, P_CA, P_CONE, P_COUPLING, P_CR, P_CURV, P_CZ, P_H_COM, P_HOLD_SPIN,
@@ -1186,7 +1187,7 @@ def integrate_averaged(y, P, nodes, gauss_x, gauss_w, t_s, t_end_s, dt, max_dt, 
 
 
 @njit(cache=True, nogil=True)
-def rebuild_samples(t_out, t, states, rates, aux, P):
+def rebuild_samples(t_out, t, states, rates, aux, P, arm_length_m, node_count):
     """Instantaneous states and contact outputs at ``t_out`` from the steps (``t``, slow
     ``states`` and their ``rates`` of change, period averages ``aux``; ``t`` ascending and
     spanning ``t_out``).
@@ -1196,11 +1197,14 @@ def rebuild_samples(t_out, t, states, rates, aux, P):
     tip, for a 0.2 ms step in a start-up's 3000 rad/s²), the averages linearly; the stator
     coordinates are Re(X·e^{iψ}); the rotor's drive-frequency motion is its response on the
     spring to the first harmonics of the contact force and moment (at ~120 kHz the rotor is
-    mass-dominated). Returns (states, aux) in the resolved model's layouts.
+    mass-dominated). Returns (states, aux) in the resolved model's layouts and their
+    :func:`~trum_ros.model.outputs.output_columns`, in one pass.
     """
     n = t_out.shape[0]
     out = np.empty((n, states.shape[1]))
     out_aux = np.zeros((n, N_AUX))
+    columns = output_arrays(n)
+    cos_phi, sin_phi = math.cos(P[P_PHI]), math.sin(P[P_PHI])
     omega = P[P_OMEGA]
     m, It, Ia = P[P_MASS], P[P_I_TILT], P[P_I_AXIAL]
     # the rotor's dynamic compliance at the drive frequency, per axis
@@ -1243,4 +1247,5 @@ def rebuild_samples(t_out, t, states, rates, aux, P):
         out_aux[i, A_CONTACTS] = mean[AA_CONTACTS]
         out_aux[i, A_ELASTIC] = mean[AA_ELASTIC]
         out_aux[i, A_HOLD_TORQUE] = mean[AA_HOLD_TORQUE]
-    return out, out_aux
+        output_row(i, out[i], out_aux[i], P, arm_length_m, node_count, phase.real, phase.imag, cos_phi, sin_phi, columns)
+    return out, out_aux, columns

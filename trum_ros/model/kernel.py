@@ -37,9 +37,13 @@ _NEWTON_ITERATIONS = 4
 def rotor_pose(y):
     """Rotation R = Rx(a)·Ry(b)·Rz(c) (row-major 9-tuple) and the stator-frame angular velocity."""
     a, b, c = y[S_ANG], y[S_ANG + 1], y[S_ANG + 2]
-    ca, sa = math.cos(a), math.sin(a)
-    cb, sb = math.cos(b), math.sin(b)
-    cc, sc = math.cos(c), math.sin(c)
+    return rotor_pose_of(y, math.cos(a), math.sin(a), math.cos(b), math.sin(b), math.cos(c), math.sin(c))
+
+
+@njit(nogil=True, inline="always")
+def rotor_pose_of(y, ca, sa, cb, sb, cc, sc):
+    """:func:`rotor_pose` from the cosines and sines of the angles a, b, c (for callers
+    that need them too)."""
     R00, R01, R02 = cb * cc, -cb * sc, sb
     R10, R11, R12 = ca * sc + sa * sb * cc, ca * cc - sa * sb * sc, -sa * cb
     R20, R21, R22 = sa * sc - ca * sb * cc, sa * cc + ca * sb * sc, ca * cb

@@ -12,7 +12,7 @@ import math
 import numpy as np
 from numba import njit
 
-from trum_ros.model.kernel import rotor_pose
+from trum_ros.model.kernel import rotor_pose_of
 from trum_ros.model.layout import (
     A_CONTACTS, A_HOLD_TORQUE, P_BIAS_X, P_BIAS_Y, P_CAP, P_COUPLING, P_FORCE_X, P_FORCE_Y,
     P_H_COM, P_LOAD_TZ, P_OMEGA, P_PHI, P_VA, P_VB, S_ANG, S_OMB, S_PHASE, S_POS, S_VEL, S_XID,
@@ -49,50 +49,56 @@ def output_columns(states, aux, P, arm_length_m, node_count):
     """Derived outputs of raw samples: (quaternion, stator-frame angular velocity, arm-tip
     position and vibration, voltages, currents, input and output power, contact share);
     see :class:`trum_ros.model.trajectory.Trajectory` for their meaning."""
-    n = states.shape[0]
-    quaternion = np.empty((n, 4))
-    omega = np.empty((n, 3))
-    tip = np.empty((n, 3))
-    vibration = np.empty((n, 3))
-    voltage = np.empty((n, 2))
-    current = np.empty((n, 2))
-    input_power = np.empty(n)
-    output_power = np.empty(n)
-    contact_share = np.empty(n)
-    w_drive = P[P_OMEGA]
+    columns = output_arrays(states.shape[0])
     cos_phi, sin_phi = math.cos(P[P_PHI]), math.sin(P[P_PHI])
-    for i in range(n):
-        y = states[i]
-        Rm, w0, w1, w2 = rotor_pose(y)
-        R00, R01, R02, R10, R11, R12, R20, R21, R22 = Rm
-        _quaternion(R00, R01, R02, R10, R11, R12, R20, R21, R22, quaternion[i])
-        omega[i, 0], omega[i, 1], omega[i, 2] = w0, w1, w2
-        cos_psi, sin_psi = math.cos(y[S_PHASE]), math.sin(y[S_PHASE])
-        cos_b, sin_b = cos_psi * cos_phi - sin_psi * sin_phi, sin_psi * cos_phi + cos_psi * sin_phi  # of ψ + φ
-        va, vb = P[P_VA] * cos_psi, P[P_VB] * cos_b
-        dva, dvb = -w_drive * P[P_VA] * sin_psi, -w_drive * P[P_VB] * sin_b
-        ia = P[P_COUPLING] * y[S_XID] + P[P_CAP] * dva
-        ib = P[P_COUPLING] * y[S_XID + 1] + P[P_CAP] * dvb
-        voltage[i, 0], voltage[i, 1] = va, vb
-        current[i, 0], current[i, 1] = ia, ib
-        input_power[i] = va * ia + vb * ib
-        # the arm along the body x axis; vibration: the tip's offset from a rigid, untilted
-        # arm at the same θz, in (across tracks, along the arm, axial)
-        tx = y[S_POS] + R00 * arm_length_m
-        ty = y[S_POS + 1] + R10 * arm_length_m
-        tz = y[S_POS + 2] + R20 * arm_length_m
-        tip[i, 0], tip[i, 1], tip[i, 2] = tx, ty, tz
-        theta = y[S_ANG + 2]
-        ct, st = math.cos(theta), math.sin(theta)
-        dx, dy, dz = tx - arm_length_m * ct, ty - arm_length_m * st, tz - P[P_H_COM]
-        vibration[i, 0] = -st * dx + ct * dy
-        vibration[i, 1] = ct * dx + st * dy
-        vibration[i, 2] = dz
-        output_power[i] = -(y[S_VEL] * P[P_FORCE_X] + y[S_VEL + 1] * P[P_FORCE_Y]
-                            + w0 * P[P_BIAS_X] + w1 * P[P_BIAS_Y] + w2 * P[P_LOAD_TZ]
-                            + aux[i, A_HOLD_TORQUE] * y[S_OMB + 2])
-        contact_share[i] = aux[i, A_CONTACTS] / node_count
-    return quaternion, omega, tip, vibration, voltage, current, input_power, output_power, contact_share
+    for i in range(states.shape[0]):
+        psi = states[i, S_PHASE]
+        output_row(i, states[i], aux[i], P, arm_length_m, node_count, math.cos(psi), math.sin(psi), cos_phi, sin_phi,
+                   columns)
+    return columns
+
+
+@njit(nogil=True, inline="always")
+def output_arrays(n):
+    """Empty columns for ``n`` samples of :func:`output_columns`."""
+    return (np.empty((n, 4)), np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 2)),
+            np.empty((n, 2)), np.empty(n), np.empty(n), np.empty(n))
+
+
+@njit(nogil=True, inline="always")
+def output_row(i, y, aux, P, arm_length_m, node_count, cos_psi, sin_psi, cos_phi, sin_phi, columns):
+    """Row ``i`` of :func:`output_columns` from one sample (state ``y``, auxiliaries ``aux``),
+    the cosine and sine of its drive phase ψ and of the phase φ of B."""
+    quaternion, omega, tip, vibration, voltage, current, input_power, output_power, contact_share = columns
+    a, b, theta = y[S_ANG], y[S_ANG + 1], y[S_ANG + 2]
+    ct, st = math.cos(theta), math.sin(theta)
+    Rm, w0, w1, w2 = rotor_pose_of(y, math.cos(a), math.sin(a), math.cos(b), math.sin(b), ct, st)
+    R00, R01, R02, R10, R11, R12, R20, R21, R22 = Rm
+    _quaternion(R00, R01, R02, R10, R11, R12, R20, R21, R22, quaternion[i])
+    omega[i, 0], omega[i, 1], omega[i, 2] = w0, w1, w2
+    cos_b, sin_b = cos_psi * cos_phi - sin_psi * sin_phi, sin_psi * cos_phi + cos_psi * sin_phi  # of ψ + φ
+    w_drive = P[P_OMEGA]
+    va, vb = P[P_VA] * cos_psi, P[P_VB] * cos_b
+    dva, dvb = -w_drive * P[P_VA] * sin_psi, -w_drive * P[P_VB] * sin_b
+    ia = P[P_COUPLING] * y[S_XID] + P[P_CAP] * dva
+    ib = P[P_COUPLING] * y[S_XID + 1] + P[P_CAP] * dvb
+    voltage[i, 0], voltage[i, 1] = va, vb
+    current[i, 0], current[i, 1] = ia, ib
+    input_power[i] = va * ia + vb * ib
+    # the arm along the body x axis; vibration: the tip's offset from a rigid, untilted
+    # arm at the same θz, in (across tracks, along the arm, axial)
+    tx = y[S_POS] + R00 * arm_length_m
+    ty = y[S_POS + 1] + R10 * arm_length_m
+    tz = y[S_POS + 2] + R20 * arm_length_m
+    tip[i, 0], tip[i, 1], tip[i, 2] = tx, ty, tz
+    dx, dy, dz = tx - arm_length_m * ct, ty - arm_length_m * st, tz - P[P_H_COM]
+    vibration[i, 0] = -st * dx + ct * dy
+    vibration[i, 1] = ct * dx + st * dy
+    vibration[i, 2] = dz
+    output_power[i] = -(y[S_VEL] * P[P_FORCE_X] + y[S_VEL + 1] * P[P_FORCE_Y]
+                        + w0 * P[P_BIAS_X] + w1 * P[P_BIAS_Y] + w2 * P[P_LOAD_TZ]
+                        + aux[A_HOLD_TORQUE] * y[S_OMB + 2])
+    contact_share[i] = aux[A_CONTACTS] / node_count
 
 
 @njit(cache=True, nogil=True)

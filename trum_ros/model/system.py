@@ -95,8 +95,18 @@ class MotorSystem:
         """Convert raw state and auxiliary samples to output quantities (columns of ``states``
         and ``aux`` are taken as views: the caller hands them over)."""
         states, aux = np.ascontiguousarray(states), np.ascontiguousarray(aux)
-        quaternion, omega, tip, vibration, voltage, current, input_power, output_power, contact_share = \
-            output_columns(states, aux, self.packed, self.params.rotor.arm_length_m, float(self.nodes.count))
+        columns = output_columns(states, aux, self.packed, *self.output_constants)
+        return self.trajectory_from_columns(t_s, states, aux, columns)
+
+    @property
+    def output_constants(self) -> tuple[float, float]:
+        """The arm length and the node count that :func:`output_columns` takes."""
+        return self.params.rotor.arm_length_m, float(self.nodes.count)
+
+    def trajectory_from_columns(self, t_s: np.ndarray, states: np.ndarray, aux: np.ndarray,
+                                columns: tuple[np.ndarray, ...]) -> Trajectory:
+        """:meth:`trajectory` with the :func:`output_columns` of ``states`` and ``aux`` given."""
+        quaternion, omega, tip, vibration, voltage, current, input_power, output_power, contact_share = columns
         return Trajectory(
             t_s=t_s,
             modal_m=states[:, L.S_XI:L.S_XI + 2],
