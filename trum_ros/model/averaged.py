@@ -27,6 +27,10 @@ from trum_ros.model.system import DIVERGENCE_LIMITS, MotorSystem
 from trum_ros.model.trajectory import Trajectory
 
 
+#: step rows allocated at first: a chunk of 1 ms takes 1–40 steps (more at start-up)
+_STEP_ROWS = 256
+
+
 def averaged_system(params: ModelParams) -> MotorSystem:
     """The motor with the averaged model's (coarser) contact-node grid."""
     a = params.averaged
@@ -61,6 +65,10 @@ class AveragedStepper:
         # step's first stage and the left end of the output interpolation
         self._f0, self._aux0, self._stiff0 = np.empty(L.N_STATE), np.empty(L.N_AUX_AVERAGED), np.empty(N_STIFF)
         self._fresh = False
+        # the accepted steps of one chunk (time, state, rates, averages), kept from chunk to
+        # chunk: allocating and joining them cost as much as the steps of a quiet chunk
+        self._steps = (np.empty(_STEP_ROWS), np.empty((_STEP_ROWS, L.N_STATE)), np.empty((_STEP_ROWS, L.N_STATE)),
+                       np.empty((_STEP_ROWS, L.N_AUX_AVERAGED)))
 
     def set_drive(self, amplitude_A_V: float, amplitude_B_V: float, phase_rad: float, frequency_Hz: float) -> None:
         """Phase voltages v_A = V_A cos ψ, v_B = V_B cos(ψ + φ), ψ̇ = 2π f; takes effect at the next chunk.
@@ -89,19 +97,17 @@ class AveragedStepper:
     def sample_period_s(self) -> float:
         return 1.0 / self.params.averaged.output_rate_Hz
 
-    def integrate(self, duration_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
-        """Accepted steps up to ``t_s + duration_s``: (times, states, their rates of change,
-        period averages, wall seconds); advances the state."""
+    def _step_to(self, t_end: float, first_row: int) -> int:
+        """Integrate to ``t_end``, writing the accepted steps into the step rows from
+        ``first_row`` on (growing them as needed); returns the rows filled and advances the
+        state."""
         a = self.params.averaged
-        t_end = self.t_s + duration_s
-        parts = []
-        start = time.perf_counter()
         y = self.state.copy()
-        t = self.t_s
+        row, t = first_row, self.t_s
         while t < t_end:
-            rows = int(math.ceil((t_end - t) / a.time_step_s)) * 2 + 16
-            times, states = np.empty(rows), np.empty((rows, L.N_STATE))
-            rates, aux = np.empty((rows, L.N_STATE)), np.empty((rows, L.N_AUX_AVERAGED))
+            if row == self._steps[0].shape[0]:
+                self._steps = tuple(np.concatenate([rows, np.empty_like(rows)]) for rows in self._steps)
+            times, states, rates, aux = (rows[row:] for rows in self._steps)
             written, self._next_dt, sound, self._quiet = integrate_averaged(
                 y, self.system.packed, self.system.nodes.table, self.gauss_x, self.gauss_w, t, t_end,
                 self._next_dt, a.time_step_s, a.quiet_time_step_s, self._quiet, a.tolerance,
@@ -111,13 +117,19 @@ class AveragedStepper:
             if not sound:
                 raise DivergenceError(f"averaged integration diverged at t = {times[written]:.9g} s: state "
                                       f"{np.array2string(states[written, :16], precision=4)}")
-            parts.append((times[:written], states[:written], rates[:written], aux[:written]))
+            row += written
             t = float(times[written - 1]) if written else t
-        wall = time.perf_counter() - start
         self.state = y
         self.t_s = t_end
-        times, states, rates, aux = (np.concatenate([part[k] for part in parts]) for k in range(4))
-        return times, states, rates, aux, wall
+        return row
+
+    def integrate(self, duration_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
+        """Accepted steps up to ``t_s + duration_s``: (times, states, their rates of change,
+        period averages, wall seconds); advances the state."""
+        start = time.perf_counter()
+        rows = self._step_to(self.t_s + duration_s, 0)
+        wall = time.perf_counter() - start
+        return (*(part[:rows].copy() for part in self._steps), wall)
 
     def advance(self, duration_s: float) -> Trajectory:
         """Integrate ``duration_s`` and return output samples at ``averaged.output_rate_Hz``."""
@@ -127,21 +139,20 @@ class AveragedStepper:
                          self._f0, self._aux0, self._stiff0)
             self._fresh = True
         t0 = self.t_s
-        left = (self.state.copy(), self._f0.copy(), self._aux0.copy())
-        t, states, rates, aux, wall = self.integrate(duration_s)
-        t_all = np.concatenate([[t0], t])
-        states_all, rates_all, aux_all = (np.vstack([first, rest]) for first, rest in zip(left, (states, rates, aux)))
+        times, states, rates, aux = self._steps
+        times[0], states[0], rates[0], aux[0] = t0, self.state, self._f0, self._aux0
+        start = time.perf_counter()
+        rows = self._step_to(t0 + duration_s, 1)
+        self.last_wall_s = time.perf_counter() - start
+        times, states, rates, aux = (part[:rows] for part in self._steps)
         rate = self.params.averaged.output_rate_Hz
         first = math.floor(t0 * rate + 1e-9) + 1
-        last = math.floor(t[-1] * rate + 1e-9)
+        last = math.floor(times[-1] * rate + 1e-9)
         t_out = np.arange(first, last + 1) / rate
         if t_out.size == 0:
-            t_out = t[-1:]
-        samples = rebuild_samples(t_out, t_all, states_all, rates_all, aux_all, self.system.packed,
-                                  *self.system.output_constants)
-        traj = self.system.trajectory_from_columns(t_out, *samples)
-        self.last_wall_s = wall
-        return traj
+            t_out = times[-1:].copy()
+        samples = rebuild_samples(t_out, times, states, rates, aux, self.system.packed, *self.system.output_constants)
+        return self.system.trajectory_from_columns(t_out, *samples)
 
 
 def simulate_averaged(params: ModelParams, duration_s: float, chunk_s: float = 5e-3, progress=None) -> tuple[Trajectory, float]:
