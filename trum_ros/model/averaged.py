@@ -4,8 +4,9 @@ Same parameters, same outputs (a :class:`Trajectory` with the same fields) and t
 streaming methods as :class:`trum_ros.model.stepper.ResolvedStepper`. The equations are in
 :mod:`trum_ros.model.averaged_kernel`. Output samples are rebuilt at
 ``averaged.output_rate_Hz`` by :func:`~trum_ros.model.averaged_kernel.rebuild_samples`:
-the slow state is interpolated linearly between steps,
-the stator coordinates are Re(X·e^{iψ}), and the rotor's drive-frequency motion is the
+the slow state is interpolated between steps by cubic Hermite polynomials (from the states
+and their rates, which each step evaluates anyway), the period averages linearly, the
+stator coordinates are Re(X·e^{iψ}), and the rotor's drive-frequency motion is the
 response of the rotor on its spring to the first harmonic of the contact force and moment
 (at ~120 kHz the rotor is mass-dominated: the contact layer's stiffness, ~10⁷ N/m, is
 negligible beside m·ω² ≈ 10⁹ N/m), so the arm-tip vibration keeps its drive line.
