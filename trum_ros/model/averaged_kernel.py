@@ -350,6 +350,22 @@ _N_WORK = 150
 _LANES = 8
 
 
+@njit(nogil=True, inline="always")
+def _add_linear(work, b, row, l, weight, c, s):
+    """Add ``weight`` times (1, cos θ, sin θ) to node ``l``'s sums from ``row`` on."""
+    work[b, row, l] += weight
+    work[b, row + 1, l] += weight * c
+    work[b, row + 2, l] += weight * s
+
+
+@njit(nogil=True, inline="always")
+def _add_quadratic(work, b, row, l, weight, cc, cs, ss):
+    """Add ``weight`` times (cos²θ, cos θ sin θ, sin²θ) to node ``l``'s sums from ``row`` on."""
+    work[b, row, l] += weight * cc
+    work[b, row + 1, l] += weight * cs
+    work[b, row + 2, l] += weight * ss
+
+
 @njit(nogil=True, error_model="numpy", inline="always")
 def _flat_point(work, b, l, c, s, weight, h, kc, cv, mu, reg2, linearise):
     """Add one quadrature point (cos θ = c, sin θ = s, ``weight``) to node ``j``'s sums on
@@ -377,29 +393,17 @@ def _flat_point(work, b, l, c, s, weight, h, kc, cv, mu, reg2, linearise):
     work[b, _W_E + 1, l] += w_touch * delta * delta
     work[b, _W_E + 2, l] += w_touch * (p_push - kc * delta) * ddot
     work[b, _W_E + 3, l] += w_ff * slip2
-    work[b, _W_N, l] += w_fn
-    work[b, _W_N + 1, l] += w_fn * c
-    work[b, _W_N + 2, l] += w_fn * s
-    work[b, _W_T, l] += w_ff
-    work[b, _W_T + 1, l] += w_ff * c
-    work[b, _W_T + 2, l] += w_ff * s
-    work[b, _W_T + 3, l] += w_ff * cc
-    work[b, _W_T + 4, l] += w_ff * cs
-    work[b, _W_T + 5, l] += w_ff * ss
+    _add_linear(work, b, _W_N, l, w_fn, c, s)
+    _add_linear(work, b, _W_T, l, w_ff, c, s)
+    _add_quadratic(work, b, _W_T + 3, l, w_ff, cc, cs, ss)
     if linearise:
-        work[b, _W_N + 3, l] += w_fn * cc
-        work[b, _W_N + 4, l] += w_fn * cs
-        work[b, _W_N + 5, l] += w_fn * ss
+        _add_quadratic(work, b, _W_N + 3, l, w_fn, cc, cs, ss)
         work[b, _W_T + 6, l] += w_ff * cc * c
         work[b, _W_T + 7, l] += w_ff * cc * s
         work[b, _W_T + 8, l] += w_ff * ss * c
         work[b, _W_T + 9, l] += w_ff * ss * s
-        work[b, _W_K, l] += w_k
-        work[b, _W_K + 1, l] += w_k * c
-        work[b, _W_K + 2, l] += w_k * s
-        work[b, _W_K + 3, l] += w_k * cc
-        work[b, _W_K + 4, l] += w_k * cs
-        work[b, _W_K + 5, l] += w_k * ss
+        _add_linear(work, b, _W_K, l, w_k, c, s)
+        _add_quadratic(work, b, _W_K + 3, l, w_k, cc, cs, ss)
         work[b, _W_LAST, l] = c if touch else work[b, _W_LAST, l]
         work[b, _W_LAST + 1, l] = s if touch else work[b, _W_LAST + 1, l]
 
