@@ -100,10 +100,10 @@ setup(
     entry_points={
         'console_scripts': [
             'trum = trum_ros.cli:main',
-            'sim = trum_ros.nodes.sim:main',
-            'record = trum_ros.nodes.record:main',
-            'replay = trum_ros.nodes.replay:main',
-            'servo = trum_ros.nodes.servo:main',
+            'sim = trum_ros.cli.ros_entry:sim',
+            'record = trum_ros.cli.ros_entry:record',
+            'replay = trum_ros.cli.ros_entry:replay',
+            'servo = trum_ros.cli.ros_entry:servo',
         ],
     },
 )

@@ -8,6 +8,7 @@ from rosbags.highlevel import AnyReader
 
 from conftest import params
 from trum_ros.io.sample_log import SampleLogWriter, read_samples, sample_columns, trajectory_rows
+from trum_ros.model.api import DriveCommand
 from trum_ros.model.stepper import ResolvedStepper
 
 
@@ -15,7 +16,7 @@ from trum_ros.model.stepper import ResolvedStepper
 def chunks():
     stepper = ResolvedStepper(params("hdd_pull_spring", "contact.nodes_per_tooth=2", "contact.nodes_radial=1"))
     out = [stepper.advance(1e-3) for _ in range(3)]
-    stepper.set_drive(40.0, 50.0, -1.0, 119e3)  # another time step
+    stepper.set_drive(DriveCommand(40.0, 50.0, -1.0, 119e3))  # another time step
     return out + [stepper.advance(2e-3) for _ in range(2)]
 
 

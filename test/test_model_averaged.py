@@ -13,6 +13,7 @@ import pytest
 from conftest import params, run
 from trum_ros.analysis.spectrum import line_amplitude, peak_in_band
 from trum_ros.analysis.speed_torque import no_load_speed_rad_s, torque_at_speed
+from trum_ros.model.api import DriveCommand, LoadCommand
 from trum_ros.model.averaged import AveragedStepper, simulate_averaged
 from trum_ros.model.layout import S_POS
 from trum_ros.model.stepper import ResolvedStepper
@@ -92,10 +93,10 @@ def _transient(stepper_class):
     """Spin up, load step, switch-off with coast-down (Fig 7.4), through the streaming API."""
     stepper = stepper_class(params("hdd_pull_spring", "solver.initial_spin_rad_s=-120", *COARSE))
     phases = [stepper.advance(4e-3)]
-    stepper.set_load(1.2e-3)
+    stepper.set_load(LoadCommand(1.2e-3))
     phases.append(stepper.advance(6e-3))
-    stepper.set_load(0.0)
-    stepper.set_drive(0.0, 0.0, np.pi / 2, F_DRIVE)
+    stepper.set_load(LoadCommand())
+    stepper.set_drive(DriveCommand.off(F_DRIVE))
     phases.append(stepper.advance(5e-3))
     return phases
 

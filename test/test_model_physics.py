@@ -10,7 +10,8 @@ from conftest import params, run
 from trum_ros.analysis.spectrum import line_amplitude, line_phasor, peak_in_band
 from trum_ros.analysis.speed_torque import no_load_speed_rad_s, stall_torque_Nm, torque_at_speed
 from trum_ros.model import layout as L
-from trum_ros.model.resolved import DivergenceError, energy_balance, simulate_resolved
+from trum_ros.model.api import DivergenceError
+from trum_ros.model.resolved import energy_balance, simulate_resolved
 from trum_ros.model.system import MotorSystem
 
 F_DRIVE = 121e3

@@ -21,6 +21,7 @@ from std_msgs.msg import Float64MultiArray, String  # noqa: E402
 from std_srvs.srv import SetBool, Trigger  # noqa: E402
 
 from trum_ros.io.sample_log import read_samples  # noqa: E402
+from trum_ros.model.api import DriveCommand, LoadCommand  # noqa: E402
 from trum_ros.model.params import ParameterError, load_params  # noqa: E402
 from trum_ros.model.stepper import ResolvedStepper  # noqa: E402
 from trum_ros.nodes.demo import DemoDriver, Segment  # noqa: E402
@@ -78,8 +79,8 @@ def offline_speed(duration_s: float, drive: list[float], torque_z: float = 0.0) 
     """ωz after ``duration_s`` of the same model run offline."""
     params = load_params(None, ["contact.nodes_per_tooth=2", "contact.nodes_radial=1"])
     stepper = ResolvedStepper(params)
-    stepper.set_drive(*drive)
-    stepper.set_load(torque_z)
+    stepper.set_drive(DriveCommand(*drive))
+    stepper.set_load(LoadCommand(torque_z))
     return float(stepper.advance(duration_s).angular_velocity_rad_s[-1, 2])
 
 

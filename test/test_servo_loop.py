@@ -13,7 +13,7 @@ from trum_ros.io.mcap_log import open_log
 from trum_ros.model.averaged import AveragedStepper
 from trum_ros.model.params import load_params
 from trum_ros.resources import config_path
-from trum_ros.model.stepper import DriveCommand
+from trum_ros.model.api import DriveCommand
 from trum_ros.servo.controller import ServoParams, realtime_params
 from trum_ros.servo.loop import SCRIPT_TIMING, evaluate, run_in_process, seek_script
 
@@ -153,7 +153,7 @@ def test_the_report_has_a_row_per_case_and_both_plots(tmp_path):
 def test_servo_set_takes_numbers_as_floats_and_names_a_bad_value():
     import argparse
 
-    from trum_ros.commands.servo import servo_params
+    from trum_ros.cli.servo import servo_params
 
     def params(*texts, timing="lockstep"):
         return servo_params(argparse.Namespace(servo_overrides=list(texts), timing=timing), 0.02)

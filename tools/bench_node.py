@@ -33,7 +33,8 @@ os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 
 import numpy as np  # noqa: E402
 
-from trum_ros.commands.ros_entry import sim_process, stop_process  # noqa: E402
+from trum_ros.nodes.runtime import sim_process, stop_process  # noqa: E402
+from trum_ros.model.api import DriveCommand  # noqa: E402
 
 DRIVE = [50.0, 50.0, math.pi / 2, 121e3]
 
@@ -123,7 +124,7 @@ def offline_periods_per_s(model: str | None, overrides: list[str], seconds: floa
     from trum_ros.model.runs import stepper_class
 
     stepper = stepper_class(model or "averaged")(load_params(None, overrides))
-    stepper.set_drive(*DRIVE)
+    stepper.set_drive(DriveCommand(*DRIVE))
     stepper.advance(1e-3)  # compile
     count, start = 0, time.perf_counter()
     while time.perf_counter() - start < seconds:

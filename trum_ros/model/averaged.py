@@ -21,9 +21,9 @@ import time
 import numpy as np
 
 from trum_ros.model import layout as L
+from trum_ros.model.api import DivergenceError, DriveCommand, LoadCommand
 from trum_ros.model.averaged_kernel import N_STIFF, integrate_averaged, rebuild_samples, rhs_averaged
 from trum_ros.model.params import ModelParams
-from trum_ros.model.resolved import DivergenceError
 from trum_ros.model.system import DIVERGENCE_LIMITS, MotorSystem
 from trum_ros.model.trajectory import Trajectory
 
@@ -71,18 +71,17 @@ class AveragedStepper:
         self._steps = (np.empty(_STEP_ROWS), np.empty((_STEP_ROWS, L.N_STATE)), np.empty((_STEP_ROWS, L.N_STATE)),
                        np.empty((_STEP_ROWS, L.N_AUX_AVERAGED)))
 
-    def set_drive(self, amplitude_A_V: float, amplitude_B_V: float, phase_rad: float, frequency_Hz: float) -> None:
-        """Phase voltages v_A = V_A cos ψ, v_B = V_B cos(ψ + φ), ψ̇ = 2π f; takes effect at the next chunk.
+    def set_drive(self, drive: DriveCommand) -> None:
+        """The drive from the next chunk on.
 
         The envelopes are referred to the drive phase ψ, which stays continuous, so a
         frequency or phase change is a smooth transient of X, as in the resolved model."""
-        self.system.set_drive(amplitude_A_V, amplitude_B_V, phase_rad, frequency_Hz)
+        self.system.set_drive(drive)
         self._fresh = False
 
-    def set_load(self, torque_z_Nm: float, bias_x_Nm: float = 0.0, bias_y_Nm: float = 0.0,
-                 force_x_N: float = 0.0, force_y_N: float = 0.0) -> None:
-        """External wrench on the rotor in the stator frame; takes effect at the next chunk."""
-        self.system.set_load(torque_z_Nm, bias_x_Nm, bias_y_Nm, force_x_N, force_y_N)
+    def set_load(self, load: LoadCommand) -> None:
+        """The external wrench on the rotor in the stator frame from the next chunk on."""
+        self.system.set_load(load)
         self._fresh = False
 
     @property

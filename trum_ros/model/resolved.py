@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from trum_ros.model import layout as L
+from trum_ros.model.api import DivergenceError
 from trum_ros.model.kernel import empty_outputs, integrate_rk4
 from trum_ros.model.system import DIVERGENCE_LIMITS, MotorSystem
 from trum_ros.model.trajectory import Trajectory
@@ -22,10 +23,6 @@ from trum_ros.model.trajectory import Trajectory
 _STATE_NAMES = (["xi_A", "xi_B", "dxi_A", "dxi_B", "x", "y", "z", "vx", "vy", "vz", "tilt_x", "tilt_y",
                  "theta_z", "omega_bx", "omega_by", "omega_bz", "phase"]
                 + ["energy accumulator"] * (L.N_STATE - 17))
-
-
-class DivergenceError(RuntimeError):
-    """The integration left its physical bounds or became non-finite."""
 
 
 @dataclass

@@ -9,6 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from trum_ros.model import layout as L
+from trum_ros.model.api import DriveCommand, LoadCommand
 from trum_ros.model.params import ModelParams
 from trum_ros.model.outputs import output_columns
 from trum_ros.model.spring import SpringModel, build_spring
@@ -44,16 +45,15 @@ class MotorSystem:
         """RK4 step: ``solver.steps_per_period`` steps per period of the drive now in force."""
         return 2 * math.pi / (self.packed[L.P_OMEGA] * self.params.solver.steps_per_period)
 
-    def set_drive(self, amplitude_A_V: float, amplitude_B_V: float, phase_rad: float, frequency_Hz: float) -> None:
+    def set_drive(self, drive: DriveCommand) -> None:
         """Change the drive command (takes effect at the next step; the phase stays continuous)."""
-        self.packed[[L.P_VA, L.P_VB, L.P_PHI, L.P_OMEGA]] = (amplitude_A_V, amplitude_B_V, phase_rad,
-                                                              2 * math.pi * frequency_Hz)
+        self.packed[[L.P_VA, L.P_VB, L.P_PHI, L.P_OMEGA]] = (drive.amplitude_A_V, drive.amplitude_B_V,
+                                                              drive.phase_rad, 2 * math.pi * drive.frequency_Hz)
 
-    def set_load(self, torque_z_Nm: float, bias_x_Nm: float = 0.0, bias_y_Nm: float = 0.0,
-                 force_x_N: float = 0.0, force_y_N: float = 0.0) -> None:
+    def set_load(self, load: LoadCommand) -> None:
         """Change the external wrench on the rotor."""
         self.packed[[L.P_LOAD_TZ, L.P_BIAS_X, L.P_BIAS_Y, L.P_FORCE_X, L.P_FORCE_Y]] = (
-            torque_z_Nm, bias_x_Nm, bias_y_Nm, force_x_N, force_y_N)
+            load.torque_z_Nm, load.bias_x_Nm, load.bias_y_Nm, load.force_x_N, load.force_y_N)
 
     def initial_state(self) -> np.ndarray:
         """Rotor at rest, pressed into the friction layer of the still stator until the

@@ -178,11 +178,3 @@ class RecordNode(Node):
     def destroy_node(self) -> None:
         self.close()
         super().destroy_node()
-
-
-def main(argv: list[str] | None = None) -> int:
-    """Entry point of ``ros2 run trum_ros record [-o FILE] [TOPIC ...]``."""
-    from trum_ros.commands import record as command
-    from trum_ros.commands.ros_entry import ros_main
-
-    return ros_main("record", command, argv)

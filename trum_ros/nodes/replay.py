@@ -175,11 +175,3 @@ class ReplayNode(Node):
     def destroy_node(self) -> None:
         self.close()
         super().destroy_node()
-
-
-def main(argv: list[str] | None = None) -> int:
-    """Entry point of ``ros2 run trum_ros replay FILE.mcap [--rate R] [--loop] [--clock HZ]``."""
-    from trum_ros.commands import replay as command
-    from trum_ros.commands.ros_entry import ros_main
-
-    return ros_main("replay", command, argv)

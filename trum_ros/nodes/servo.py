@@ -54,7 +54,7 @@ from rclpy.qos import QoSProfile
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, Float64MultiArray, MultiArrayDimension
 
-from trum_ros.model.stepper import DriveCommand
+from trum_ros.model.api import DriveCommand
 from trum_ros.servo.controller import Measurement, ServoParams, TrackServo
 from trum_ros.servo.log import PES_FIELDS, pes_values, write_servo_log
 from trum_ros.servo.loop import (BENCHMARK_SEEKS, SCRIPT_TIMING, TIMINGS, ScriptRunner, ServoRecord,
@@ -276,11 +276,3 @@ class ServoNode(Node):
         diag.header.stamp = self.get_clock().now().to_msg()
         self.diag_pub.publish(diag)
         self.metrics = metrics  # done: the log is complete
-
-
-def main(argv: list[str] | None = None) -> int:
-    """Entry point of ``ros2 run trum_ros servo``; the options are those of ``trum servo``."""
-    from trum_ros.commands import servo as command
-    from trum_ros.commands.ros_entry import ros_main
-
-    return ros_main("servo", command, argv)

@@ -42,7 +42,7 @@ Timing (``timing``, read at start): ``realtime`` paces the model to the wall clo
 steps with the last valid one in force), so the same config and command sequence give a
 bit-identical ``record`` log.
 
-Physics parameters (``spring.preload_N`` ...; see :mod:`trum_ros.nodes.physics_params`) are
+Physics parameters (``spring.preload_N`` ...; see :mod:`trum_ros.nodes.parameters`) are
 taken while the node is paused: the model is rebuilt at the current sim time, from rest.
 While it runs they are refused ("needs a reset: call ~/reset ..."). ``~/reset`` keeps the
 sim time running (logs and ``/clock`` stay monotonic): the motor is back at rest, 0 V, no
@@ -86,11 +86,10 @@ from trum_ros.io.trajectory_log import ARM_JOINT, ARM_TIP_FRAME, STATOR_FRAME
 from trum_ros.model.outputs import period_summary
 from trum_ros.model.params import ModelParams, ParameterError, load_params, params_from_dict, params_to_dict
 from trum_ros.model.runs import MODELS, stepper_class
-from trum_ros.model.stepper import DriveCommand
+from trum_ros.model.api import (REASONS, CommandLimits, CommandRejected, DriveCommand, LoadCommand,
+                                check_drive, check_load)
 from trum_ros.model.trajectory import Trajectory
-from trum_ros.nodes.commands import (REASONS, CommandLimits, CommandRejected, LoadCommand, check_drive,
-                                     check_load)
-from trum_ros.nodes.physics_params import (declared_value, descriptor, physics_fields,
+from trum_ros.nodes.parameters import (REBUILD_NOTE, declared_value, descriptor, physics_fields,
                                            ros_value)
 from trum_ros.resources import config_path
 
@@ -261,7 +260,7 @@ class SimNode(Node):
         base = params_to_dict(load_params(config))
         self._physics = physics_fields()
         for name, (section, f) in self._physics.items():
-            self._declare(name, declared_value(base[section][f.name], f), descriptor(name, f))
+            self._declare(name, declared_value(base[section][f.name], f), descriptor(name, f, REBUILD_NOTE))
         self._check_unknown_overrides()
         self._base = base
         self.params = self._model_params({})
@@ -429,8 +428,8 @@ class SimNode(Node):
         if wanted == self._applied:
             return
         (d, load), before = wanted, self._applied
-        self.stepper.set_drive(d.amplitude_A_V, d.amplitude_B_V, d.phase_rad, d.frequency_Hz)
-        self.stepper.set_load(load.torque_z_Nm, load.bias_x_Nm, load.bias_y_Nm, load.force_x_N, load.force_y_N)
+        self.stepper.set_drive(d)
+        self.stepper.set_load(load)
         self._applied = wanted
         if self._recorder is None:
             return
@@ -790,12 +789,3 @@ class SimNode(Node):
 def parameter_overrides(values: dict[str, Any], physics: Sequence[Parameter] = ()) -> list[Parameter]:
     """Node parameter values (None: not given) plus physics overrides as ROS parameters."""
     return [Parameter(k, value=v) for k, v in values.items() if v is not None] + list(physics)
-
-
-def main(argv: list[str] | None = None) -> int:
-    """Entry point of ``ros2 run trum_ros sim`` (runs until stopped; ``--demo`` plays the
-    demo profile); the options are those of ``trum sim``."""
-    from trum_ros.commands import sim as command
-    from trum_ros.commands.ros_entry import ros_main
-
-    return ros_main("sim", command, argv, demo_default=False)

@@ -43,7 +43,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from trum_ros.model.stepper import DriveCommand
+from trum_ros.model.api import DriveCommand
 from trum_ros.servo.speed_map import SPEED_MAPS
 
 DRIVE_MODES = ("amplitude", "phase", "frequency")

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from trum_ros.model.stepper import DriveCommand
+from trum_ros.model.api import DriveCommand
 from trum_ros.model.trajectory import Trajectory
 from trum_ros.servo.controller import Measurement, ServoParams, TrackServo, realtime_params
 from trum_ros.servo.metrics import FollowingMetrics, SeekMetrics, following_metrics, seek_metrics
@@ -165,7 +165,7 @@ def run_in_process(stepper, params: ServoParams, steps: Sequence[ScriptStep],
     idle = DriveCommand(0.0, 0.0, math.pi / 2, stepper.params.drive.frequency_Hz)  # the sim's idle
     in_flight = deque([idle] * (delay_samples + 1))
     total = script.total_samples * period
-    stepper.set_drive(*in_flight.popleft().values())
+    stepper.set_drive(in_flight.popleft())
     traj = stepper.advance(period)
     while (target := script.target()) is not None:
         servo.set_target(target)
@@ -173,7 +173,7 @@ def run_in_process(stepper, params: ServoParams, steps: Sequence[ScriptStep],
         drive = servo.step(meas)
         record.append(servo, meas, drive)
         in_flight.append(drive)
-        stepper.set_drive(*in_flight.popleft().values())
+        stepper.set_drive(in_flight.popleft())
         traj = stepper.advance(period)
         if progress is not None:
             progress(script.sample * period, total)

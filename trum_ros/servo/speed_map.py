@@ -30,6 +30,7 @@ from functools import cached_property
 
 import numpy as np
 
+from trum_ros.model.api import DriveCommand
 from trum_ros.model.averaged import AveragedStepper
 from trum_ros.model.params import ModelParams
 
@@ -107,7 +108,7 @@ def steady_speed_rad_s(params: ModelParams, amplitude_V: float, frequency_Hz: fl
     (relative) of the one before; raises if that takes longer than ``max_s``.
     """
     stepper = AveragedStepper(params)
-    stepper.set_drive(amplitude_V, amplitude_V, -math.pi / 2, frequency_Hz)
+    stepper.set_drive(DriveCommand(amplitude_V, amplitude_V, -math.pi / 2, frequency_Hz))
     previous, t = math.inf, 0.0
     while t < max_s:
         mean = float(np.mean(stepper.advance(chunk_s).angular_velocity_rad_s[:, 2]))

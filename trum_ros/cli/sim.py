@@ -55,9 +55,9 @@ def run(args: argparse.Namespace, ros_args: list[str] | None = None) -> int:
     import rclpy
     from rclpy.executors import ExternalShutdownException
 
-    from trum_ros.commands.ros_entry import fast_executor
+    from trum_ros.nodes.runtime import fast_executor
     from trum_ros.nodes.demo import DemoDriver
-    from trum_ros.nodes.physics_params import override_parameters
+    from trum_ros.nodes.parameters import override_parameters
     from trum_ros.nodes.sim import SimNode, parameter_overrides
 
     record = None if args.no_record else args.record

@@ -147,7 +147,7 @@ def _run_in_process(args, params, sp: ServoParams) -> int:
 def start_sim_process(args: argparse.Namespace, sp: ServoParams) -> subprocess.Popen:
     """A realtime sim node in a process of its own (in this one, the two nodes' Python would
     share one interpreter lock and the servo would fall behind the states)."""
-    from trum_ros.commands.ros_entry import sim_process
+    from trum_ros.nodes.runtime import sim_process
 
     options = ["--no-record", "--timing", "realtime", "--namespace", args.namespace,
                "--publish-rate", repr(sp.sample_rate_Hz)]
@@ -162,7 +162,7 @@ def _run_nodes(args, params, sp: ServoParams, ros_args: list[str] | None) -> int
     from rclpy.executors import ExternalShutdownException
     from rclpy.parameter import Parameter
 
-    from trum_ros.commands.ros_entry import fast_executor, stop_process
+    from trum_ros.nodes.runtime import fast_executor, stop_process
     from trum_ros.nodes.servo import ServoNode
 
     overrides = [Parameter(f.name, value=getattr(sp, f.name)) for f in dataclasses.fields(ServoParams)]
@@ -179,7 +179,7 @@ def _run_nodes(args, params, sp: ServoParams, ros_args: list[str] | None) -> int
         if args.with_sim and args.timing == "realtime":
             sim_process = start_sim_process(args, sp)
         elif args.with_sim:
-            from trum_ros.nodes.physics_params import override_parameters
+            from trum_ros.nodes.parameters import override_parameters
             from trum_ros.nodes.sim import SimNode, parameter_overrides
             sim_params = parameter_overrides(
                 {"config": str(args.config) if args.config else None, "model": "averaged", "timing": "lockstep",

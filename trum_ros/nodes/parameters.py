@@ -1,6 +1,8 @@
-"""The model parameters as ROS 2 parameters of the ``sim`` node.
+"""Parameters declared with :func:`trum_ros.model.parameter.param` as ROS 2 parameters.
 
-Every field of :class:`~trum_ros.model.params.ModelParams` but the ``drive`` and ``load``
+:func:`descriptor` turns any such field into a ``ParameterDescriptor`` (type, meaning,
+unit, range or choices, read-only), so the nodes' own parameters and the physics
+parameters are declared alike. For the ``sim`` node, every field of :class:`~trum_ros.model.params.ModelParams` but the ``drive`` and ``load``
 sections (commands arrive on ``cmd/drive`` and ``cmd/load`` only) becomes a parameter with
 its dotted name (``spring.preload_N``), its type, a description that says where the default
 comes from, and its range as a ``FloatingPointRange`` or ``IntegerRange``. The config file
@@ -16,7 +18,8 @@ from typing import Any
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
 from rclpy.parameter import Parameter
 
-from trum_ros.model.params import ModelParams, ParameterError, parse_override
+from trum_ros.model.parameter import ParameterError, default_of, spec_of
+from trum_ros.model.params import ModelParams, parse_override
 
 COMMAND_SECTIONS = ("drive", "load")
 """Sections that are commands (topics), not parameters."""
@@ -33,41 +36,43 @@ def physics_fields() -> dict[str, tuple[str, dataclasses.Field]]:
     return out
 
 
-def _default(f: dataclasses.Field) -> Any:
-    return f.default if f.default is not dataclasses.MISSING else f.default_factory()
-
-
-def descriptor(name: str, f: dataclasses.Field) -> ParameterDescriptor:
-    """The descriptor of one physics parameter: type, description, range or choices."""
-    default = _default(f)
-    meta = f.metadata
-    lo, hi = meta.get("range", (None, None))
-    desc = ParameterDescriptor(
-        name=name, description=meta.get("source", ""),
-        additional_constraints="changes rebuild the model: set while paused (~/pause) or "
-                               "call ~/reset")
+def descriptor(name: str, f: dataclasses.Field, additional_constraints: str = "") -> ParameterDescriptor:
+    """The descriptor of a :func:`~trum_ros.model.parameter.param` field: type, meaning
+    with unit and source, range or choices, read-only."""
+    default = default_of(f)
+    spec = spec_of(f)
+    unit = spec.unit_of(f.name)
+    text = spec.description + (f" [{unit}]" if unit and unit != "1" else "")
+    if spec.source:
+        text += f" (default: {spec.source})"
+    desc = ParameterDescriptor(name=name, description=text.strip(), read_only=spec.read_only,
+                               additional_constraints="; ".join(
+                                   c for c in (spec.allowed() if spec.choices else "", additional_constraints) if c))
     if isinstance(default, bool):
         desc.type = ParameterType.PARAMETER_BOOL
     elif isinstance(default, int):
         desc.type = ParameterType.PARAMETER_INTEGER
-        if lo is not None and hi is not None:
-            desc.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi), step=1)]
+        if spec.lo is not None and spec.hi is not None:
+            desc.integer_range = [IntegerRange(from_value=int(spec.lo), to_value=int(spec.hi), step=1)]
     elif isinstance(default, float):
         desc.type = ParameterType.PARAMETER_DOUBLE
-        if lo is not None and hi is not None:
-            desc.floating_point_range = [FloatingPointRange(from_value=float(lo), to_value=float(hi), step=0.0)]
+        if spec.lo is not None and spec.hi is not None:
+            desc.floating_point_range = [FloatingPointRange(from_value=float(spec.lo), to_value=float(spec.hi),
+                                                            step=0.0)]
     elif isinstance(default, str):
         desc.type = ParameterType.PARAMETER_STRING
-        if meta.get("choices"):
-            desc.additional_constraints = f"one of {', '.join(meta['choices'])}; " + desc.additional_constraints
     else:
         desc.type = ParameterType.PARAMETER_DOUBLE_ARRAY
     return desc
 
 
+#: what the sim node says of a physics parameter besides its range
+REBUILD_NOTE = "changes rebuild the model: set while paused (~/pause) or call ~/reset"
+
+
 def declared_value(value: Any, f: dataclasses.Field) -> Any:
     """The value to declare: typed like the field (an empty list as a typed DOUBLE_ARRAY)."""
-    default = _default(f)
+    default = default_of(f)
     if isinstance(default, list):
         return [float(v) for v in value] if value else Parameter.Type.DOUBLE_ARRAY
     if isinstance(default, float):
@@ -77,9 +82,9 @@ def declared_value(value: Any, f: dataclasses.Field) -> Any:
 
 def ros_value(value: Any, f: dataclasses.Field) -> Any:
     """A parameter value as the model wants it (None for an unset array is [])."""
-    if value is None and isinstance(_default(f), list):
+    if value is None and isinstance(default_of(f), list):
         return []
-    return list(value) if isinstance(_default(f), list) else value
+    return list(value) if isinstance(default_of(f), list) else value
 
 
 def override_parameters(texts: list[str]) -> list[Parameter]:
@@ -100,7 +105,7 @@ def override_parameters(texts: list[str]) -> list[Parameter]:
         if name not in known:
             close = get_close_matches(name, known, n=1)
             raise ParameterError(f"unknown parameter {name}" + (f" (did you mean {close[0]}?)" if close else ""))
-        default = _default(known[name][1])
+        default = default_of(known[name][1])
         if isinstance(default, float) and isinstance(value, (int, float)) and not isinstance(value, bool):
             value = float(value)
         params.append(Parameter(name, value=declared_value(value, known[name][1])))

@@ -9,7 +9,7 @@ from importlib import import_module
 from trum_ros import __version__
 from trum_ros.model.params import ParameterError
 
-#: subcommand name -> module in trum_ros.commands
+#: subcommand name -> module in trum_ros.cli
 COMMANDS = {"simulate": "simulate", "bench": "bench", "analyze": "analyze", "sweep": "sweep",
             "sim": "sim", "record": "record", "replay": "replay", "servo": "servo"}
 
@@ -26,7 +26,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"trum_ros {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name, module_name in COMMANDS.items():
-        module = import_module(f"trum_ros.commands.{module_name}")
+        module = import_module(f"trum_ros.cli.{module_name}")
         cmd = sub.add_parser(name, help=module.HELP, description=module.HELP, epilog=module.EPILOG,
                              formatter_class=argparse.RawDescriptionHelpFormatter)
         module.add_arguments(cmd)
@@ -49,6 +49,3 @@ def main(argv: list[str] | None = None) -> int:
         print(f"trum {args.command}: interrupted", file=sys.stderr)
         return 130
 
-
-if __name__ == "__main__":
-    sys.exit(main())

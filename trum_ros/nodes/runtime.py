@@ -1,31 +1,10 @@
-"""The `ros2 run trum_ros NAME` entry: a command's own options, then ``--ros-args``."""
+"""ROS 2 runtime helpers shared by the nodes, the command line and the tools."""
 
 from __future__ import annotations
 
-import argparse
 import signal
 import subprocess
 import sys
-from types import ModuleType
-
-from trum_ros.model.params import ParameterError
-
-
-def ros_main(prog: str, command: ModuleType, argv: list[str] | None = None, **add_kwargs) -> int:
-    """Parse ``argv`` (default ``sys.argv[1:]``) with ``command``'s options, ROS arguments
-    removed, and run it with the ROS arguments passed on to ``rclpy.init``."""
-    from rclpy.utilities import remove_ros_args
-
-    argv = sys.argv[1:] if argv is None else list(argv)
-    parser = argparse.ArgumentParser(prog=prog, description=command.HELP, epilog=command.EPILOG,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
-    command.add_arguments(parser, **add_kwargs)
-    args = parser.parse_args(remove_ros_args(args=[prog, *argv])[1:])
-    try:
-        return command.run(args, ros_args=[prog, *argv])
-    except ParameterError as exc:
-        print(f"{prog}: {exc}", file=sys.stderr)
-        return 2
 
 
 def fast_executor():
@@ -45,7 +24,7 @@ def fast_executor():
 def sim_process(options: list[str], **popen) -> subprocess.Popen:
     """``ros2 run trum_ros sim --no-demo --no-status OPTIONS`` in a process of its own
     (``OPTIONS`` may end in ``--ros-args ...``); ``popen`` goes to :class:`subprocess.Popen`."""
-    return subprocess.Popen([sys.executable, "-c", "from trum_ros.nodes.sim import main; raise SystemExit(main())",
+    return subprocess.Popen([sys.executable, "-m", "trum_ros.cli.ros_entry", "sim",
                              "--no-demo", "--no-status", *options], **popen)
 
 

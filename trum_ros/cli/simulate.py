@@ -11,7 +11,7 @@ from pathlib import Path
 
 from trum_ros.analysis.summary import steady_summary
 from trum_ros.model.params import load_params, params_to_dict
-from trum_ros.model.resolved import DivergenceError
+from trum_ros.model.api import DivergenceError
 from trum_ros.model.runs import MODELS, run_model
 from trum_ros.progress import ProgressLine
 

@@ -1,8 +1,9 @@
-"""Validation of the ``sim`` node's commands (plain Python, no rclpy).
+"""The motor's commands, their limits and validation, and the stepper protocol.
 
-A command that fails a check raises :class:`CommandRejected` with a short ``reason`` key
-(counted in the node's diagnostics) and a message for the log; the node keeps the last valid
-command in force.
+Everything that drives a model goes through these types: the ``sim`` node's ``cmd/drive``
+and ``cmd/load`` topics, the servo harness, the demo profile and the studies. A command
+that fails a check raises :class:`CommandRejected` with a short ``reason`` key (the sim
+node counts them in its diagnostics) and a message that names the value and the limit.
 """
 
 from __future__ import annotations
@@ -10,11 +11,17 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
 
-from trum_ros.model.stepper import DriveCommand
+from trum_ros.model.params import ModelParams
+from trum_ros.model.trajectory import Trajectory
 
 #: Rejection reason keys, in the order the diagnostics list them.
 REASONS = ("malformed", "length", "non_finite", "voltage", "phase", "frequency", "torque", "force")
+
+
+class DivergenceError(RuntimeError):
+    """The integration left its physical bounds or became non-finite."""
 
 
 class CommandRejected(ValueError):
@@ -34,25 +41,65 @@ class CommandRejected(ValueError):
 
 
 @dataclass(frozen=True)
-class CommandLimits:
-    """Bounds a command must respect (node parameters ``limits.*``)."""
+class DriveCommand:
+    """Phase voltages v_A = V_A cos ψ, v_B = V_B cos(ψ + φ), ψ̇ = 2π f.
 
-    max_voltage_V: float = 200.0
-    min_frequency_Hz: float = 100e3
-    max_frequency_Hz: float = 150e3
-    max_torque_Nm: float = 0.01
-    max_force_N: float = 10.0
+    What :meth:`Stepper.set_drive` and the ``cmd/drive`` topic ([V_A, V_B, φ, f]) take.
+    """
+
+    amplitude_A_V: float
+    amplitude_B_V: float
+    phase_rad: float
+    frequency_Hz: float
+
+    def values(self) -> list[float]:
+        """[V_A, V_B, phase, frequency], the ``cmd/drive`` layout."""
+        return [self.amplitude_A_V, self.amplitude_B_V, self.phase_rad, self.frequency_Hz]
+
+    @classmethod
+    def off(cls, frequency_Hz: float, phase_rad: float = math.pi / 2) -> DriveCommand:
+        """0 V on both phases at ``frequency_Hz`` (the drive switched off)."""
+        return cls(0.0, 0.0, phase_rad, frequency_Hz)
+
+    @classmethod
+    def of_params(cls, params: ModelParams) -> DriveCommand:
+        """The drive of a parameter set's ``drive`` section."""
+        d = params.drive
+        return cls(d.amplitude_A_V, d.amplitude_B_V, d.phase_rad, d.frequency_Hz)
 
 
 @dataclass(frozen=True)
 class LoadCommand:
-    """External wrench on the rotor in the stator frame."""
+    """External wrench on the rotor in the stator frame (a brake on a +z spin has
+    ``torque_z_Nm`` < 0; the bias torques tilt the rotor)."""
 
     torque_z_Nm: float = 0.0
     bias_x_Nm: float = 0.0
     bias_y_Nm: float = 0.0
     force_x_N: float = 0.0
     force_y_N: float = 0.0
+
+    @classmethod
+    def of_params(cls, params: ModelParams) -> LoadCommand:
+        """The load of a parameter set's ``load`` section."""
+        p = params.load
+        return cls(p.torque_z_Nm, p.bias_torque_x_Nm, p.bias_torque_y_Nm, p.force_x_N, p.force_y_N)
+
+
+@dataclass(frozen=True)
+class CommandLimits:
+    """Bounds a command must respect (the sim node's parameters ``limits.*``).
+
+    The frequency band brackets the default motor's (0,4) resonance (121.4 kHz free);
+    the torque limit is 10× the default motor's stall torque (μ·F·r ≈ 1.7 mN·m); the force
+    limit is 10× the preload.
+    """
+
+    max_voltage_V: float = 200.0
+    min_frequency_Hz: float = 100e3
+    max_frequency_Hz: float = 150e3
+    max_torque_Nm: float = 0.01
+    max_force_N: float = 10.0
 
 
 def check_drive(values: Sequence[float], limits: CommandLimits) -> DriveCommand:
@@ -110,3 +157,38 @@ def check_load(force_N: Sequence[float], torque_Nm: Sequence[float], limits: Com
         raise CommandRejected("force", f"cmd/load force.z = {force[2]} N is not supported: the axial "
                                        "force is the spring preload (parameter spring.preload_N)")
     return LoadCommand(torque[2], torque[0], torque[1], force[0], force[1])
+
+
+@runtime_checkable
+class Stepper(Protocol):
+    """A model advanced chunk by chunk from a persistent state; the commands may change
+    between chunks. Both integrators satisfy it (:func:`trum_ros.model.runs.stepper_class`).
+    """
+
+    model: str
+    """The integrator's name (``resolved`` or ``averaged``)."""
+    params: ModelParams
+    t_s: float
+    """Sim time of the current state."""
+
+    def reset(self) -> None:
+        """Back to the initial state at t = 0 (the commands keep their values)."""
+
+    def set_drive(self, drive: DriveCommand) -> None:
+        """The drive from the next chunk on."""
+
+    def set_load(self, load: LoadCommand) -> None:
+        """The external wrench from the next chunk on."""
+
+    @property
+    def sample_period_s(self) -> float:
+        """Time between output samples."""
+
+    def advance(self, duration_s: float) -> Trajectory:
+        """Integrate ``duration_s`` and return that chunk's samples.
+
+        Raises
+        ------
+        DivergenceError
+            The state left its bounds; the stepper keeps the last good state.
+        """

@@ -1,1 +1,0 @@
-"""Subcommands of the `trum` command line: each module has ``add_arguments`` and ``run``."""
