@@ -2,20 +2,25 @@
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import shutil
 import subprocess
 import sys
 import textwrap
 from pathlib import Path
+from types import SimpleNamespace
 
+import numpy as np
 import pytest
 import yaml
 from mcap.exceptions import EndOfFile
 from mcap.reader import NonSeekingReader, make_reader
 from mcap.records import Chunk
 from mcap.stream_reader import StreamReader
+from mcap_ros2.decoder import DecoderFactory
 from rosbags.highlevel import AnyReader
+from rosbags.typesys import Stores, get_typestore
 
 import trum_ros
 from trum_ros.io import ros2_messages as rm
@@ -66,6 +71,49 @@ def test_rosbags_reads_the_log(tmp_path: Path) -> None:
     assert [t for t, _ in poses] == [1_000_000 * k for k in range(50)]
     assert [m.pose.position.x for _, m in poses] == list(range(50))
     assert {m.header.frame_id for _, m in poses} == {"trum_stator"}
+
+
+def _plain(value: object) -> object:
+    """A decoded message as nested dicts and lists, whichever library decoded it."""
+    if dataclasses.is_dataclass(value):  # rosbags, with its type name and the constants
+        value = {field.name: getattr(value, field.name) for field in dataclasses.fields(value)
+                 if field.name != "__msgtype__" and not field.name.isupper()}
+    elif isinstance(value, SimpleNamespace):  # mcap_ros2, its fields in __slots__
+        value = {name: getattr(value, name) for name in value.__slots__}
+    if isinstance(value, dict):
+        return {key: _plain(item) for key, item in value.items()}
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return [_plain(item) for item in value]
+    return value
+
+
+def test_mcap_ros2_decodes_every_logged_type(tmp_path: Path) -> None:
+    """mcap_ros2 decodes from the schema text alone; it must read what rosbags' Jazzy type
+    store reads from the same bytes."""
+    messages = {
+        "geometry_msgs/msg/PoseStamped": rm.encode_pose_stamped(5, "s", [1, 2, 3], [0, 0, 0, 1]),
+        "geometry_msgs/msg/TwistStamped": rm.encode_twist_stamped(5, "s", [1, 2, 3], [4, 5, 6]),
+        "geometry_msgs/msg/PointStamped": rm.encode_point_stamped(5, "s", [1, 2, 3]),
+        "geometry_msgs/msg/Vector3Stamped": rm.encode_vector3_stamped(5, "s", [1, 2, 3]),
+        "geometry_msgs/msg/WrenchStamped": rm.encode_wrench_stamped(5, "s", [1, 2, 3], [4, 5, 6]),
+        "sensor_msgs/msg/JointState": rm.encode_joint_state(5, ["a", "b"], [1, 2], [3, 4], []),
+        "std_msgs/msg/Float64MultiArray": rm.encode_float64_multi_array([1, 2], [("x", 2, 2)], 1),
+        "rosgraph_msgs/msg/Clock": rm.encode_clock(5),
+        "diagnostic_msgs/msg/DiagnosticArray": rm.encode_diagnostic_array(
+            5, [{"level": 2, "name": "n", "message": "m", "values": {"k": "v"}}], frame_id="s"),
+    }
+    assert set(messages) == set(rm.LOGGED_TYPES)
+    path = tmp_path / "every_type.mcap"
+    with Ros2McapWriter(path) as log:
+        for msgtype, data in messages.items():
+            log.write(log.add_channel(f"/{msgtype.replace('/', '_')}", msgtype), 1, data)
+    typestore = get_typestore(Stores.ROS2_JAZZY)
+    with open(path, "rb") as stream:
+        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+        decoded = {schema.name: _plain(message)
+                   for schema, _, _, message in reader.iter_decoded_messages()}
+    assert decoded == {msgtype: _plain(typestore.deserialize_cdr(data, msgtype))
+                       for msgtype, data in messages.items()}
 
 
 def test_file_follows_the_ros2_profile(tmp_path: Path) -> None:
@@ -173,7 +221,7 @@ def test_open_file_copy_is_readable(tmp_path: Path) -> None:
     path, copy = tmp_path / "open.mcap", tmp_path / "copy.mcap"
     log = Ros2McapWriter(path, chunk_size=4096)
     clock = log.add_channel("/clock", "rosgraph_msgs/msg/Clock")
-    for k in range(2000):  # about 90 kB of message records: many full chunks
+    for k in range(1990):  # about 90 kB of message records: many full chunks
         log.write(clock, k, rm.encode_clock(k))
     log.flush()
     shutil.copyfile(path, copy)

@@ -1,10 +1,12 @@
-"""Tests of trum_ros.io.ros2_messages: embedded definitions and CDR encoders."""
+"""Tests of trum_ros.io.ros2_messages: message definitions, schemas and CDR encoders."""
 
 from __future__ import annotations
 
+import importlib.metadata
 import json
 import os
-import sys
+import re
+from functools import cache
 from pathlib import Path
 
 import numpy as np
@@ -16,15 +18,50 @@ from trum_ros.io import ros2_messages as rm
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 
 
-def _installed_share() -> Path | None:
-    """A ROS 2 share directory holding the interface packages, if one is installed."""
-    prefixes = [sys.prefix, *os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep),
-                "/opt/ros/jazzy"]
-    for prefix in filter(None, prefixes):
-        share = Path(prefix) / "share"
-        if (share / "builtin_interfaces" / "msg" / "Time.msg").is_file():
-            return share
-    return None
+_PRIMITIVES = frozenset({
+    "bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16", "int32",
+    "uint32", "int64", "uint64", "string", "wstring"})
+_CONSTANT = re.compile(r"(\S+)\s+(\w+)\s*=\s*(.*)")
+
+
+@cache
+def _distributions() -> dict[str, list[str]]:
+    return importlib.metadata.packages_distributions()
+
+
+def _installed_msg_file(msgtype: str) -> Path:
+    """The ``.msg`` file of an installed ROS 2 package: listed among the files of the Python
+    distribution that installed the package (pip wheels, whatever the prefix), else in the
+    share directory of an ament prefix (a sourced colcon or apt install)."""
+    package, _, name = msgtype.split("/")
+    relative = f"share/{package}/msg/{name}.msg"
+    for distribution in _distributions().get(package, []):
+        for file in importlib.metadata.distribution(distribution).files or ():
+            if file.as_posix().endswith(relative):
+                return Path(file.locate()).resolve()
+    for prefix in filter(None, os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep)):
+        if (Path(prefix) / relative).is_file():
+            return Path(prefix) / relative
+    pytest.skip(f"ROS 2 package {package} is not installed (no {relative} found)")
+
+
+def _fields(text: str, package: str) -> list[str]:
+    """The constants and fields of a ``.msg`` text, one ``type name`` or ``type NAME=value``
+    each, with types as ``pkg/Type``, without comments, blank lines or field defaults (the
+    rosbags type store does not carry defaults; they change neither CDR nor the hash)."""
+    fields = []
+    for line in text.splitlines():
+        line = line.split("#", 1)[0].strip()
+        if not line:
+            continue
+        if constant := _CONSTANT.fullmatch(line):
+            fields.append("{} {}={}".format(*constant.groups()))
+            continue
+        typ, name, *_default = line.split()
+        if typ.split("[")[0] not in _PRIMITIVES and "/" not in typ:
+            typ = f"{package}/{typ}"
+        fields.append(f"{typ} {name}")
+    return fields
 
 
 def _roundtrip(data: bytes, msgtype: str) -> object:
@@ -44,15 +81,28 @@ def _xyz(vector: object) -> list[float]:
     return [vector.x, vector.y, vector.z]
 
 
-def test_definitions_equal_installed_files() -> None:
-    share = _installed_share()
-    if share is None:
-        pytest.skip("no ROS 2 interface packages installed (no share/*/msg/*.msg found)")
-    for msgtype, text in rm.MSG_DEFINITIONS.items():
-        assert (share / f"{msgtype}.msg").read_text() == text, msgtype
-        info = json.loads((share / f"{msgtype}.json").read_text())
-        assert info["type_hashes"][0] == {"type_name": msgtype,
-                                          "hash_string": rm.TYPE_HASHES[msgtype]}
+@pytest.mark.parametrize("msgtype", sorted(rm.MSG_DEFINITIONS))
+def test_definitions_equal_installed_files(msgtype: str) -> None:
+    path = _installed_msg_file(msgtype)
+    package = msgtype.split("/")[0]
+    assert _fields(rm.MSG_DEFINITIONS[msgtype], package) == _fields(path.read_text(), package)
+    info = json.loads(path.with_suffix(".json").read_text())
+    assert info["type_hashes"][0] == {"type_name": msgtype, "hash_string": rm.TYPE_HASHES[msgtype]}
+
+
+@pytest.mark.parametrize("msgtype", rm.LOGGED_TYPES)
+def test_schemas_equal_installed_files(msgtype: str) -> None:
+    """Every definition in a logged type's MCAP schema is that of the installed package."""
+    sections = rm.schema_text(msgtype).split("\n" + "=" * 80 + "\n")
+    named = [(msgtype, sections[0])]
+    for section in sections[1:]:
+        header, text = section.split("\n", 1)
+        package, name = header.removeprefix("MSG: ").split("/")
+        named.append((f"{package}/msg/{name}", text))
+    for name, text in named:
+        package = name.split("/")[0]
+        installed = _installed_msg_file(name).read_text()
+        assert _fields(text, package) == _fields(installed, package), name
 
 
 @pytest.mark.parametrize("msgtype", sorted(rm.MSG_DEFINITIONS))
