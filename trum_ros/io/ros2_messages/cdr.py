@@ -39,7 +39,7 @@ def split_stamp(stamp_ns: int) -> tuple[int, int]:
     return sec, nanosec
 
 
-def float64_array(values: ArrayLike, name: str, count: int | None = None) -> np.ndarray:
+def _float64(values: ArrayLike, name: str, count: int | None = None) -> np.ndarray:
     """Flatten values into little-endian ``float64``, checking their count where given."""
     array = np.ascontiguousarray(values, dtype="<f8").ravel()
     if count is not None and array.size != count:
@@ -182,7 +182,7 @@ def write_float64_multi_array(
 
 def _encode_stamped(stamp_ns: int, frame_id: str, *parts: tuple[str, ArrayLike, int]) -> bytes:
     writer = CdrWriter()
-    values = np.concatenate([float64_array(value, name, count) for name, value, count in parts])
+    values = np.concatenate([_float64(value, name, count) for name, value, count in parts])
     write_stamped(writer, stamp_ns, frame_id, values)
     return writer.getvalue()
 
@@ -318,8 +318,8 @@ def encode_joint_state(
     bytes
         The CDR message.
     """
-    arrays = [float64_array(position, "position"), float64_array(velocity, "velocity"),
-              float64_array(effort, "effort")]
+    arrays = [_float64(position, "position"), _float64(velocity, "velocity"),
+              _float64(effort, "effort")]
     writer = CdrWriter()
     write_joint_state(writer, stamp_ns, frame_id, names, arrays)
     return writer.getvalue()
@@ -345,7 +345,7 @@ def encode_float64_multi_array(
         The CDR message.
     """
     writer = CdrWriter()
-    write_float64_multi_array(writer, float64_array(data, "data"), dims, data_offset)
+    write_float64_multi_array(writer, _float64(data, "data"), dims, data_offset)
     return writer.getvalue()
 
 

@@ -4,9 +4,9 @@ rosbag2 takes a type's ``.msg`` text and its RIHS01 type-description hash from a
 ROS 2; this package writes the same logs without one. Both come from the ROS 2 Jazzy type
 store of `rosbags <https://gitlab.com/ternaris/rosbags>`_, which carries the Jazzy
 definitions of the common interface packages. Its ``.msg`` texts hold the fields and
-constants of the installed files without their comments and field default values (only
-``geometry_msgs/Quaternion`` has defaults), neither of which changes the CDR layout or the
-hash; the tests compare them with the installed ``.msg`` files and hashes.
+constants of the installed files without their comments and field default values (of the
+logged types only ``geometry_msgs/Quaternion`` has defaults), neither of which changes the
+CDR layout or the hash; the tests compare them with the installed ``.msg`` files and hashes.
 """
 
 from __future__ import annotations
