@@ -23,8 +23,9 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <!--
-    numba (JIT for the model's inner loops) and mcap / mcap-ros2-support
-    (MCAP log writing and reading) have no well-known rosdep keys.  They are
+    numba (JIT for the model's inner loops), mcap / mcap-ros2-support
+    (MCAP log writing and reading), rosbags (the Jazzy message definitions the
+    logs embed) and dask (parallel sweeps) have no well-known rosdep keys.  They are
     not declared here so that `rosdep install` does not fail; instead they
     are installed by pip from requirements.txt (setup.py reads that file as
     install_requires, and tools/setup.sh runs `pip install -e '.[test,ros]'`).
