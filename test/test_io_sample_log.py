@@ -9,7 +9,7 @@ from rosbags.highlevel import AnyReader
 from conftest import params
 from trum_ros.io.sample_log import SampleLogWriter, read_samples, sample_columns, trajectory_rows
 from trum_ros.model.api import DriveCommand
-from trum_ros.model.stepper import ResolvedStepper
+from trum_ros.model.resolved import ResolvedStepper
 
 
 @pytest.fixture(scope="module")

@@ -16,7 +16,7 @@ from trum_ros.analysis.speed_torque import no_load_speed_rad_s, torque_at_speed
 from trum_ros.model.api import DriveCommand, LoadCommand
 from trum_ros.model.averaged import AveragedStepper, simulate_averaged
 from trum_ros.model.layout import S_POS
-from trum_ros.model.stepper import ResolvedStepper
+from trum_ros.model.resolved import ResolvedStepper
 
 CONFIGS = ["hdd_pull_spring", "hdd_cylinder_spring", "thesis_case1", "thesis_case2", "thesis_case3", "thesis_case4"]
 F_DRIVE = 121e3
@@ -217,7 +217,8 @@ def test_contact_linearisation_matches_finite_differences():
     """The stiffness the implicit step takes (accumulated with the period means) against
     central differences of the period means themselves, running, on case 1 (tilted):
     axial and tilt stiffness and the contact's stiffening of the stator mode."""
-    from trum_ros.model.averaged_kernel import N_COORDS, N_STIFF, rhs_averaged
+    from trum_ros.model.averaged.contact import rhs_averaged
+    from trum_ros.model.averaged.linearisation import N_COORDS, N_STIFF
     from trum_ros.model.layout import AA_FORCE, AA_MOMENT, AA_QMODAL, N_AUX_AVERAGED, N_STATE, S_ANG, S_XI
 
     stepper = AveragedStepper(params("thesis_case1", "solver.initial_spin_rad_s=-100"))
@@ -254,7 +255,8 @@ def _flat_and_point_by_point(name, press_m, tilt_rad=0.0):
     ``press_m`` and tilted by ``tilt_rad``, by the flat face's node-parallel path and by the
     point-by-point sums (a cone of 1e-300 selects them: the same face to rounding)."""
     from trum_ros.model import layout as L
-    from trum_ros.model.averaged_kernel import N_STIFF, rhs_averaged
+    from trum_ros.model.averaged.contact import rhs_averaged
+    from trum_ros.model.averaged.linearisation import N_STIFF
 
     stepper = AveragedStepper(params(name, "solver.initial_spin_rad_s=-100"))
     stepper.advance(3e-3)
@@ -275,12 +277,12 @@ def _flat_and_point_by_point(name, press_m, tilt_rad=0.0):
 @pytest.mark.parametrize("name", ["hdd_pull_spring", "thesis_case1"])
 @pytest.mark.parametrize("press_m", [0.0, 3e-6])
 def test_flat_face_moments_match_the_point_by_point_sums(name, press_m):
-    """The flat face's period means by moments (averaged_kernel._flat_means) against the
+    """The flat face's period means by moments (averaged.flat_face.flat_face_means) against the
     point-by-point sums over node_contact (_general_arc, which a cone of 1e-300 selects:
     the same face to rounding), on partial arcs (running) and, pressed in, over the whole
     period: means, first harmonics, energies, rates and the linearisation agree to rounding."""
     from trum_ros.model import layout as L
-    from trum_ros.model.averaged_kernel import N_COORDS, STIFF_MODAL_SLIP
+    from trum_ros.model.averaged.linearisation import N_COORDS, STIFF_MODAL_SLIP
 
     stepper, (dy, aux, stiff), (dy_ref, aux_ref, stiff_ref) = _flat_and_point_by_point(name, press_m)
     assert aux_ref[L.AA_CONTACTS] > (100.0 if press_m else 5.0)
@@ -304,7 +306,7 @@ def test_flat_face_moments_match_the_point_by_point_sums(name, press_m):
 
 @pytest.mark.parametrize("press_m, tilt_rad", [(-1e-4, 0.0), (1e-6, 3e-4)])
 def test_flat_face_node_parallel_edges_match_the_point_by_point_sums(press_m, tilt_rad):
-    """The flat face's node-parallel evaluation (averaged_kernel._flat_means: blocks of 8
+    """The flat face's node-parallel evaluation (averaged.flat_face.flat_face_means: blocks of 8
     nodes, only the touching ones after the arcs) at its edges, against the point-by-point
     sums (a cone of 1e-300): the rotor lifted off (no node touches: all contact sums 0) and
     tilted and pressed in (some nodes off the face, some on partial arcs, some over the

@@ -5,8 +5,9 @@ import pytest
 
 from conftest import params, run
 from trum_ros.model import layout as L
-from trum_ros.model.kernel import empty_outputs, integrate_rk4, rhs
 from trum_ros.model.reference import rhs_reference
+from trum_ros.model.resolved.rhs import rhs
+from trum_ros.model.resolved.rk4 import empty_outputs, integrate_rk4
 from trum_ros.model.system import DIVERGENCE_LIMITS, MotorSystem
 
 CASES = {

@@ -163,7 +163,7 @@ def test_energy_balance_within_one_percent():
                "solver.initial_spin_rad_s=-60", "imperfection.radial_misalignment_m=1e-6")
     system = MotorSystem.from_params(p)
     y0 = system.initial_state()
-    from trum_ros.model.kernel import rhs
+    from trum_ros.model.resolved.rhs import rhs
     aux0 = np.empty(L.N_AUX)
     rhs(y0.copy(), system.packed, system.nodes.table, np.empty(L.N_STATE), aux0)
     result = simulate_resolved(system, 4e-3, state=y0.copy())
@@ -224,7 +224,7 @@ def test_forty_thousand_nodes_work_and_the_default_grid_is_converged():
     """The thesis's 40,000 nodes run; the default 3 radial nodes per tooth already give the
     torque within 1.5 % and the input power within 3 % of 20 radial nodes (checked on the
     averaged model, which shares the node-contact physics and is cheap at fine grids)."""
-    from trum_ros.model.kernel import rhs
+    from trum_ros.model.resolved.rhs import rhs
     _, warm = run("hdd_pull_spring", ("solver.initial_spin_rad_s=-100",), 1.5e-3)
     system = MotorSystem.from_params(params("hdd_pull_spring", "contact.nodes_per_tooth=111", "contact.nodes_radial=10"))
     assert system.nodes.count == 39960

@@ -23,7 +23,7 @@ from std_srvs.srv import SetBool, Trigger  # noqa: E402
 from trum_ros.io.sample_log import read_samples  # noqa: E402
 from trum_ros.model.api import DriveCommand, LoadCommand  # noqa: E402
 from trum_ros.model.params import ParameterError, load_params  # noqa: E402
-from trum_ros.model.stepper import ResolvedStepper  # noqa: E402
+from trum_ros.model.resolved import ResolvedStepper  # noqa: E402
 from trum_ros.nodes.demo import DemoDriver, Segment  # noqa: E402
 from trum_ros.nodes.sim import SimNode  # noqa: E402
 

@@ -8,7 +8,7 @@ import time
 
 import numpy as np
 
-from trum_ros.model.kernel import rhs
+from trum_ros.model.resolved.rhs import rhs
 from trum_ros.model.layout import N_AUX, N_STATE
 from trum_ros.model.params import load_params
 from trum_ros.model.reference import rhs_reference

@@ -12,7 +12,7 @@ import math
 import numpy as np
 from numba import njit
 
-from trum_ros.model.kernel import rotor_pose_of
+from trum_ros.model.rotor_dynamics import rotor_pose_of
 from trum_ros.model.layout import (
     A_CONTACTS, A_HOLD_TORQUE, P_BIAS_X, P_BIAS_Y, P_CAP, P_COUPLING, P_FORCE_X, P_FORCE_Y,
     P_H_COM, P_LOAD_TZ, P_OMEGA, P_PHI, P_VA, P_VB, S_ANG, S_OMB, S_PHASE, S_POS, S_VEL, S_XID,

@@ -1,6 +1,6 @@
 """Plain NumPy reference of the resolved model's right-hand side.
 
-The same equations as :mod:`trum_ros.model.kernel`, written independently with array
+The same equations as :mod:`trum_ros.model.resolved.rhs`, written independently with array
 operations over all nodes, so tests can check the numba kernel against it and the SciPy
 baseline of the benchmark can integrate it with ``solve_ivp``.
 """
@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from trum_ros.model import layout as L
-from trum_ros.model.kernel import _NEWTON_ITERATIONS
+from trum_ros.model.contact_layer import NEWTON_ITERATIONS
 
 
 def rotation_matrix(a, b, c) -> np.ndarray:
@@ -61,7 +61,7 @@ def contact(y: np.ndarray, P: np.ndarray, nodes: np.ndarray):
     rho = np.hypot(q[0], q[1])
     f_vert, _ = _profile(rho, P)
     rs = rho.copy()
-    for _ in range(_NEWTON_ITERATIONS if (P[L.P_CONE] != 0 or P[L.P_CURV] != 0) else 0):
+    for _ in range(NEWTON_ITERATIONS if (P[L.P_CONE] != 0 or P[L.P_CURV] != 0) else 0):
         f, fp = _profile(rs, P)
         rs = rs - ((rs - rho) + (f - q[2]) * fp) / (1 + fp ** 2 + (f - q[2]) * 2 * P[L.P_CURV])
     fs, fp = _profile(rs, P)
@@ -96,7 +96,7 @@ def contact(y: np.ndarray, P: np.ndarray, nodes: np.ndarray):
 
 
 def rhs_reference(y: np.ndarray, P: np.ndarray, nodes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """dy/dt and the auxiliary outputs, as :func:`trum_ros.model.kernel.rhs` computes them."""
+    """dy/dt and the auxiliary outputs, as :func:`trum_ros.model.resolved.rhs.rhs` computes them."""
     c = contact(y, P, nodes)
     dy = np.zeros(L.N_STATE)
     aux = np.zeros(L.N_AUX)

@@ -11,7 +11,7 @@ MODELS = ("resolved", "averaged")
 def stepper_class(model: str) -> type:
     """The streaming stepper of ``model`` (same methods for both integrators)."""
     if model == "resolved":
-        from trum_ros.model.stepper import ResolvedStepper
+        from trum_ros.model.resolved import ResolvedStepper
         return ResolvedStepper
     if model == "averaged":
         from trum_ros.model.averaged import AveragedStepper
@@ -26,7 +26,7 @@ def run_model(model: str, params: ModelParams, duration_s: float, progress=None)
 
     Raises
     ------
-    trum_ros.model.resolved.DivergenceError
+    trum_ros.model.api.DivergenceError
         The state left its physical bounds.
     """
     if model == "resolved":

@@ -152,7 +152,7 @@ def run_in_process(stepper, params: ServoParams, steps: Sequence[ScriptStep],
     Parameters
     ----------
     stepper : :class:`~trum_ros.model.averaged.AveragedStepper` or
-        :class:`~trum_ros.model.stepper.ResolvedStepper`, at rest.
+        :class:`~trum_ros.model.resolved.ResolvedStepper`, at rest.
     params : servo parameters.
     steps : the script (:func:`seek_script`).
     progress : called with (simulated s, total s) after each sample.

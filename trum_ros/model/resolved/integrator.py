@@ -1,6 +1,6 @@
 """The resolved integrator: the thesis's method, the ~120 kHz wave resolved in time.
 
-Fixed-step classical Runge–Kutta (the numba kernel), ``solver.steps_per_period`` steps per
+Fixed-step classical Runge–Kutta (:func:`~trum_ros.model.resolved.rk4.integrate_rk4`), ``solver.steps_per_period`` steps per
 drive period. Contact switching is continuous in the forces (pressure rises from zero with
 the penetration), so a fixed step stays accurate through it; the step-refinement tests
 check this. The integration runs in chunks so long runs can report progress.
@@ -16,7 +16,7 @@ import numpy as np
 
 from trum_ros.model import layout as L
 from trum_ros.model.api import DivergenceError
-from trum_ros.model.kernel import empty_outputs, integrate_rk4
+from trum_ros.model.resolved.rk4 import empty_outputs, integrate_rk4
 from trum_ros.model.system import DIVERGENCE_LIMITS, MotorSystem
 from trum_ros.model.trajectory import Trajectory
 

@@ -1,9 +1,10 @@
-"""The averaged integrator: the resolved model's physics averaged over one wave period.
+"""The averaged model's stepper: the resolved model's physics averaged over one wave period.
 
 Same parameters, same outputs (a :class:`Trajectory` with the same fields) and the same
-streaming methods as :class:`trum_ros.model.stepper.ResolvedStepper`. The equations are in
-:mod:`trum_ros.model.averaged_kernel`. Output samples are rebuilt at
-``averaged.output_rate_Hz`` by :func:`~trum_ros.model.averaged_kernel.rebuild_samples`:
+streaming methods as :class:`trum_ros.model.resolved.ResolvedStepper`. The equations are in
+:mod:`trum_ros.model.averaged.contact`, the integrator in
+:mod:`trum_ros.model.averaged.rosenbrock`. Output samples are rebuilt at
+``averaged.output_rate_Hz`` by :func:`~trum_ros.model.averaged.samples.rebuild_samples`:
 the slow state is interpolated between steps by cubic Hermite polynomials (from the states
 and their rates, which each step evaluates anyway), the period averages linearly, the
 stator coordinates are Re(X·e^{iψ}), and the rotor's drive-frequency motion is the
@@ -22,7 +23,10 @@ import numpy as np
 
 from trum_ros.model import layout as L
 from trum_ros.model.api import DivergenceError, DriveCommand, LoadCommand
-from trum_ros.model.averaged_kernel import N_STIFF, integrate_averaged, rebuild_samples, rhs_averaged
+from trum_ros.model.averaged.contact import rhs_averaged
+from trum_ros.model.averaged.linearisation import N_STIFF
+from trum_ros.model.averaged.rosenbrock import integrate_averaged
+from trum_ros.model.averaged.samples import rebuild_samples
 from trum_ros.model.params import ModelParams
 from trum_ros.model.system import DIVERGENCE_LIMITS, MotorSystem
 from trum_ros.model.trajectory import Trajectory

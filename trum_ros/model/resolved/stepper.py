@@ -1,16 +1,14 @@
-"""Streaming interface: advance the motor by chunks, change the commands between chunks.
+"""The resolved model's stepper: advance the motor by chunks, change the commands between chunks.
 
-This is what a ROS node or a controller-in-the-loop drives. :class:`ResolvedStepper`
-runs the resolved model; both steppers satisfy :class:`trum_ros.model.api.Stepper`.
+This is what a ROS node or a controller-in-the-loop drives; it satisfies
+:class:`trum_ros.model.api.Stepper`, as :class:`trum_ros.model.averaged.AveragedStepper` does.
 """
 
 from __future__ import annotations
 
-import numpy as np
-
 from trum_ros.model.api import DriveCommand, LoadCommand
 from trum_ros.model.params import ModelParams
-from trum_ros.model.resolved import simulate_resolved
+from trum_ros.model.resolved.integrator import simulate_resolved
 from trum_ros.model.system import MotorSystem
 from trum_ros.model.trajectory import Trajectory
 
