@@ -15,6 +15,7 @@ from trum_ros.model.resolved.rhs import rhs
 
 @njit(cache=True, nogil=True)
 def _state_ok(y, P, limit_xi_m, limit_offset_m, limit_tilt_rad):
+    """Whether ``y`` is finite with |ξ|, the lateral and axial offset and the tilt within their limits."""
     for i in range(y.shape[0]):
         if not math.isfinite(y[i]):
             return False
