@@ -88,8 +88,8 @@ class _CommandLog:
         self.t_s = 0.0
         self._drive = None
 
-    def set_drive(self, *values):
-        self._drive = DriveCommand(*values)
+    def set_drive(self, drive):
+        self._drive = drive
 
     def advance(self, duration_s):
         """The period's drive into the log; a still head as the sample at its end."""
@@ -173,10 +173,28 @@ def test_servo_set_takes_numbers_as_floats_and_names_a_bad_value():
 def test_the_speed_maps_are_the_default_motors_steady_speeds(mode, volts, frequency_Hz):
     """The servo's speed maps are measurements of the model: re-measured, a point agrees
     (a changed model shows here as a stale map)."""
-    from trum_ros.servo.speed_map import SPEED_MAPS, steady_speed_rad_s
+    from trum_ros.servo.speed_map import speed_map_at, steady_speed_rad_s
 
-    speed_map = SPEED_MAPS[mode]
-    k = list(zip(speed_map.amplitude_V, speed_map.frequency_Hz)).index((volts, frequency_Hz))
     params = load_params(None, OVERRIDES)
+    speed_map = speed_map_at(mode, params.drive.frequency_Hz)
+    k = list(zip(speed_map.amplitude_V, speed_map.frequency_Hz)).index((volts, frequency_Hz))
     speed = abs(steady_speed_rad_s(params, volts, frequency_Hz)) * ServoParams().track_per_rad
     assert speed == pytest.approx(speed_map.speed_track_s[k], rel=0.03)
+
+
+def test_the_demo_and_the_servo_drive_at_the_configs_drive_frequency():
+    """The drive frequency has one source, the motor's config: changed there, the demo
+    profile and the servo (idle, every mode's commands) drive at it."""
+    params = load_params(None, OVERRIDES + ["drive.frequency_Hz=119e3"])
+    pytest.importorskip("rclpy")
+    from trum_ros.nodes.demo import demo_profile
+
+    assert {segment.drive[3] for segment in demo_profile(params.drive)} == {119e3}
+    for mode in ("amplitude", "phase", "frequency"):
+        sp = ServoParams(drive_mode=mode)
+        record = run_in_process(AveragedStepper(params), sp, seek_script([1000.0], sp, 0.2e-3, lead_s=0.1e-3))
+        frequencies = np.asarray(record.drive)[:, 3]
+        if mode == "frequency":  # the speed map's 0–7 kHz above the drive frequency (121–128 kHz by default)
+            assert np.all((frequencies >= 119e3) & (frequencies <= 126e3))
+        else:
+            assert np.all(frequencies == 119e3)

@@ -10,13 +10,16 @@ import pytest
 from trum_ros.servo.controller import DriveMap, Measurement, ServoParams, TrackServo, head_angle_rad
 from trum_ros.servo.loop import ScriptRunner, ScriptStep, follow_samples, seek_script
 from trum_ros.servo.metrics import following_metrics, format_metrics, metrics_dict, seek_metrics, settle_time
-from trum_ros.servo.speed_map import SPEED_MAPS, SpeedMap
+from trum_ros.servo.speed_map import SpeedMap, speed_map_at
+
+#: the default motor's drive frequency
+DRIVE_HZ = 121e3
 
 
 @pytest.mark.parametrize("mode", ["amplitude", "phase", "frequency"])
 def test_drive_map_direction_by_the_phase_sign_and_magnitude_by_the_mode(mode):
     p = ServoParams(drive_mode=mode)
-    drive = DriveMap(p)
+    drive = DriveMap(p, DRIVE_HZ)
     forward, backward, off = drive(0.5), drive(-0.5), drive(0.0)
     assert forward.phase_rad < 0 < backward.phase_rad  # φ = −90° turns the rotor in +z
     assert off.amplitude_A_V == off.amplitude_B_V == 0.0
@@ -39,7 +42,7 @@ def test_drive_map_direction_by_the_phase_sign_and_magnitude_by_the_mode(mode):
 
 @pytest.mark.parametrize("mode", ["amplitude", "frequency"])
 def test_speed_maps_return_their_own_points_and_fall_to_zero_volts(mode):
-    speed_map = SPEED_MAPS[mode]
+    speed_map = speed_map_at(mode, DRIVE_HZ)
     for speed, volts, frequency in zip(speed_map.speed_track_s, speed_map.amplitude_V, speed_map.frequency_Hz):
         assert speed_map.drive(speed) == pytest.approx((volts, frequency), rel=1e-9)
         assert speed_map.drive(-speed) == speed_map.drive(speed)
@@ -78,7 +81,7 @@ def test_head_angle_follows_the_tip_across_a_turn():
 
 
 def test_controller_pushes_towards_the_target_and_rejects_a_non_finite_target():
-    servo = TrackServo(ServoParams())
+    servo = TrackServo(ServoParams(), DRIVE_HZ)
     servo.step(Measurement(0.0, 0.0, 0.0, (0.02, 0.0, 0.0)))
     servo.set_target(10.0)
     drive = servo.step(Measurement(4e-5, 0.0, 0.0, (0.02, 0.0, 0.0)))
@@ -127,7 +130,7 @@ def test_following_splits_repeatable_and_non_repeatable_parts():
 
 
 def test_the_optional_friction_hold_switches_the_drive_off_and_releases():
-    servo = TrackServo(ServoParams(hold_band_track=0.05))
+    servo = TrackServo(ServoParams(hold_band_track=0.05), DRIVE_HZ)
     held = servo.step(Measurement(0.0, 0.0, 0.0, (0.02, 0.0, 0.0)))
     assert servo.state.mode == "hold" and held.amplitude_A_V == held.amplitude_B_V == 0.0
     servo.set_target(0.2)

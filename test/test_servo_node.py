@@ -70,7 +70,7 @@ def test_servo_parameters_are_described_read_only_and_validated():
     try:
         servo = ros.add(ServoNode(parameter_overrides=[Parameter("drive_mode", value="frequency")]))
         pitch = servo.describe_parameter("track_pitch_m")
-        assert "track pitch" in pitch.description and pitch.additional_constraints == "> 0" and pitch.read_only
+        assert "track pitch" in pitch.description and pitch.floating_point_range[0].from_value > 0 and pitch.read_only
         assert "phase" in servo.describe_parameter("drive_mode").additional_constraints
         assert servo.params.drive_mode == "frequency"
         assert not servo.set_parameters([Parameter("track_pitch_m", value=1e-7)])[0].successful

@@ -170,7 +170,7 @@ def _run_nodes(args, params, sp: ServoParams, ros_args: list[str] | None) -> int
                   Parameter("dwell_s", value=float(args.dwell)),
                   Parameter("lead_s", value=SCRIPT_TIMING[args.timing]["lead_s"]),
                   Parameter("follow_revolutions", value=int(args.revolutions)),
-                  Parameter("idle_frequency_Hz", value=float(params.drive.frequency_Hz)),
+                  Parameter("drive_frequency_Hz", value=float(params.drive.frequency_Hz)),
                   Parameter("record", value=str(args.out or ""))]
     rclpy.init(args=ros_args)
     executor = fast_executor()

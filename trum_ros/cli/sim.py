@@ -56,7 +56,7 @@ def run(args: argparse.Namespace, ros_args: list[str] | None = None) -> int:
     from rclpy.executors import ExternalShutdownException
 
     from trum_ros.nodes.runtime import fast_executor
-    from trum_ros.nodes.demo import DemoDriver
+    from trum_ros.nodes.demo import DemoDriver, demo_profile
     from trum_ros.nodes.parameters import override_parameters
     from trum_ros.nodes.sim import SimNode, parameter_overrides
 
@@ -81,7 +81,8 @@ def run(args: argparse.Namespace, ros_args: list[str] | None = None) -> int:
     executor.add_node(node)
     driver = None
     if args.demo:
-        driver = DemoDriver(lambda: (node.stepper.t_s, node.status()["omega_z_rad_s"]), namespace=args.namespace)
+        driver = DemoDriver(lambda: (node.stepper.t_s, node.status()["omega_z_rad_s"]),
+                            profile=demo_profile(node.params.drive), namespace=args.namespace)
         executor.add_node(driver)
     started = time.perf_counter()
     node.start()

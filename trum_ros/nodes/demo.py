@@ -14,6 +14,9 @@ from geometry_msgs.msg import WrenchStamped
 from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray
 
+from trum_ros.model.api import DriveCommand
+from trum_ros.model.params import DriveParams
+
 
 @dataclass(frozen=True)
 class Segment:
@@ -26,18 +29,22 @@ class Segment:
     brake_Nm: float = 0.0
 
 
-_RUN = (50.0, 50.0, math.pi / 2, 121e3)
-_REVERSE = (50.0, 50.0, -math.pi / 2, 121e3)
-_STOP = (0.0, 0.0, math.pi / 2, 121e3)
+def demo_profile(drive: DriveParams) -> tuple[Segment, ...]:
+    """The demo's segments for a motor's config: it runs at the config's drive (amplitudes,
+    phase and frequency), reverses with the phase negated and stops at 0 V."""
+    run = (drive.amplitude_A_V, drive.amplitude_B_V, drive.phase_rad, drive.frequency_Hz)
+    reverse = (drive.amplitude_A_V, drive.amplitude_B_V, -drive.phase_rad, drive.frequency_Hz)
+    stop = tuple(DriveCommand.off(drive.frequency_Hz, drive.phase_rad).values())
+    return (
+        Segment(0.0, "idle", stop),
+        Segment(0.5, "start", run),
+        Segment(3.0, "brake 0.5 mN·m", run, 0.5e-3),
+        Segment(5.0, "brake off", run),
+        Segment(6.0, "reverse", reverse),
+        Segment(8.5, "stop", stop),
+    )
 
-DEMO_PROFILE = (
-    Segment(0.0, "idle", _STOP),
-    Segment(0.5, "start", _RUN),
-    Segment(3.0, "brake 0.5 mN·m", _RUN, 0.5e-3),
-    Segment(5.0, "brake off", _RUN),
-    Segment(6.0, "reverse", _REVERSE),
-    Segment(8.5, "stop", _STOP),
-)
+
 DEMO_END_S = 10.0
 
 
@@ -50,12 +57,14 @@ class DemoDriver(Node):
         Returns the sim time (s) and the rotor speed ωz (rad/s) now.
     namespace : str
         Namespace of the sim's command topics.
-    profile, end_s : optional
-        Segments (by start time) and the sim time at which the profile is done.
+    profile : tuple of Segment
+        Segments by start time (:func:`demo_profile` of the sim's config).
+    end_s : float, optional
+        The sim time at which the profile is done.
     """
 
-    def __init__(self, sim_time: Callable[[], tuple[float, float]], *, namespace: str = "trum",
-                 profile: tuple[Segment, ...] = DEMO_PROFILE, end_s: float = DEMO_END_S) -> None:
+    def __init__(self, sim_time: Callable[[], tuple[float, float]], *, profile: tuple[Segment, ...],
+                 namespace: str = "trum", end_s: float = DEMO_END_S) -> None:
         super().__init__("demo_driver", namespace=namespace)
         self._sim_time = sim_time
         self.profile, self.end_s = profile, end_s

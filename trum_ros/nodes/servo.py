@@ -42,33 +42,64 @@ import dataclasses
 import json
 import math
 from collections import deque
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PointStamped
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, Float64MultiArray, MultiArrayDimension
 
 from trum_ros.model.api import DriveCommand
+from trum_ros.model.parameter import ParameterError, build, check, param, spec_of
+from trum_ros.model.params import DriveParams
+from trum_ros.nodes.parameters import declared_value, descriptor, ros_value
 from trum_ros.servo.controller import Measurement, ServoParams, TrackServo
 from trum_ros.servo.log import PES_FIELDS, pes_values, write_servo_log
 from trum_ros.servo.loop import (BENCHMARK_SEEKS, SCRIPT_TIMING, TIMINGS, ScriptRunner, ServoRecord,
                                  default_servo_params, evaluate, seek_script)
 from trum_ros.servo.metrics import metrics_dict, realtime_timing
 
-NODE_PARAMS: dict[str, Any] = {
-    "seeks": [float(s) for s in BENCHMARK_SEEKS],
-    "follow_revolutions": 3,
-    "idle_frequency_Hz": 121e3,
-    "steady_s": 0.5,
-    "start_timeout_s": 30.0,
-    "record": "",
-}
+@dataclass
+class ServoNodeParams:
+    """The servo node's own parameters (besides every :class:`ServoParams` field); read at
+    start. ``dwell_s`` and ``lead_s`` default to :data:`SCRIPT_TIMING` of the node's timing."""
+
+    timing: str = param("lockstep", choices=TIMINGS, read_only=True,
+                        description="lockstep (one cmd/drive per servo sample, with the sim in lockstep) or "
+                                    "realtime (with the sim paced to the wall clock)",
+                        source="lockstep: deterministic, the same samples as the in-process loop")
+    seeks: list = param([float(s) for s in BENCHMARK_SEEKS], unit="track", read_only=True,
+                        description="the scripted successive seek lengths (signed)",
+                        source="the seek lengths the benchmark reports")
+    dwell_s: float = param(SCRIPT_TIMING["lockstep"]["dwell_s"], 0.0, 1e4, read_only=True,
+                           description="time on each target before the next seek (twice that for 1000 "
+                                       "tracks or more)", source="SCRIPT_TIMING of the node's timing")
+    lead_s: float = param(SCRIPT_TIMING["lockstep"]["lead_s"], 0.0, 1e4, read_only=True,
+                          description="time on track 0 before the first seek",
+                          source="SCRIPT_TIMING of the node's timing")
+    follow_revolutions: int = param(3, 0, 100000, unit="1", read_only=True,
+                                    description="spindle revolutions of track following after the last seek",
+                                    source="assumed: three revolutions give the repeatable part")
+    drive_frequency_Hz: float = param(
+        DriveParams().frequency_Hz, 1.0, 1e7,
+        read_only=True, description="the motor's drive frequency (its config's drive.frequency_Hz): the "
+                                    "idle command's, the phase mode's and the speed maps' base",
+        source="drive.frequency_Hz of the default motor; trum servo passes its config's")
+    steady_s: float = param(0.5, 0.0, 1e3, read_only=True,
+                            description="realtime: the states of this long must come regularly and on time "
+                                        "before the script starts",
+                            source="assumed: long enough to see the sim keep real time")
+    start_timeout_s: float = param(30.0, 0.0, 1e5, read_only=True,
+                                   description="realtime: give up after this long without steady states",
+                                   source="assumed: the sim's start-up and a catch-up take seconds")
+    record: str = param("", read_only=True, description="MCAP file for the PES and the metrics (empty: none)",
+                        source="no log")
+
 
 def _stamp_s(msg: Any) -> float:
     return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
@@ -93,33 +124,29 @@ class ServoNode(Node):
     Parameters
     ----------
     node_name, namespace : ROS names (the sim's namespace, ``trum`` by default).
-    parameter_overrides : ROS parameters (every :class:`ServoParams` field, plus
-        :data:`NODE_PARAMS`).
+    parameter_overrides : ROS parameters (every :class:`ServoParams` field, plus those of
+        :class:`ServoNodeParams`).
     """
 
     def __init__(self, *, node_name: str = "servo", namespace: str = "trum",
                  parameter_overrides: list | None = None) -> None:
         super().__init__(node_name, namespace=namespace, parameter_overrides=parameter_overrides)
-        self.timing = self.declare_parameter("timing", "lockstep").value
-        if self.timing not in TIMINGS:
-            raise ValueError(f"timing = {self.timing!r} is not one of {', '.join(TIMINGS)}")
-        defaults = default_servo_params(self.timing)
-        docs = ServoParams.field_docs()
-        for f in dataclasses.fields(ServoParams):
-            # read only: the controller is built from them once, at start-up
-            self.declare_parameter(f.name, getattr(defaults, f.name), ParameterDescriptor(
-                name=f.name, description=docs[f.name], additional_constraints=defaults.constraint(f.name),
-                read_only=True))
-        for name, value in {**NODE_PARAMS, **SCRIPT_TIMING[self.timing]}.items():
-            self.declare_parameter(name, value)
-        self.params = ServoParams(**{f.name: self.get_parameter(f.name).value
-                                     for f in dataclasses.fields(ServoParams)})
-        self.follow_revolutions = int(self.get_parameter("follow_revolutions").value)
-        self.script = ScriptRunner(seek_script(
-            list(self.get_parameter("seeks").value), self.params, float(self.get_parameter("dwell_s").value),
-            self.follow_revolutions, float(self.get_parameter("lead_s").value)))
-        self.idle = DriveCommand(0.0, 0.0, math.pi / 2, float(self.get_parameter("idle_frequency_Hz").value))
-        self.servo = TrackServo(self.params)
+        timing, *node_fields = dataclasses.fields(ServoNodeParams)
+        self._declare(timing, timing.default)
+        self.timing = self.get_parameter("timing").value
+        check("timing", self.timing, spec_of(timing))
+        servo_defaults = dataclasses.asdict(default_servo_params(self.timing))
+        node_defaults = {**dataclasses.asdict(ServoNodeParams()), **SCRIPT_TIMING[self.timing]}
+        for f in dataclasses.fields(ServoParams):  # read only: the controller is built from them once
+            self._declare(f, servo_defaults[f.name])
+        for f in node_fields:
+            self._declare(f, node_defaults[f.name])
+        self.params = ServoParams(**self._values(ServoParams))
+        self.node_params = build(ServoNodeParams, self._values(ServoNodeParams))
+        n = self.node_params
+        self.script = ScriptRunner(seek_script(n.seeks, self.params, n.dwell_s, n.follow_revolutions, n.lead_s))
+        self.idle = DriveCommand.off(n.drive_frequency_Hz)
+        self.servo = TrackServo(self.params, n.drive_frequency_Hz)
         self.record = ServoRecord()
         self.metrics: dict | None = None
         self.failed = ""  # why the script could not run
@@ -134,7 +161,7 @@ class ServoNode(Node):
         self._last_stamp = self._last_receipt_s = -math.inf
         self._first_state_s = math.inf
         self._start_check: deque[tuple[bool, float]] = deque(
-            maxlen=max(2, round(float(self.get_parameter("steady_s").value) / self.params.sample_period_s)))
+            maxlen=max(2, round(n.steady_s / self.params.sample_period_s)))
         self._received: list[tuple[float, float]] = []  # realtime: (stamp, receipt) of each sample
         qos = QoSProfile(depth=100)
         # lockstep must see every state; realtime acts on the newest (a backlog is only latency)
@@ -151,6 +178,21 @@ class ServoNode(Node):
         self.get_logger().info(
             f"servo: {self.params.drive_mode} drive, {self.params.sample_rate_Hz:g} Hz, track pitch "
             f"{self.params.track_pitch_m * 1e9:g} nm, {self.timing}; script of {self.script.total_samples} samples")
+
+    def _declare(self, f: dataclasses.Field, value: Any) -> None:
+        """Declare the :func:`~trum_ros.model.parameter.param` field ``f`` with its
+        descriptor; an override of the wrong type or out of range raises naming the key,
+        the value and the allowed range."""
+        try:
+            self.declare_parameter(f.name, declared_value(value, f), descriptor(f.name, f))
+        except Exception as exc:  # rclpy's InvalidParameter*Exception
+            given = self._parameter_overrides.get(f.name)
+            raise ParameterError(f"{f.name} = {given.value if given else value!r} is not accepted "
+                                 f"(allowed: {spec_of(f).allowed()}): {exc}") from None
+
+    def _values(self, cls: type) -> dict[str, Any]:
+        """The declared values of every field of ``cls``."""
+        return {f.name: ros_value(self.get_parameter(f.name).value, f) for f in dataclasses.fields(cls)}
 
     @property
     def done(self) -> bool:
@@ -222,7 +264,7 @@ class ServoNode(Node):
         latency = float(np.median([lat for _, lat in window]))
         if len(window) == window.maxlen and regular >= 0.9 and latency < period:
             return True
-        if now_s - self._first_state_s > float(self.get_parameter("start_timeout_s").value):
+        if now_s - self._first_state_s > self.node_params.start_timeout_s:
             self.failed = (f"within start_timeout_s the states did not come steadily one {period * 1e3:g} ms "
                            f"period apart and on time (the last {len(window)}: {100 * regular:.0f} % regular, "
                            f"latency median {latency * 1e3:.3f} ms): the sim does not keep real time at this "
@@ -260,11 +302,11 @@ class ServoNode(Node):
         self.diag_pub.publish(diag)
 
     def _finish(self) -> None:
-        seeks, following = evaluate(self.record, self.params, self.follow_revolutions)
+        seeks, following = evaluate(self.record, self.params, self.node_params.follow_revolutions)
         timing = realtime_timing(np.array(self._received), self.params.sample_period_s) \
             if self.timing == "realtime" else None
         metrics = metrics_dict(seeks, following, timing)
-        record = self.get_parameter("record").value
+        record = self.node_params.record
         if record:
             write_servo_log(record, self.record.arrays(), metrics, self.get_namespace(),
                             {"servo_params": json.dumps(dataclasses.asdict(self.params))})

@@ -37,151 +37,135 @@ mode.
 
 from __future__ import annotations
 
-import inspect
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from trum_ros.model.api import DriveCommand
-from trum_ros.servo.speed_map import SPEED_MAPS
+from trum_ros.model.parameter import ParameterError, param, validate
+from trum_ros.model.params import ModelParams
+from trum_ros.servo.speed_map import SpeedMap, speed_map_at
 
 DRIVE_MODES = ("amplitude", "phase", "frequency")
 
 
-#: :class:`ServoParams` fields that must be positive, and those that must not be negative
-POSITIVE_FIELDS = ("track_pitch_m", "arm_length_m", "sample_rate_Hz", "spindle_rpm", "max_voltage_V", "frequency_Hz",
-                   "acceleration_track_s2", "profile_acceleration_track_s2", "position_gain_1_s", "speed_gain_1_s",
-                   "integral_band_track", "release_band_track", "source_position_gain_1_s")
-NON_NEGATIVE_FIELDS = ("speed_integral_gain_1_s2", "lead_time_s", "coast_time_s", "hold_band_track",
-                       "source_speed_feedback", "hold_speed_track_s")
+#: the default motor, whose arm the servo's defaults are for
+_MOTOR = ModelParams()
 
 
 @dataclass
 class ServoParams:
-    """Servo parameters (SI units unless the name says tracks).
+    """Servo parameters (SI units unless the name says tracks); every field is a
+    :func:`~trum_ros.model.parameter.param` with its meaning, range and source.
 
-    Attributes
-    ----------
-    track_pitch_m : track pitch at the head. 75 nm: ≈ 340 ktpi, a 2015-era 2.5" drive
-        (500 GB–1 TB per platter, 300–400 ktpi); assumed.
-    arm_length_m : moment arm from the motor axis to the head (the model's
-        ``rotor.arm_length_m``, 20 mm).
-    sample_rate_Hz : servo sample rate (servo sectors per second). 25 kHz: a 2.5" drive at
-        7200 rpm with ≈ 210 servo sectors; 40 µs is a whole number of the averaged model's step.
-    spindle_rpm : spindle speed; one revolution is the period of the repeatable runout.
-    drive_mode : ``amplitude`` (the default), ``phase`` or ``frequency`` (see
-        :class:`DriveMap`). Amplitude: the speed-source law settles every benchmark seek on
-        both springs with and without the imperfections of cases 3 and 4, and the rotor
-        stands still on the track with the drive off; phase: the floating rotor settles
-        faster over one track but is moved by the imperfections (the 100-track seek of
-        case 3 and the 10- and 100-track seeks of case 4 do not settle in 5 ms).
-    max_voltage_V : amplitude of both phases at full effort (the motor's 50 V rating); in
-        the speed-source modes a limit on the speed map's voltages.
-    frequency_Hz : drive frequency of the ``phase`` mode (just below the loaded resonance;
-        the speed maps are measured from the same 121 kHz).
-    min_sin_phase : sin φ at the smallest effort (``phase`` mode).
-    acceleration_track_s2 : A, the acceleration per unit effort at small effort (measured
-        in ``phase`` mode on the default motor: ≈ 9000 rad/s² per unit sin φ, 2.5·10⁹
-        tracks/s²; the rotor floats on the standing wave and the travelling part pushes it).
-    profile_acceleration_track_s2 : deceleration the PTOS profile asks for: half the
-        ≈ 3000 rad/s² (8·10⁸ tracks/s²) the motor gives at full effort (stall torque over
-        the rotor inertia).
-    position_gain_1_s : k1 of the ``phase`` mode, the slope of the linear part of the speed
-        reference.
-    speed_gain_1_s : k2 (``phase`` mode): the effort is k2·(speed reference − speed)/A. With
-        k1 = ωn/(2ζ) and k2 = 2ζωn the linear zone is a double integrator closed at ωn
-        (5000 rad/s, ζ = 0.9 by default: 7000 rad/s overshoots a
-        10-track seek by half a track, 3000 rad/s settles it 0.8 ms later).
-    speed_integral_gain_1_s2 : ki (``phase`` mode): the integral of ki·(speed reference − speed)/A is added
-        to the effort; it cancels the small push of the standing wave (≈ 0.1 % effort)
-        that would otherwise leave a static PES.
-    integral_band_track : the speed integral runs only while |PES| is below this (no
-        wind-up during a seek) and is cleared outside it.
-    lead_time_s : phase lead on the effort (``phase`` mode), u + τ·du/dt: cancels the lag of the stator's
-        wave envelope (τ = 2Q/ω ≈ 0.3 ms for Q = 120 at 121 kHz).
-    source_position_gain_1_s : k1 of the speed-source modes (``amplitude``, ``frequency``):
-        the slope of the speed command's linear part. The plant is the speed map behind the
-        envelope's lag (90 % of a speed step in 0.3 ms): 5000 1/s settles the 1- to
-        1000-track seeks with no overshoot on both springs, with and without the
-        imperfections of cases 3 and 4; 8000 1/s overshoots a 10-track seek by half a track
-        (measured, 25 kHz).
-    source_speed_feedback : the speed command is the reference plus this times the speed
-        error (dimensionless): 4 makes the loop 5× less sensitive to a speed map that is
-        off (another motor, a load), at the same settling.
-    coast_time_s : stopping distance over speed after the drive is switched off (the wave
-        decays and friction stops the rotor; measured on the default motor: 0.8–1.4 ms
-        after a steady or accelerating drive; 0.5 ms, shorter, as the servo switches off
-        while decelerating).
-    hold_band_track : |predicted stop − target| below which (and speed below
-        ``hold_speed_track_s``) the drive is switched off; 0: never (the default).
-    hold_speed_track_s : speed below which the hold may begin.
-    release_band_track : |predicted stop − target| above which a hold ends.
+    The drive frequency is the motor's (``drive.frequency_Hz`` of its config): the
+    controller is given it (:class:`TrackServo`), it is not a servo parameter.
     """
 
-    track_pitch_m: float = 75e-9
-    arm_length_m: float = 20e-3
-    sample_rate_Hz: float = 25e3
-    spindle_rpm: float = 7200.0
-    drive_mode: str = "amplitude"
-    max_voltage_V: float = 50.0
-    frequency_Hz: float = 121e3
-    min_sin_phase: float = 0.0
-    acceleration_track_s2: float = 2.5e9
-    profile_acceleration_track_s2: float = 4e8
-    position_gain_1_s: float = 2778.0
-    speed_gain_1_s: float = 9000.0
-    speed_integral_gain_1_s2: float = 1.67e7
-    integral_band_track: float = 20.0
-    lead_time_s: float = 0.3e-3
-    source_position_gain_1_s: float = 5000.0
-    source_speed_feedback: float = 4.0
-    coast_time_s: float = 0.5e-3
-    hold_band_track: float = 0.0
-    hold_speed_track_s: float = 1000.0
-    release_band_track: float = 0.08
+    track_pitch_m: float = param(
+        75e-9, 1e-9, 1e-5, read_only=True, description="track pitch at the head",
+        source='assumed: ≈ 340 ktpi, a 2015-era 2.5" drive (500 GB–1 TB per platter, 300–400 ktpi)')
+    arm_length_m: float = param(
+        _MOTOR.rotor.arm_length_m, 1e-4, 1.0, read_only=True,
+        description="moment arm from the motor axis to the head",
+        source="the model's rotor.arm_length_m (chapter 6: 20 mm)")
+    sample_rate_Hz: float = param(
+        25e3, 1.0, 1e6, read_only=True, description="servo sample rate (servo sectors per second)",
+        source='assumed: a 2.5" drive at 7200 rpm with ≈ 210 servo sectors; 40 µs is a whole number of '
+               "the averaged model's step")
+    spindle_rpm: float = param(
+        7200.0, 1.0, 1e5, read_only=True,
+        description="spindle speed; one revolution is the period of the repeatable runout",
+        source="assumed: a 7200 rpm drive")
+    drive_mode: str = param(
+        "amplitude", choices=DRIVE_MODES, read_only=True,
+        description="how the effort drives the TRUM (see DriveMap): the voltage amplitude of both phases, "
+                    "the phase difference, or the drive frequency",
+        source="measured: the amplitude mode's speed-source law settles every benchmark seek on both springs "
+               "with and without the imperfections of cases 3 and 4, and the rotor stands still on the track "
+               "with the drive off; in the phase mode the floating rotor settles faster over one track but is "
+               "moved by the imperfections (the 100-track seek of case 3 and the 10- and 100-track seeks of "
+               "case 4 do not settle in 5 ms)")
+    max_voltage_V: float = param(
+        50.0, 1e-3, 1000.0, read_only=True,
+        description="amplitude of both phases at full effort; in the speed-source modes a limit on the speed "
+                    "map's voltages",
+        source="the motor's 50 V rating (the speed maps' full-effort voltage)")
+    min_sin_phase: float = param(
+        0.0, 0.0, 1.0, unit="1", read_only=True, description="sin φ at the smallest effort (phase mode)",
+        source="assumed: the whole range of sin φ")
+    acceleration_track_s2: float = param(
+        2.5e9, 1.0, 1e15, read_only=True,
+        description="A, the rotor's acceleration per unit effort at small effort (phase mode)",
+        source="measured in phase mode on the default motor: ≈ 9000 rad/s² per unit sin φ (the rotor floats "
+               "on the standing wave and the travelling part pushes it)")
+    profile_acceleration_track_s2: float = param(
+        4e8, 1.0, 1e15, read_only=True, description="deceleration the PTOS speed profile asks for",
+        source="half the ≈ 3000 rad/s² the default motor gives at full effort (stall torque over the rotor "
+               "inertia)")
+    position_gain_1_s: float = param(
+        2778.0, 1e-3, 1e7, read_only=True,
+        description="k1 of the phase mode: the slope of the linear part of the speed reference",
+        source="k1 = ωn/(2ζ) with ωn = 5000 rad/s, ζ = 0.9 (measured: 7000 rad/s overshoots a 10-track seek "
+               "by half a track, 3000 rad/s settles it 0.8 ms later)")
+    speed_gain_1_s: float = param(
+        9000.0, 1e-3, 1e8, read_only=True,
+        description="k2 of the phase mode: the effort is k2·(speed reference − speed)/A",
+        source="k2 = 2ζωn with ωn = 5000 rad/s, ζ = 0.9: the linear zone is a double integrator closed at ωn")
+    speed_integral_gain_1_s2: float = param(
+        1.67e7, 0.0, 1e12, read_only=True,
+        description="ki of the phase mode: the integral of ki·(speed reference − speed)/A is added to the "
+                    "effort; it cancels the small push of the standing wave (≈ 0.1 % effort) that would "
+                    "otherwise leave a static PES",
+        source="assumed: the integral's zero near the loop's bandwidth")
+    integral_band_track: float = param(
+        20.0, 1e-6, 1e9, read_only=True,
+        description="the speed integral runs only while |PES| is below this (no wind-up during a seek) and is "
+                    "cleared outside it",
+        source="assumed: well outside the linear zone of the speed reference")
+    lead_time_s: float = param(
+        0.3e-3, 0.0, 1.0, read_only=True,
+        description="phase lead τ on the effort (phase mode), u + τ·du/dt: cancels the lag of the stator's "
+                    "wave envelope",
+        source="the envelope's time constant 2Q/ω ≈ 0.3 ms for Q = 120 at 121 kHz")
+    source_position_gain_1_s: float = param(
+        5000.0, 1e-3, 1e7, read_only=True,
+        description="k1 of the speed-source modes (amplitude, frequency): the slope of the speed command's "
+                    "linear part",
+        source="measured at 25 kHz: the plant is the speed map behind the envelope's lag (90 % of a speed step "
+               "in 0.3 ms); 5000 1/s settles the 1- to 1000-track seeks with no overshoot on both springs, "
+               "with and without the imperfections of cases 3 and 4; 8000 1/s overshoots a 10-track seek by "
+               "half a track")
+    source_speed_feedback: float = param(
+        4.0, 0.0, 1e3, unit="1", read_only=True,
+        description="the speed command is the reference plus this times the speed error",
+        source="measured: 4 makes the loop 5× less sensitive to a speed map that is off (another motor, a "
+               "load), at the same settling")
+    coast_time_s: float = param(
+        0.5e-3, 0.0, 1.0, read_only=True,
+        description="stopping distance over speed after the drive is switched off (the wave decays and "
+                    "friction stops the rotor)",
+        source="measured on the default motor: 0.8–1.4 ms after a steady or accelerating drive; 0.5 ms, "
+               "shorter, as the servo switches off while decelerating")
+    hold_band_track: float = param(
+        0.0, 0.0, 1e6, read_only=True,
+        description="|predicted stop − target| below which (and speed below hold_speed_track_s) the drive "
+                    "is switched off; 0: never",
+        source="measured: each release kicks the head by 0.1–0.3 track, the continuous loop holds ±0.01 "
+               "track; hence off")
+    hold_speed_track_s: float = param(
+        1000.0, 0.0, 1e12, read_only=True, description="speed below which the hold may begin",
+        source="assumed: a slow approach (75 µm/s at 75 nm tracks)")
+    release_band_track: float = param(
+        0.08, 1e-6, 1e6, read_only=True, description="|predicted stop − target| above which a hold ends",
+        source="assumed: inside the ±0.1 track write window")
 
     def __post_init__(self) -> None:
-        if self.drive_mode not in DRIVE_MODES:
-            raise ValueError(f"drive_mode = {self.drive_mode!r} is not one of {', '.join(DRIVE_MODES)}")
-        for name in POSITIVE_FIELDS:
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"{name} = {value!r} must be a positive number")
-        for name in NON_NEGATIVE_FIELDS:
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0):
-                raise ValueError(f"{name} = {value!r} must be >= 0")
-        if not 0 <= self.min_sin_phase <= 1:
-            raise ValueError(f"min_sin_phase = {self.min_sin_phase} must lie in [0, 1]")
+        validate(self)
         if self.release_band_track < self.hold_band_track:
-            raise ValueError("release_band_track must not be below hold_band_track")
-
-    @staticmethod
-    def field_docs() -> dict[str, str]:
-        """Each field's description, from the Attributes section of this docstring."""
-        docs: dict[str, str] = {}
-        lines = inspect.cleandoc(ServoParams.__doc__).split("Attributes\n----------\n", 1)[1].splitlines()
-        for line in lines:
-            name, sep, text = line.partition(" : ")
-            if sep and not line.startswith(" "):
-                docs[name] = text.strip()
-            elif docs and line.strip():
-                last = next(reversed(docs))
-                docs[last] += " " + line.strip()
-        return docs
-
-    def constraint(self, name: str) -> str:
-        """What :meth:`__post_init__` accepts for field ``name``, in words."""
-        if name == "drive_mode":
-            return f"one of {', '.join(DRIVE_MODES)}"
-        if name in POSITIVE_FIELDS:
-            return "> 0"
-        if name in NON_NEGATIVE_FIELDS:
-            return ">= 0"
-        if name == "min_sin_phase":
-            return "in [0, 1]"
-        return ""
+            raise ParameterError(f"release_band_track = {self.release_band_track} must not be below "
+                                 f"hold_band_track = {self.hold_band_track}")
 
     @property
     def sample_period_s(self) -> float:
@@ -243,23 +227,28 @@ class DriveMap:
 
     Parameters
     ----------
-    params : the servo parameters (mode, voltages, frequencies).
+    params : the servo parameters (mode, voltages).
+    drive_frequency_Hz : the motor's drive frequency (its config's ``drive.frequency_Hz``):
+        the phase mode's frequency and the base of the speed maps' frequencies.
     """
 
-    def __init__(self, params: ServoParams) -> None:
+    def __init__(self, params: ServoParams, drive_frequency_Hz: float) -> None:
         self.params = params
+        self.drive_frequency_Hz = drive_frequency_Hz
+        self.speed_map: SpeedMap | None = (None if params.drive_mode == "phase"
+                                           else speed_map_at(params.drive_mode, drive_frequency_Hz))
 
     def __call__(self, effort: float) -> DriveCommand:
         p = self.params
         magnitude = min(1.0, abs(effort))
         if magnitude == 0.0:
-            return DriveCommand(0.0, 0.0, -math.pi / 2, p.frequency_Hz)
+            return DriveCommand(0.0, 0.0, -math.pi / 2, self.drive_frequency_Hz)
         direction = -math.copysign(1.0, effort)  # φ = −90° turns the rotor in +z
-        if p.drive_mode == "phase":
+        if self.speed_map is None:
             sin_phi = p.min_sin_phase + (1.0 - p.min_sin_phase) * magnitude
-            return DriveCommand(p.max_voltage_V, p.max_voltage_V, direction * math.asin(sin_phi), p.frequency_Hz)
-        speed_map = SPEED_MAPS[p.drive_mode]
-        volts, frequency = speed_map.drive(magnitude * speed_map.top_speed_track_s)
+            return DriveCommand(p.max_voltage_V, p.max_voltage_V, direction * math.asin(sin_phi),
+                                self.drive_frequency_Hz)
+        volts, frequency = self.speed_map.drive(magnitude * self.speed_map.top_speed_track_s)
         volts = min(volts, p.max_voltage_V)
         return DriveCommand(volts, volts, direction * math.pi / 2, frequency)
 
@@ -312,15 +301,16 @@ class TrackServo:
     Parameters
     ----------
     params : servo parameters.
+    drive_frequency_Hz : the motor's drive frequency (its config's ``drive.frequency_Hz``).
 
     Notes
     -----
     Track 0 is where the head is at the first sample (the rotor angle there is the origin).
     """
 
-    def __init__(self, params: ServoParams) -> None:
+    def __init__(self, params: ServoParams, drive_frequency_Hz: float) -> None:
         self.params = params
-        self.drive_map = DriveMap(params)
+        self.drive_map = DriveMap(params, drive_frequency_Hz)
         self.state = ServoState()
 
     def set_target(self, track: float) -> None:
@@ -381,4 +371,4 @@ class TrackServo:
         p = self.params
         reference = self.speed_reference(error, p.source_position_gain_1_s)
         command = reference + p.source_speed_feedback * (reference - speed)
-        return float(np.clip(command / SPEED_MAPS[p.drive_mode].top_speed_track_s, -1.0, 1.0))
+        return float(np.clip(command / self.drive_map.speed_map.top_speed_track_s, -1.0, 1.0))

@@ -152,7 +152,8 @@ def run_in_process(stepper, params: ServoParams, steps: Sequence[ScriptStep],
     Parameters
     ----------
     stepper : :class:`~trum_ros.model.averaged.AveragedStepper` or
-        :class:`~trum_ros.model.stepper.ResolvedStepper`, at rest.
+        :class:`~trum_ros.model.resolved.ResolvedStepper`, at rest; the servo drives at its
+        ``params.drive.frequency_Hz``.
     params : servo parameters.
     steps : the script (:func:`seek_script`).
     progress : called with (simulated s, total s) after each sample.
@@ -160,9 +161,10 @@ def run_in_process(stepper, params: ServoParams, steps: Sequence[ScriptStep],
         the lockstep sim node; 1 is the realtime one, which is already computing the next
         period when the command arrives.
     """
-    servo, script, record = TrackServo(params), ScriptRunner(steps), ServoRecord()
+    drive_frequency_Hz = stepper.params.drive.frequency_Hz
+    servo, script, record = TrackServo(params, drive_frequency_Hz), ScriptRunner(steps), ServoRecord()
     period = params.sample_period_s
-    idle = DriveCommand(0.0, 0.0, math.pi / 2, stepper.params.drive.frequency_Hz)  # the sim's idle
+    idle = DriveCommand.off(drive_frequency_Hz)  # the sim's idle
     in_flight = deque([idle] * (delay_samples + 1))
     total = script.total_samples * period
     stepper.set_drive(in_flight.popleft())

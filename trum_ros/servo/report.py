@@ -18,9 +18,12 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
+from trum_ros.model.params import load_params
+from trum_ros.resources import config_path
 from trum_ros.servo.controller import DRIVE_MODES, ServoParams
 from trum_ros.servo.loop import ScriptStep, evaluate, run_in_process, seek_script
 from trum_ros.servo.metrics import metrics_dict
+from trum_ros.servo.speed_map import speed_map_at
 
 #: (label, config, imperfections) of the four runs
 CASES = (
@@ -39,8 +42,6 @@ AVERAGE_SEEK_RAD = 0.27
 def _run(job: tuple[str, ServoParams, list[ScriptStep], int]) -> tuple[dict, dict, float]:
     """One in-process run (in a worker process): (metrics, arrays, wall s)."""
     from trum_ros.model.averaged import AveragedStepper
-    from trum_ros.model.params import load_params
-    from trum_ros.resources import config_path
 
     config, sp, steps, revolutions = job
     started = time.perf_counter()
@@ -86,7 +87,8 @@ def write_report(directory: str | Path, params: ServoParams, seeks: Sequence[flo
     _plot_seeks(out / "servo_seeks.png", by_mode[params.drive_mode][:len(CASES)], seeks, params.drive_mode)
     _plot_pes(out / "servo_pes.png", by_mode[params.drive_mode][:len(CASES)], params, revolutions)
     path = out / "servo_report.md"
-    path.write_text(_markdown(by_mode, params, seeks, dwell_s, revolutions, average_tracks))
+    drive_Hz = load_params(config_path(CASES[0][1])).drive.frequency_Hz
+    path.write_text(_markdown(by_mode, params, seeks, dwell_s, revolutions, average_tracks, drive_Hz))
     return path
 
 
@@ -133,8 +135,11 @@ def _plot_pes(path: Path, results: list, params: ServoParams, revolutions: int) 
 
 
 def _markdown(by_mode: dict, p: ServoParams, seeks: Sequence[float], dwell_s: float, revolutions: int,
-              average_tracks: int) -> str:
+              average_tracks: int, drive_Hz: float) -> str:
+    """The report's text; ``drive_Hz``: the drive frequency of the default motor."""
     nm = p.track_pitch_m * 1e9
+    span = speed_map_at("frequency", drive_Hz).frequency_Hz
+    frequencies = f"{min(span) / 1e3:g}–{max(span) / 1e3:g} kHz"
     head = "| drive | case | imperfections | " + " | ".join(f"{s:g}-track settle write / read (ms)" for s in seeks)
     head += " | max overshoot (track) | PES 3σ (track) | RRO 3σ | NRRO 3σ | PES 3σ (nm) |"
     rows = [head, "|" + "---|" * (len(seeks) + 8)]
@@ -181,7 +186,7 @@ rotor floats, a double integrator behind the envelope's lag, and the imperfectio
 move it (the radial mode of the pull spring leaves a few hundredths of a track, the softer
 cylinder spring's ≈ 330 Hz mode, damping ratio 0.02, is rung by the seeks' accelerations
 near the loop's bandwidth). The frequency mode sets the speed with the frequency over its
-fastest fifth (121–128 kHz at {p.max_voltage_V:g} V) and with the voltage at 128 kHz below:
+fastest fifth ({frequencies} at {p.max_voltage_V:g} V) and with the voltage at {max(span) / 1e3:g} kHz below:
 above the resonance the speed is not a unique function of the frequency (see the speed
 map's docstring), and the frequency alone gives no speed below ≈ 26 rad/s.
 
@@ -231,8 +236,8 @@ lead cancels part of the lag and the loop closes at ωn = {omega_n:.0f} rad/s
 * Servo rate {p.sample_rate_Hz / 1e3:g} kHz ({p.samples_per_revolution:.0f} servo sectors
   at {p.spindle_rpm:g} rpm), zero computation delay, the state read at each sample.
 * Drives: amplitude mode, both phases at the speed map's voltage (up to {p.max_voltage_V:g} V)
-  at 121 kHz; frequency mode, the speed map's frequency (121–128 kHz) and voltage; phase
-  mode, sin φ = the effort at {p.max_voltage_V:g} V and {p.frequency_Hz / 1e3:g} kHz. The
+  at {drive_Hz / 1e3:g} kHz; frequency mode, the speed map's frequency ({frequencies}) and voltage; phase
+  mode, sin φ = the effort at {p.max_voltage_V:g} V and {drive_Hz / 1e3:g} kHz. The
   direction is the sign of φ. The speed maps are measured on the default motor and used
   unchanged on the other configs (the speed feedback covers the difference). The friction
   hold (`hold_band_track`) is off, see the controller's docstring for why.

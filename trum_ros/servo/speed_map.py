@@ -5,10 +5,10 @@ wave, friction gives nearly the stall torque at any voltage or frequency, and th
 runs up within ≈ 0.3 ms (the wave envelope's lag) at small speeds, a few ms at large ones,
 to a no-load speed set by the wave. So in the ``amplitude`` and ``frequency`` drive modes
 the servo commands a *speed*, and a :class:`SpeedMap` turns it into the drive whose steady
-speed it is. Measured on the default motor (:func:`measure_speed_map`):
+speed it is. Measured on the default motor, driven at 121 kHz (:func:`measure_speed_map`):
 
-* at 121 kHz the no-load speed spans six decades over 0.1–50 V (≈ V² below 1 V, steeper
-  above);
+* at the drive frequency the no-load speed spans six decades over 0.1–50 V (≈ V² below
+  1 V, steeper above);
 * at 50 V it falls only 5× from 121 to 128 kHz, and further above the resonance it is not
   unique: the contact stiffens the resonance as the amplitude falls, so the speed jumps
   (at 126 kHz: 3.2·10⁶ tracks/s at 8 V, 3.7·10⁴ at 4 V), at 132 and 136 kHz it came out the
@@ -16,7 +16,9 @@ speed it is. Measured on the default motor (:func:`measure_speed_map`):
   128 kHz by lowering the voltage: with the frequency alone no speed below ≈ 26 rad/s
   (7·10⁶ tracks/s) is reliably there, and no settling to a tenth of a track.
 
-``python -m trum_ros.servo.speed_map`` measures the two curves again on any config.
+The curves are stored relative to the drive frequency and the speeds as measured
+(:data:`MEASURED_SPEEDS`); ``python -m trum_ros.servo.speed_map`` measures the two curves
+again on any config, at its drive frequency.
 """
 
 from __future__ import annotations
@@ -26,7 +28,7 @@ import math
 import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 import numpy as np
 
@@ -94,10 +96,17 @@ class SpeedMap:
                 float(np.interp(x, log_speed, self.frequency_Hz)))
 
 
-#: drive curves of the two speed-source modes (V, Hz), from full effort down
-AMPLITUDE_CURVE = tuple((volts, 121e3) for volts in (50.0, 30.0, 16.0, 8.0, 4.0, 2.0, 1.0, 0.5, 0.25, 0.1))
-FREQUENCY_CURVE = (tuple((50.0, kHz * 1e3) for kHz in (121.0, 124.0, 126.0, 128.0))
-                   + tuple((volts, 128e3) for volts in (30.0, 16.0, 8.0, 4.0, 2.0, 1.0, 0.5, 0.25, 0.1)))
+#: drive curves of the two speed-source modes, from full effort down: (V, Hz above the
+#: motor's drive frequency), so that a config's ``drive.frequency_Hz`` moves them along
+AMPLITUDE_CURVE = tuple((volts, 0.0) for volts in (50.0, 30.0, 16.0, 8.0, 4.0, 2.0, 1.0, 0.5, 0.25, 0.1))
+FREQUENCY_CURVE = (tuple((50.0, kHz * 1e3) for kHz in (0.0, 3.0, 5.0, 7.0))
+                   + tuple((volts, 7e3) for volts in (30.0, 16.0, 8.0, 4.0, 2.0, 1.0, 0.5, 0.25, 0.1)))
+DRIVE_CURVES = {"amplitude": AMPLITUDE_CURVE, "frequency": FREQUENCY_CURVE}
+
+
+def absolute_curve(curve: Sequence[tuple[float, float]], drive_frequency_Hz: float) -> tuple[tuple[float, float], ...]:
+    """A drive curve's (V, Hz above the drive frequency) points as (V, Hz)."""
+    return tuple((volts, drive_frequency_Hz + detuning) for volts, detuning in curve)
 
 
 def steady_speed_rad_s(params: ModelParams, amplitude_V: float, frequency_Hz: float, chunk_s: float = 5e-3,
@@ -126,29 +135,39 @@ def measure_speed_map(params: ModelParams, curve: Sequence[tuple[float, float]],
     Parameters
     ----------
     params : the motor (its initial spin should be 0: the map is the speed reached from rest).
-    curve : (amplitude V, frequency Hz) points, from full effort down; their speeds must fall.
+    curve : (amplitude V, Hz above ``params.drive.frequency_Hz``) points, from full effort
+        down; their speeds must fall.
     track_per_rad : tracks per radian of arm rotation.
     progress : called with (points done, points) after each point.
     """
+    points = absolute_curve(curve, params.drive.frequency_Hz)
     speeds = []
-    for k, (volts, frequency) in enumerate(curve):
+    for k, (volts, frequency) in enumerate(points):
         speeds.append(abs(steady_speed_rad_s(params, volts, frequency)) * track_per_rad)
         if progress is not None:
-            progress(k + 1, len(curve))
+            progress(k + 1, len(points))
     if np.any(np.diff(speeds) >= 0):
-        raise ValueError(f"the speed does not fall along the curve {list(curve)}: {speeds} tracks/s")
-    return SpeedMap.from_curve(curve, speeds)
+        raise ValueError(f"the speed does not fall along the curve {list(points)}: {speeds} tracks/s")
+    return SpeedMap.from_curve(points, speeds)
 
 
-#: measured on ``hdd_pull_spring.yaml`` (solver.initial_spin_rad_s = 0) at 75 nm tracks on
-#: the 20 mm arm by ``python -m trum_ros.servo.speed_map``
-AMPLITUDE_SPEED_MAP = SpeedMap.from_curve(
-    AMPLITUDE_CURVE, (3.4001e7, 1.2798e7, 1.3166e6, 1.8198e5, 21800, 2887.1, 604.76, 144.61, 35.751, 5.7023))
-FREQUENCY_SPEED_MAP = SpeedMap.from_curve(
-    FREQUENCY_CURVE, (3.4001e7, 1.7874e7, 1.0068e7, 6.9137e6, 4.6975e6, 3.1095e6, 2.1241e6, 47668, 3608.6, 700.41,
-                      164.82, 40.591, 6.4675))
-#: the map of each speed-source drive mode
-SPEED_MAPS = {"amplitude": AMPLITUDE_SPEED_MAP, "frequency": FREQUENCY_SPEED_MAP}
+#: steady no-load speeds (tracks/s) along each drive curve, from full effort down: measured
+#: on the default motor (``hdd_pull_spring.yaml``, drive frequency 121 kHz,
+#: solver.initial_spin_rad_s = 0) at 75 nm tracks on the 20 mm arm by
+#: ``python -m trum_ros.servo.speed_map``; another config's motor uses them unchanged at its
+#: own drive frequency (the servo's speed feedback covers the difference)
+MEASURED_SPEEDS = {
+    "amplitude": (3.4001e7, 1.2798e7, 1.3166e6, 1.8198e5, 21800, 2887.1, 604.76, 144.61, 35.751, 5.7023),
+    "frequency": (3.4001e7, 1.7874e7, 1.0068e7, 6.9137e6, 4.6975e6, 3.1095e6, 2.1241e6, 47668, 3608.6, 700.41,
+                  164.82, 40.591, 6.4675),
+}
+
+
+@lru_cache(maxsize=None)
+def speed_map_at(mode: str, drive_frequency_Hz: float) -> SpeedMap:
+    """The speed map of a speed-source drive mode (``amplitude`` or ``frequency``) for a
+    motor driven at ``drive_frequency_Hz``."""
+    return SpeedMap.from_curve(absolute_curve(DRIVE_CURVES[mode], drive_frequency_Hz), MEASURED_SPEEDS[mode])
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -166,7 +185,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     params = load_params(args.config or config_path("hdd_pull_spring.yaml"), ["solver.initial_spin_rad_s=0"])
     track_per_rad = params.rotor.arm_length_m / args.track_pitch
-    for name, curve in (("amplitude", AMPLITUDE_CURVE), ("frequency", FREQUENCY_CURVE)):
+    for name, curve in DRIVE_CURVES.items():
         speed_map = measure_speed_map(params, curve, track_per_rad,
                                       lambda k, n: print(f"{name}: {k}/{n} points", file=sys.stderr, flush=True))
         print(f"{name} speeds from full effort down (tracks/s): "
