@@ -1,96 +1,177 @@
-# trum_ros parameter file. SI units. Each value's comment says where it comes from
+# trum_ros parameter file: the default motor, every parameter at its default (SI units).
+# Generated from trum_ros/model/params.py by default_config_yaml(); edit the defaults there.
+# Each value has, above it, what it means and its unit, and beside it where it comes from
 # (thesis table, equation or section, or "assumed" and why). Thesis: "Dynamic study of piezo
-# driven arm in HDD" (NUS, 2015). Load with `trum simulate --config FILE`; override any key
-# with `--set section.key=value`.
+# driven arm in HDD" (NUS, 2015). The other configs are overlays: they list only the keys that
+# differ from these. Load with `trum simulate --config FILE`; override any key with
+# `--set section.key=value`.
 #
 # The thesis's HDD actuator with the new flat pull spring (Table 4.5), perfect assembly,
-# 100 V peak-to-peak per phase, 90° apart, no load. The default configuration.
+# 100 V peak-to-peak per phase, 90° apart, no load.
 name: hdd_pull_spring
-stator:
-  inner_radius_m: 0.0015  # assumed: hub clamp radius (Fig 4.4 fixes the stator at its centre)
+stator:  # Annular stator: metal substrate with a PZT ring bonded underneath, clamped at the hub.
+  # inner radius of the annular stator, where the hub clamps it [m]
+  inner_radius_m: 0.0015  # assumed: Fig 4.4 fixes the stator at its centre
+  # outer radius of the stator [m]
   outer_radius_m: 0.0065  # assumed: 13 mm over 2.0 mm (plate 1.15 mm + teeth 0.85 mm): diameter/thickness = 6.5 (design brief)
+  # thickness of the metal substrate plate [m]
   substrate_thickness_m: 0.0009  # assumed: chosen so the (0,4) mode computes near 120 kHz (Table 4.3: 122.5 kHz FEM)
+  # thickness of the PZT ring bonded under the substrate [m]
   piezo_thickness_m: 0.00025  # assumed: typical TRUM PZT ring thickness
+  # density of the substrate [kg/m³]
   substrate_density_kg_m3: 8000.0  # Table 4.1, stainless steel 304 (stator washer material; assumed for the stator)
+  # Young's modulus of the substrate [Pa]
   substrate_youngs_modulus_Pa: 193000000000.0  # Table 4.1, stainless steel 304
+  # Poisson's ratio of the substrate [1]
   substrate_poisson_ratio: 0.29  # Table 4.1, stainless steel 304
+  # density of the PZT [kg/m³]
   piezo_density_kg_m3: 7800.0  # Table 4.2, PIC181
+  # PZT elastic stiffness c11 at constant field [Pa]
   piezo_c11_Pa: 152000000000.0  # Table 4.2, PIC181 c^E
+  # PZT elastic stiffness c12 at constant field [Pa]
   piezo_c12_Pa: 89100000000.0  # Table 4.2, PIC181 c^E
+  # PZT elastic stiffness c13 at constant field [Pa]
   piezo_c13_Pa: 85400000000.0  # Table 4.2, PIC181 c^E
+  # PZT elastic stiffness c33 at constant field [Pa]
   piezo_c33_Pa: 131000000000.0  # Table 4.2, PIC181 c^E
+  # PZT shear stiffness c44 at constant field [Pa]
   piezo_c44_Pa: 28300000000.0  # Table 4.2, PIC181 c^E
+  # PZT piezoelectric charge constant d31 (in-plane strain per field across the thickness) [C/N]
   piezo_d31_C_N: -1.2e-10  # Table 4.2, PIC181 d
+  # PZT piezoelectric charge constant d33 (thickness strain per field across the thickness) [C/N]
   piezo_d33_C_N: 2.65e-10  # Table 4.2, PIC181 d
+  # PZT piezoelectric charge constant d15 (shear) [C/N]
   piezo_d15_C_N: 4.75e-10  # Table 4.2, PIC181 d
+  # PZT relative permittivity ε11 at constant stress [1]
   piezo_eps11_rel: 1500.0  # Table 4.2, PIC181 eps^T
+  # PZT relative permittivity ε33 at constant stress [1]
   piezo_eps33_rel: 1200.0  # Table 4.2, PIC181 eps^T
+  # nodal diameters n of the travelling wave's modes (3.1–3.2) [1]
   nodal_diameters: 4  # Table 4.3 / Fig 4.11: the (0,4) travelling mode
-  radial_basis_size: 6  # assumed: polynomial Ritz terms; 6 converges the (0,4) frequency to < 0.1 %
+  # polynomial terms of the Rayleigh–Ritz radial shape R(r) [1]
+  radial_basis_size: 6  # assumed: 6 converges the (0,4) frequency to < 0.1 %
+  # quality factor Q of the stator's mode (sets the modal damping) [1]
   quality_factor: 120.0  # assumed: loaded PZT stator Q; the thesis gives none. Sets ~1 µm wave amplitude at 100 Vpp
-  modal_frequency_Hz: 0.0  # 0 = compute by Rayleigh–Ritz; > 0 gives the modal data directly (other motors)
-  modal_mass_kg: 0.0  # only with modal_frequency_Hz > 0
-  coupling_N_V: 0.0  # only with modal_frequency_Hz > 0: Y of (5.35) per phase
-  capacitance_F: 0.0  # only with modal_frequency_Hz > 0: C_p of (5.41) per phase
-  rim_slope_per_m: 0.0  # only with modal_frequency_Hz > 0: dR/dr at the tooth radius, per metre
-teeth:
+  # natural frequency of the mode given directly (another motor); 0: computed by Rayleigh–Ritz from the geometry and materials [Hz]
+  modal_frequency_Hz: 0.0  # 0: this motor is computed
+  # modal mass of the mode given directly (with modal_frequency_Hz > 0) [kg]
+  modal_mass_kg: 0.0  # unused while modal_frequency_Hz = 0
+  # electromechanical coupling Y of (5.35) per phase (with modal_frequency_Hz > 0) [N/V]
+  coupling_N_V: 0.0  # unused while modal_frequency_Hz = 0
+  # clamped capacitance C_p of (5.41) per phase (with modal_frequency_Hz > 0) [F]
+  capacitance_F: 0.0  # unused while modal_frequency_Hz = 0
+  # radial slope dR/dr of the mode shape at the tooth radius (with modal_frequency_Hz > 0) [1/m]
+  rim_slope_per_m: 0.0  # unused while modal_frequency_Hz = 0
+teeth:  # Teeth on the top face of the substrate, tips shaped by the surface function (5.50).
+  # number of evenly spaced teeth N [1]
   count: 36  # assumed: the thesis gives no tooth count; 36 ≫ n + 1 keeps the perfect motor free of a drive line
+  # tooth height above the substrate [m]
   height_m: 0.00085  # assumed: amplifies the tip's tangential stroke (section 7.3.2); makes the stator 2.0 mm thick
-  span_fraction: 0.7  # assumed: tooth angular span / tooth pitch (section 7.3.3 sweeps it)
+  # angular span of a tooth over the tooth pitch [1]
+  span_fraction: 0.7  # assumed (section 7.3.3 sweeps it)
+  # inner radius of the teeth [m]
   inner_radius_m: 0.005  # assumed: teeth on the outer rim of the stator
+  # outer radius of the teeth [m]
   outer_radius_m: 0.0065  # assumed: teeth reach the stator rim
-  height_error_rms_m: 0.0  # imperfection: per-tooth height scatter (0 for the perfect motor)
-  height_error_seed: 0  # seed of the per-tooth height scatter
-  height_errors_m: []  # imperfection: explicit per-tooth height errors (overrides the scatter when not empty)
-rotor:
+  # rms of a random per-tooth height error (an imperfection) [m]
+  height_error_rms_m: 0.0  # the perfect motor
+  # random seed of the per-tooth height errors [1]
+  height_error_seed: 0  # any: no errors by default
+  # explicit height error of each tooth (overrides the random ones when not empty) [m]
+  height_errors_m: []  # the perfect motor
+rotor:  # Rigid rotor plus actuator arm, 6 DOF (section 5.6).
+  # mass of the rotor with the actuator arm [kg]
   mass_kg: 0.003  # section 4.4: HDD actuator mass 3 g
+  # moment of inertia about the spin axis [kg·m²]
   inertia_axial_kg_m2: 6e-07  # section 4.4: 600 g·mm²
+  # moment of inertia about a diameter (tilt) [kg·m²]
   inertia_tilt_kg_m2: 3e-07  # assumed: flat axisymmetric rotor+arm, perpendicular-axis theorem I_tilt = I_axial/2
-  com_height_m: 0.0005  # assumed: centre of mass 0.5 mm above the contact face
-  face_cone_angle_rad: 0.0  # assumed flat face; a conical face (rotor cone, Table 4.1) has its slope here
-  face_reference_radius_m: 0.00575  # radius where a conical face touches the undeformed tooth tips
-  face_curvature_1_m: 0.0  # quadratic profile term z = c·(r − r_ref)²: any surface of revolution to 2nd order
-  arm_length_m: 0.02  # chapter 6: nominal 20 mm moment arm to the tip
-spring:
-  preset: pull  # Table 4.5: 'pull' = new flat pull spring, 'cylinder' = cylinder spring
-  axial_stiffness_N_m: -1.0  # Table 4.5 via preset (−1 = from preset)
-  radial_stiffness_N_m: -1.0  # Table 4.5 via preset (−1 = from preset)
-  angular_stiffness_Nm_rad: -1.0  # Table 4.5 via preset (−1 = from preset)
-  damping_ratio: 0.02  # assumed: light structural damping of each spring mode
+  # height of the centre of mass above the contact face [m]
+  com_height_m: 0.0005  # assumed
+  # slope of a conical contact face (0: flat) [rad]
+  face_cone_angle_rad: 0.0  # assumed flat (a conical rotor face is in Table 4.1)
+  # radius where a conical or curved face touches the undeformed tooth tips [m]
+  face_reference_radius_m: 0.00575  # assumed: the middle of the teeth
+  # quadratic profile term c of the face, z = c·(r − r_ref)² (any surface of revolution to second order) [1/m]
+  face_curvature_1_m: 0.0  # assumed flat
+  # moment arm from the motor axis to the arm tip [m]
+  arm_length_m: 0.02  # chapter 6: nominal 20 mm
+spring:  # Preload spring: axial, radial and angular stiffness and damping (5.128–5.133).
+  # spring whose stiffnesses apply: the new flat pull spring, the cylinder spring, or custom (the three stiffnesses given)
+  preset: pull  # Table 4.5: the new flat pull spring
+  # axial stiffness (−1: the preset's) [N/m]
+  axial_stiffness_N_m: -1.0  # Table 4.5 via the preset
+  # radial stiffness (−1: the preset's) [N/m]
+  radial_stiffness_N_m: -1.0  # Table 4.5 via the preset
+  # tilt stiffness (−1: the preset's) [N·m/rad]
+  angular_stiffness_Nm_rad: -1.0  # Table 4.5 via the preset
+  # damping ratio of each spring mode [1]
+  damping_ratio: 0.02  # assumed: light structural damping
+  # axial force pressing the rotor onto the teeth [N]
   preload_N: 1.0  # design brief: 1 N preload
-contact:
-  stiffness_N_m3: 2000000000000.0  # assumed: k_R = E/t of a friction layer, E = 0.2 GPa, t = 0.1 mm
-  damping_Pa_s_m: 200000.0  # assumed: c_V with a contact damping time c_V/k_R = 0.1 µs (≈ 1/80 wave period)
+contact:  # Stator–rotor contact through the rotor's viscoelastic friction layer (5.63, 5.101).
+  # k_R: contact pressure per penetration (5.63) [N/m³]
+  stiffness_N_m3: 2000000000000.0  # assumed: E/t of a friction layer, E = 0.2 GPa, t = 0.1 mm
+  # c_V: contact pressure per penetration rate (5.63) [Pa·s/m]
+  damping_Pa_s_m: 200000.0  # assumed: a contact damping time c_V/k_R = 0.1 µs (≈ 1/80 wave period)
+  # Coulomb friction coefficient μ [1]
   friction_coefficient: 0.3  # section 7.2: μ = 0.3
-  slip_regularization_m_s: 0.002  # assumed: Coulomb regularisation speed, < 1 % of the crest speed; step-refinement tests show it converged
-  nodes_radial: 3  # assumed: radial contact nodes per tooth (thesis: 40,000 nodes in all)
-  nodes_per_tooth: 8  # assumed: circumferential contact nodes per tooth
-drive:
+  # slip speed over which the Coulomb friction's sign is smoothed [m/s]
+  slip_regularization_m_s: 0.002  # assumed: < 1 % of the crest speed; step-refinement tests show it converged
+  # contact nodes across each tooth (radially) [1]
+  nodes_radial: 3  # assumed (thesis: 40,000 nodes in all)
+  # contact nodes along each tooth (circumferentially), resolved model [1]
+  nodes_per_tooth: 8  # assumed (thesis: 40,000 nodes in all)
+drive:  # Two-phase drive v_A = V_A cos ωt, v_B = V_B cos(ωt + φ).
+  # voltage amplitude V_A of phase A [V]
   amplitude_A_V: 50.0  # design brief: 100 V peak-to-peak per phase
+  # voltage amplitude V_B of phase B [V]
   amplitude_B_V: 50.0  # design brief: 100 V peak-to-peak per phase
-  phase_rad: 1.5707963267948966  # 90° apart: pure travelling wave (3.5)
+  # phase φ of B relative to A; its sign sets the direction [rad]
+  phase_rad: 1.5707963267948966  # 90° apart: a pure travelling wave (3.5)
+  # drive frequency of both phases [Hz]
   frequency_Hz: 121000.0  # assumed: just below the (0,4) resonance (121.4 kHz free, ≈122 kHz in contact), as the thesis drives at 119 kHz below its 122.5 kHz mode (Tables 4.3, 6.2)
-load:
+load:  # External wrench on the rotor in the stator frame (a brake on a +z spin has torque_z < 0).
+  # external torque about the spin axis [N·m]
   torque_z_Nm: 0.0  # no load
-  bias_torque_x_Nm: 0.0  # imperfection: constant bias torque (Table 6.1 cases 3, 4)
-  bias_torque_y_Nm: 0.0  # imperfection: constant bias torque (Table 6.1 cases 3, 4)
-  force_x_N: 0.0  # external force
-  force_y_N: 0.0  # external force
-imperfection:
-  initial_tilt_x_rad: 0.0  # chapter 6: initial tilt 1e-5 rad in the thesis cases
-  initial_tilt_y_rad: 0.0  # chapter 6: initial tilt 1e-5 rad in the thesis cases
-  radial_misalignment_m: 0.0  # spring anchor offset along x: rotor axis off the stator axis
-  axial_clearance_m: 0.0  # free play of the axial spring (the preload still acts)
-solver:
-  steps_per_period: 36  # assumed: RK4 steps per drive period; step-refinement tests show < 1 % change at 2×
-  output_decimation: 4  # integration steps per output sample: 36/4 = 9 samples per period (1.09 MHz)
-  initial_spin_rad_s: 0.0  # rotor spin at t = 0
-  prescribed_spin_rad_s: .nan  # NaN = free rotor; a number holds the spin at that speed (speed–torque points)
-  steady_window_fraction: 0.5  # share of the run at its end used for steady-state means
-averaged:
-  time_step_s: 0.0002  # measured: the largest step of the step-size control while the rotor moves laterally, axially or in tilt (where the motion is smooth; the tilted cases run at 20–40 µs under the tolerance); per period a 1 kHz mode (the lateral ripple) keeps 96.5 % of its amplitude at 0.2 ms, 99.5 % at 0.1 ms; the agreement tests pass
-  quiet_time_step_s: 0.001  # measured: the largest step while the rotor's lateral offset and tilt are still (their step error below 1e-4 of the tolerance: a perfect motor, by symmetry); the default motor's steady spin and axial position at 1 ms steps agree with 0.2 ms to 1e-6; the sim node's control period, so nothing is gained beyond it there
-  tolerance: 0.01  # measured: local error per step (of the embedded first-order solution) as a fraction of each state's natural scale (averaged_kernel._error_scales); case 1's 3.3 kHz tilt whirl peaks 12 % below the resolved model's at 1e-2 and 1e-3, 40 % at 1e-1
-  nodes_per_tooth: 1  # measured: the period averages of 1 and 8 circumferential nodes per tooth agree to 1e-5 (the wave-phase quadrature samples what the fine grid samples); radial nodes as contact.nodes_radial
-  arc_points: 6  # measured: 6 and 16 Gauss points over each contact arc agree to 0.1 % in torque
-  output_rate_Hz: 500000.0  # assumed: output samples per second; > 2× the drive frequency keeps the rebuilt drive line
+  # constant external torque about x (tilting) [N·m]
+  bias_torque_x_Nm: 0.0  # none (Table 6.1 cases 3 and 4 have one)
+  # constant external torque about y (tilting) [N·m]
+  bias_torque_y_Nm: 0.0  # none (Table 6.1 cases 3 and 4 have one)
+  # external lateral force along x [N]
+  force_x_N: 0.0  # no load
+  # external lateral force along y [N]
+  force_y_N: 0.0  # no load
+imperfection:  # Assembly imperfections (chapter 6): each is zero for the perfect motor.
+  # rotor tilt about x at t = 0 [rad]
+  initial_tilt_x_rad: 0.0  # the perfect motor (chapter 6's cases: 1e-5 rad)
+  # rotor tilt about y at t = 0 [rad]
+  initial_tilt_y_rad: 0.0  # the perfect motor (chapter 6's cases: 1e-5 rad)
+  # offset of the spring's anchor along x: the rotor axis off the stator axis [m]
+  radial_misalignment_m: 0.0  # the perfect motor
+  # free play of the axial spring (the preload still acts) [m]
+  axial_clearance_m: 0.0  # the perfect motor
+solver:  # Numerics of the resolved integrator.
+  # RK4 steps per drive period [1]
+  steps_per_period: 36  # assumed: step-refinement tests show < 1 % change at 2×
+  # integration steps per output sample [1]
+  output_decimation: 4  # assumed: 36/4 = 9 samples per period (1.09 MHz)
+  # rotor spin at t = 0 [rad/s]
+  initial_spin_rad_s: 0.0  # at rest
+  # a spin the rotor is held at (speed–torque points); NaN: the rotor is free [rad/s]
+  prescribed_spin_rad_s: .nan  # a free rotor
+  # share of a run, at its end, that steady-state means use [1]
+  steady_window_fraction: 0.5  # assumed: the second half
+averaged:  # Numerics of the averaged (real-time) integrator.
+  # largest step of the step-size control while the rotor moves laterally, axially or in tilt [s]
+  time_step_s: 0.0002  # measured: see docs/numerics.md
+  # largest step while the rotor's lateral offset and tilt are still [s]
+  quiet_time_step_s: 0.001  # measured: see docs/numerics.md
+  # local error per step (of the embedded first-order solution) as a fraction of each state's natural scale [1]
+  tolerance: 0.01  # measured: see docs/numerics.md
+  # circumferential contact nodes per tooth of the period averages (radially: contact.nodes_radial) [1]
+  nodes_per_tooth: 1  # measured: see docs/numerics.md
+  # Gauss points over each contact arc [1]
+  arc_points: 6  # measured: see docs/numerics.md
+  # output samples per second [Hz]
+  output_rate_Hz: 500000.0  # assumed: > 2× the drive frequency keeps the rebuilt drive line

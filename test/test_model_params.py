@@ -1,11 +1,15 @@
 """Parameter files: every shipped config loads; bad input gives errors that name the key."""
 
+import dataclasses
 import math
 
 import pytest
+import yaml
 
 from conftest import CONFIG_DIR, config
-from trum_ros.model.params import ParameterError, load_params, parameter_sources, params_from_dict, params_to_yaml
+from trum_ros.model.parameter import default_of, spec_of
+from trum_ros.model.params import (_SECTION_TYPES, ModelParams, ParameterError, default_config_yaml, load_params,
+                                   parameter_sources, params_from_dict, params_to_dict, params_to_yaml)
 
 CONFIGS = sorted(p.stem for p in CONFIG_DIR.glob("*.yaml"))
 
@@ -77,3 +81,34 @@ def test_cross_field_checks():
         load_params(config("hdd_pull_spring"), ["teeth.outer_radius_m=0.01"])
     with pytest.raises(ParameterError, match="height_errors_m has 2 entries"):
         load_params(config("hdd_pull_spring"), ["teeth.height_errors_m=[1e-9, 2e-9]"])
+
+
+@pytest.mark.parametrize("section", list(_SECTION_TYPES))
+def test_every_parameter_says_what_it_means_its_unit_and_its_source(section):
+    for f in dataclasses.fields(_SECTION_TYPES[section]):
+        spec, key = spec_of(f), f"{section}.{f.name}"
+        assert spec.description.strip(), f"{key}: no description"
+        assert spec.source.strip(), f"{key}: no source"
+        default = default_of(f)
+        if isinstance(default, (int, float, list)) and not isinstance(default, bool):
+            assert spec.unit_of(f.name), f"{key}: a number without a unit (unit='1' if dimensionless)"
+
+
+def test_the_default_config_is_the_defaults_as_the_code_writes_them():
+    text = config("hdd_pull_spring").read_text()
+    assert text == default_config_yaml(), (
+        "config/hdd_pull_spring.yaml is out of date: python -c 'from trum_ros.model.params import "
+        "default_config_yaml; print(default_config_yaml(), end=\"\")' > config/hdd_pull_spring.yaml")
+    assert load_params(config("hdd_pull_spring")) == ModelParams(name="hdd_pull_spring")
+
+
+@pytest.mark.parametrize("name", [n for n in CONFIGS if n != "hdd_pull_spring"])
+def test_other_configs_list_only_the_keys_that_differ_from_the_defaults(name):
+    data = yaml.safe_load(config(name).read_text())
+    defaults = params_to_dict(ModelParams())
+    loaded = params_to_dict(load_params(config(name)))
+    for section, values in data.items():
+        if section == "name":
+            continue
+        for key in values:
+            assert loaded[section][key] != defaults[section][key], f"{name}: {section}.{key} is the default"

@@ -113,7 +113,8 @@ def coerce(key: str, value: Any, default: Any) -> Any:
                 value = float(value)
             except (TypeError, ValueError):
                 raise ParameterError(f"{key} = {value!r} must be a number") from None
-        return float(value)
+        # one NaN object, the default's (math.nan): dataclass equality compares fields by identity first
+        return math.nan if math.isnan(value) else float(value)
     if isinstance(default, str):
         if not isinstance(value, str):
             raise ParameterError(f"{key} = {value!r} must be a string")

@@ -1,9 +1,10 @@
 """Typed, validated model parameters loaded from YAML.
 
-Every field carries its allowed range and where its default comes from (thesis table,
-equation or section, or "assumed" and why). Loading rejects unknown keys and values out of
-range with an error that names the key, the value and the range. ``--set KEY=VALUE``
-overrides use dotted keys, e.g. ``spring.preload_N=1.5``.
+Every field carries what it means, its unit, its allowed range and where its default comes
+from (thesis table, equation or section, or "assumed" and why). A parameter file need list
+only the keys that differ from the defaults; the rest take their defaults. Loading rejects
+unknown keys and values out of range with an error that names the key, the value and the
+range. ``--set KEY=VALUE`` overrides use dotted keys, e.g. ``spring.preload_N=1.5``.
 """
 
 from __future__ import annotations
@@ -24,138 +25,260 @@ from trum_ros.model.parameter import ParameterError, build, param, spec_of
 class StatorParams:
     """Annular stator: metal substrate with a PZT ring bonded underneath, clamped at the hub."""
 
-    inner_radius_m: float = param(1.5e-3, 1e-4, 0.1, source="assumed: hub clamp radius (Fig 4.4 fixes the stator at its centre)")
-    outer_radius_m: float = param(6.5e-3, 1e-3, 0.2, source="assumed: 13 mm over 2.0 mm (plate 1.15 mm + teeth 0.85 mm): diameter/thickness = 6.5 (design brief)")
-    substrate_thickness_m: float = param(0.9e-3, 1e-5, 0.02, source="assumed: chosen so the (0,4) mode computes near 120 kHz (Table 4.3: 122.5 kHz FEM)")
-    piezo_thickness_m: float = param(0.25e-3, 1e-5, 0.01, source="assumed: typical TRUM PZT ring thickness")
-    substrate_density_kg_m3: float = param(8000.0, 100.0, 30000.0, source="Table 4.1, stainless steel 304 (stator washer material; assumed for the stator)")
-    substrate_youngs_modulus_Pa: float = param(193e9, 1e8, 1e12, source="Table 4.1, stainless steel 304")
-    substrate_poisson_ratio: float = param(0.29, 0.0, 0.49, source="Table 4.1, stainless steel 304")
-    piezo_density_kg_m3: float = param(7800.0, 100.0, 30000.0, source="Table 4.2, PIC181")
-    piezo_c11_Pa: float = param(15.2e10, 1e9, 1e12, source="Table 4.2, PIC181 c^E")
-    piezo_c12_Pa: float = param(8.91e10, 0.0, 1e12, source="Table 4.2, PIC181 c^E")
-    piezo_c13_Pa: float = param(8.54e10, 0.0, 1e12, source="Table 4.2, PIC181 c^E")
-    piezo_c33_Pa: float = param(13.1e10, 1e9, 1e12, source="Table 4.2, PIC181 c^E")
-    piezo_c44_Pa: float = param(2.83e10, 1e8, 1e12, source="Table 4.2, PIC181 c^E")
-    piezo_d31_C_N: float = param(-1.2e-10, -1e-8, 1e-8, source="Table 4.2, PIC181 d")
-    piezo_d33_C_N: float = param(2.65e-10, -1e-8, 1e-8, source="Table 4.2, PIC181 d")
-    piezo_d15_C_N: float = param(4.75e-10, -1e-8, 1e-8, source="Table 4.2, PIC181 d")
-    piezo_eps11_rel: float = param(1500.0, 1.0, 1e5, source="Table 4.2, PIC181 eps^T")
-    piezo_eps33_rel: float = param(1200.0, 1.0, 1e5, source="Table 4.2, PIC181 eps^T")
-    nodal_diameters: int = param(4, 1, 32, source="Table 4.3 / Fig 4.11: the (0,4) travelling mode")
-    radial_basis_size: int = param(6, 1, 16, source="assumed: polynomial Ritz terms; 6 converges the (0,4) frequency to < 0.1 %")
-    quality_factor: float = param(120.0, 2.0, 1e5, source="assumed: loaded PZT stator Q; the thesis gives none. Sets ~1 µm wave amplitude at 100 Vpp")
-    modal_frequency_Hz: float = param(0.0, 0.0, 1e7, source="0 = compute by Rayleigh–Ritz; > 0 gives the modal data directly (other motors)")
-    modal_mass_kg: float = param(0.0, 0.0, 10.0, source="only with modal_frequency_Hz > 0")
-    coupling_N_V: float = param(0.0, -10.0, 10.0, source="only with modal_frequency_Hz > 0: Y of (5.35) per phase")
-    capacitance_F: float = param(0.0, 0.0, 1e-3, source="only with modal_frequency_Hz > 0: C_p of (5.41) per phase")
-    rim_slope_per_m: float = param(0.0, -1e6, 1e6, source="only with modal_frequency_Hz > 0: dR/dr at the tooth radius, per metre")
+    inner_radius_m: float = param(
+        1.5e-3, 1e-4, 0.1, description="inner radius of the annular stator, where the hub clamps it",
+        source="assumed: Fig 4.4 fixes the stator at its centre")
+    outer_radius_m: float = param(
+        6.5e-3, 1e-3, 0.2, description="outer radius of the stator",
+        source="assumed: 13 mm over 2.0 mm (plate 1.15 mm + teeth 0.85 mm): diameter/thickness = 6.5 "
+               "(design brief)")
+    substrate_thickness_m: float = param(
+        0.9e-3, 1e-5, 0.02, description="thickness of the metal substrate plate",
+        source="assumed: chosen so the (0,4) mode computes near 120 kHz (Table 4.3: 122.5 kHz FEM)")
+    piezo_thickness_m: float = param(
+        0.25e-3, 1e-5, 0.01, description="thickness of the PZT ring bonded under the substrate",
+        source="assumed: typical TRUM PZT ring thickness")
+    substrate_density_kg_m3: float = param(
+        8000.0, 100.0, 30000.0, description="density of the substrate",
+        source="Table 4.1, stainless steel 304 (stator washer material; assumed for the stator)")
+    substrate_youngs_modulus_Pa: float = param(
+        193e9, 1e8, 1e12, description="Young's modulus of the substrate", source="Table 4.1, stainless steel 304")
+    substrate_poisson_ratio: float = param(
+        0.29, 0.0, 0.49, unit="1", description="Poisson's ratio of the substrate",
+        source="Table 4.1, stainless steel 304")
+    piezo_density_kg_m3: float = param(7800.0, 100.0, 30000.0, description="density of the PZT",
+                                       source="Table 4.2, PIC181")
+    piezo_c11_Pa: float = param(15.2e10, 1e9, 1e12, description="PZT elastic stiffness c11 at constant field",
+                                source="Table 4.2, PIC181 c^E")
+    piezo_c12_Pa: float = param(8.91e10, 0.0, 1e12, description="PZT elastic stiffness c12 at constant field",
+                                source="Table 4.2, PIC181 c^E")
+    piezo_c13_Pa: float = param(8.54e10, 0.0, 1e12, description="PZT elastic stiffness c13 at constant field",
+                                source="Table 4.2, PIC181 c^E")
+    piezo_c33_Pa: float = param(13.1e10, 1e9, 1e12, description="PZT elastic stiffness c33 at constant field",
+                                source="Table 4.2, PIC181 c^E")
+    piezo_c44_Pa: float = param(2.83e10, 1e8, 1e12, description="PZT shear stiffness c44 at constant field",
+                                source="Table 4.2, PIC181 c^E")
+    piezo_d31_C_N: float = param(-1.2e-10, -1e-8, 1e-8,
+                                 description="PZT piezoelectric charge constant d31 (in-plane strain per field "
+                                             "across the thickness)", source="Table 4.2, PIC181 d")
+    piezo_d33_C_N: float = param(2.65e-10, -1e-8, 1e-8,
+                                 description="PZT piezoelectric charge constant d33 (thickness strain per field "
+                                             "across the thickness)", source="Table 4.2, PIC181 d")
+    piezo_d15_C_N: float = param(4.75e-10, -1e-8, 1e-8, description="PZT piezoelectric charge constant d15 (shear)",
+                                 source="Table 4.2, PIC181 d")
+    piezo_eps11_rel: float = param(1500.0, 1.0, 1e5, unit="1",
+                                   description="PZT relative permittivity ε11 at constant stress",
+                                   source="Table 4.2, PIC181 eps^T")
+    piezo_eps33_rel: float = param(1200.0, 1.0, 1e5, unit="1",
+                                   description="PZT relative permittivity ε33 at constant stress",
+                                   source="Table 4.2, PIC181 eps^T")
+    nodal_diameters: int = param(4, 1, 32, unit="1",
+                                 description="nodal diameters n of the travelling wave's modes (3.1–3.2)",
+                                 source="Table 4.3 / Fig 4.11: the (0,4) travelling mode")
+    radial_basis_size: int = param(
+        6, 1, 16, unit="1", description="polynomial terms of the Rayleigh–Ritz radial shape R(r)",
+        source="assumed: 6 converges the (0,4) frequency to < 0.1 %")
+    quality_factor: float = param(
+        120.0, 2.0, 1e5, unit="1", description="quality factor Q of the stator's mode (sets the modal damping)",
+        source="assumed: loaded PZT stator Q; the thesis gives none. Sets ~1 µm wave amplitude at 100 Vpp")
+    modal_frequency_Hz: float = param(
+        0.0, 0.0, 1e7, description="natural frequency of the mode given directly (another motor); "
+                                   "0: computed by Rayleigh–Ritz from the geometry and materials",
+        source="0: this motor is computed")
+    modal_mass_kg: float = param(0.0, 0.0, 10.0, description="modal mass of the mode given directly "
+                                                             "(with modal_frequency_Hz > 0)",
+                                 source="unused while modal_frequency_Hz = 0")
+    coupling_N_V: float = param(0.0, -10.0, 10.0, description="electromechanical coupling Y of (5.35) per phase "
+                                                              "(with modal_frequency_Hz > 0)",
+                                source="unused while modal_frequency_Hz = 0")
+    capacitance_F: float = param(0.0, 0.0, 1e-3, description="clamped capacitance C_p of (5.41) per phase "
+                                                             "(with modal_frequency_Hz > 0)",
+                                 source="unused while modal_frequency_Hz = 0")
+    rim_slope_per_m: float = param(0.0, -1e6, 1e6, description="radial slope dR/dr of the mode shape at the tooth "
+                                                               "radius (with modal_frequency_Hz > 0)",
+                                   source="unused while modal_frequency_Hz = 0")
 
 
 @dataclass
 class TeethParams:
     """Teeth on the top face of the substrate, tips shaped by the surface function (5.50)."""
 
-    count: int = param(36, 1, 1000, source="assumed: the thesis gives no tooth count; 36 ≫ n + 1 keeps the perfect motor free of a drive line")
-    height_m: float = param(0.85e-3, 0.0, 0.02, source="assumed: amplifies the tip's tangential stroke (section 7.3.2); makes the stator 2.0 mm thick")
-    span_fraction: float = param(0.7, 0.01, 1.0, source="assumed: tooth angular span / tooth pitch (section 7.3.3 sweeps it)")
-    inner_radius_m: float = param(5.0e-3, 0.0, 0.2, source="assumed: teeth on the outer rim of the stator")
-    outer_radius_m: float = param(6.5e-3, 1e-4, 0.2, source="assumed: teeth reach the stator rim")
-    height_error_rms_m: float = param(0.0, 0.0, 1e-5, source="imperfection: per-tooth height scatter (0 for the perfect motor)")
-    height_error_seed: int = param(0, 0, 2 ** 31 - 1, source="seed of the per-tooth height scatter")
-    height_errors_m: list = param([], None, None, source="imperfection: explicit per-tooth height errors (overrides the scatter when not empty)")
+    count: int = param(36, 1, 1000, unit="1", description="number of evenly spaced teeth N",
+                       source="assumed: the thesis gives no tooth count; 36 ≫ n + 1 keeps the perfect motor free "
+                              "of a drive line")
+    height_m: float = param(
+        0.85e-3, 0.0, 0.02, description="tooth height above the substrate",
+        source="assumed: amplifies the tip's tangential stroke (section 7.3.2); makes the stator 2.0 mm thick")
+    span_fraction: float = param(0.7, 0.01, 1.0, unit="1",
+                                 description="angular span of a tooth over the tooth pitch",
+                                 source="assumed (section 7.3.3 sweeps it)")
+    inner_radius_m: float = param(5.0e-3, 0.0, 0.2, description="inner radius of the teeth",
+                                  source="assumed: teeth on the outer rim of the stator")
+    outer_radius_m: float = param(6.5e-3, 1e-4, 0.2, description="outer radius of the teeth",
+                                  source="assumed: teeth reach the stator rim")
+    height_error_rms_m: float = param(0.0, 0.0, 1e-5, description="rms of a random per-tooth height error "
+                                                                  "(an imperfection)",
+                                      source="the perfect motor")
+    height_error_seed: int = param(0, 0, 2 ** 31 - 1, unit="1",
+                                   description="random seed of the per-tooth height errors",
+                                   source="any: no errors by default")
+    height_errors_m: list = param([], None, None,
+                                  description="explicit height error of each tooth (overrides the random ones "
+                                              "when not empty)", source="the perfect motor")
 
 
 @dataclass
 class RotorParams:
     """Rigid rotor plus actuator arm, 6 DOF (section 5.6)."""
 
-    mass_kg: float = param(3.0e-3, 1e-6, 10.0, source="section 4.4: HDD actuator mass 3 g")
-    inertia_axial_kg_m2: float = param(600e-9, 1e-12, 1.0, source="section 4.4: 600 g·mm²")
-    inertia_tilt_kg_m2: float = param(300e-9, 1e-12, 1.0, source="assumed: flat axisymmetric rotor+arm, perpendicular-axis theorem I_tilt = I_axial/2")
-    com_height_m: float = param(0.5e-3, -0.05, 0.05, source="assumed: centre of mass 0.5 mm above the contact face")
-    face_cone_angle_rad: float = param(0.0, -0.7, 0.7, source="assumed flat face; a conical face (rotor cone, Table 4.1) has its slope here")
-    face_reference_radius_m: float = param(5.75e-3, 0.0, 0.2, source="radius where a conical face touches the undeformed tooth tips")
-    face_curvature_1_m: float = param(0.0, -1e4, 1e4, source="quadratic profile term z = c·(r − r_ref)²: any surface of revolution to 2nd order")
-    arm_length_m: float = param(20e-3, 1e-4, 1.0, source="chapter 6: nominal 20 mm moment arm to the tip")
+    mass_kg: float = param(3.0e-3, 1e-6, 10.0, description="mass of the rotor with the actuator arm",
+                           source="section 4.4: HDD actuator mass 3 g")
+    inertia_axial_kg_m2: float = param(600e-9, 1e-12, 1.0, description="moment of inertia about the spin axis",
+                                       source="section 4.4: 600 g·mm²")
+    inertia_tilt_kg_m2: float = param(
+        300e-9, 1e-12, 1.0, description="moment of inertia about a diameter (tilt)",
+        source="assumed: flat axisymmetric rotor+arm, perpendicular-axis theorem I_tilt = I_axial/2")
+    com_height_m: float = param(0.5e-3, -0.05, 0.05, description="height of the centre of mass above the contact "
+                                                                 "face", source="assumed")
+    face_cone_angle_rad: float = param(
+        0.0, -0.7, 0.7, description="slope of a conical contact face (0: flat)",
+        source="assumed flat (a conical rotor face is in Table 4.1)")
+    face_reference_radius_m: float = param(
+        5.75e-3, 0.0, 0.2, description="radius where a conical or curved face touches the undeformed tooth tips",
+        source="assumed: the middle of the teeth")
+    face_curvature_1_m: float = param(
+        0.0, -1e4, 1e4, description="quadratic profile term c of the face, z = c·(r − r_ref)² (any surface of "
+                                    "revolution to second order)", source="assumed flat")
+    arm_length_m: float = param(20e-3, 1e-4, 1.0, description="moment arm from the motor axis to the arm tip",
+                                source="chapter 6: nominal 20 mm")
 
 
 @dataclass
 class SpringParams:
     """Preload spring: axial, radial and angular stiffness and damping (5.128–5.133)."""
 
-    preset: str = param("pull", choices=("pull", "cylinder", "custom"), source="Table 4.5: 'pull' = new flat pull spring, 'cylinder' = cylinder spring")
-    axial_stiffness_N_m: float = param(-1.0, -1.0, 1e9, source="Table 4.5 via preset (−1 = from preset)")
-    radial_stiffness_N_m: float = param(-1.0, -1.0, 1e9, source="Table 4.5 via preset (−1 = from preset)")
-    angular_stiffness_Nm_rad: float = param(-1.0, -1.0, 1e4, source="Table 4.5 via preset (−1 = from preset)")
-    damping_ratio: float = param(0.02, 0.0, 2.0, source="assumed: light structural damping of each spring mode")
-    preload_N: float = param(1.0, 0.0, 100.0, source="design brief: 1 N preload")
+    preset: str = param("pull", choices=("pull", "cylinder", "custom"),
+                        description="spring whose stiffnesses apply: the new flat pull spring, the cylinder "
+                                    "spring, or custom (the three stiffnesses given)",
+                        source="Table 4.5: the new flat pull spring")
+    axial_stiffness_N_m: float = param(-1.0, -1.0, 1e9, description="axial stiffness (−1: the preset's)",
+                                       source="Table 4.5 via the preset")
+    radial_stiffness_N_m: float = param(-1.0, -1.0, 1e9, description="radial stiffness (−1: the preset's)",
+                                        source="Table 4.5 via the preset")
+    angular_stiffness_Nm_rad: float = param(-1.0, -1.0, 1e4, description="tilt stiffness (−1: the preset's)",
+                                            source="Table 4.5 via the preset")
+    damping_ratio: float = param(0.02, 0.0, 2.0, unit="1", description="damping ratio of each spring mode",
+                                 source="assumed: light structural damping")
+    preload_N: float = param(1.0, 0.0, 100.0, description="axial force pressing the rotor onto the teeth",
+                             source="design brief: 1 N preload")
 
 
 @dataclass
 class ContactParams:
     """Stator–rotor contact through the rotor's viscoelastic friction layer (5.63, 5.101)."""
 
-    stiffness_N_m3: float = param(2.0e12, 1e6, 1e18, source="assumed: k_R = E/t of a friction layer, E = 0.2 GPa, t = 0.1 mm")
-    damping_Pa_s_m: float = param(2.0e5, 0.0, 1e12, source="assumed: c_V with a contact damping time c_V/k_R = 0.1 µs (≈ 1/80 wave period)")
-    friction_coefficient: float = param(0.3, 0.0, 2.0, source="section 7.2: μ = 0.3")
-    slip_regularization_m_s: float = param(2.0e-3, 1e-6, 1.0, source="assumed: Coulomb regularisation speed, < 1 % of the crest speed; step-refinement tests show it converged")
-    nodes_radial: int = param(3, 1, 400, source="assumed: radial contact nodes per tooth (thesis: 40,000 nodes in all)")
-    nodes_per_tooth: int = param(8, 1, 4000, source="assumed: circumferential contact nodes per tooth")
+    stiffness_N_m3: float = param(2.0e12, 1e6, 1e18, description="k_R: contact pressure per penetration (5.63)",
+                                  source="assumed: E/t of a friction layer, E = 0.2 GPa, t = 0.1 mm")
+    damping_Pa_s_m: float = param(2.0e5, 0.0, 1e12, description="c_V: contact pressure per penetration rate (5.63)",
+                                  source="assumed: a contact damping time c_V/k_R = 0.1 µs (≈ 1/80 wave period)")
+    friction_coefficient: float = param(0.3, 0.0, 2.0, unit="1", description="Coulomb friction coefficient μ",
+                                        source="section 7.2: μ = 0.3")
+    slip_regularization_m_s: float = param(
+        2.0e-3, 1e-6, 1.0, description="slip speed over which the Coulomb friction's sign is smoothed",
+        source="assumed: < 1 % of the crest speed; step-refinement tests show it converged")
+    nodes_radial: int = param(3, 1, 400, unit="1", description="contact nodes across each tooth (radially)",
+                              source="assumed (thesis: 40,000 nodes in all)")
+    nodes_per_tooth: int = param(8, 1, 4000, unit="1",
+                                 description="contact nodes along each tooth (circumferentially), resolved model",
+                                 source="assumed (thesis: 40,000 nodes in all)")
 
 
 @dataclass
 class DriveParams:
     """Two-phase drive v_A = V_A cos ωt, v_B = V_B cos(ωt + φ)."""
 
-    amplitude_A_V: float = param(50.0, 0.0, 1000.0, source="design brief: 100 V peak-to-peak per phase")
-    amplitude_B_V: float = param(50.0, 0.0, 1000.0, source="design brief: 100 V peak-to-peak per phase")
-    phase_rad: float = param(math.pi / 2, -2 * math.pi, 2 * math.pi, source="90° apart: pure travelling wave (3.5)")
-    frequency_Hz: float = param(121.0e3, 1.0, 1e7, source="assumed: just below the (0,4) resonance (121.4 kHz free, ≈122 kHz in contact), as the thesis drives at 119 kHz below its 122.5 kHz mode (Tables 4.3, 6.2)")
+    amplitude_A_V: float = param(50.0, 0.0, 1000.0, description="voltage amplitude V_A of phase A",
+                                 source="design brief: 100 V peak-to-peak per phase")
+    amplitude_B_V: float = param(50.0, 0.0, 1000.0, description="voltage amplitude V_B of phase B",
+                                 source="design brief: 100 V peak-to-peak per phase")
+    phase_rad: float = param(math.pi / 2, -2 * math.pi, 2 * math.pi,
+                             description="phase φ of B relative to A; its sign sets the direction",
+                             source="90° apart: a pure travelling wave (3.5)")
+    frequency_Hz: float = param(
+        121.0e3, 1.0, 1e7, description="drive frequency of both phases",
+        source="assumed: just below the (0,4) resonance (121.4 kHz free, ≈122 kHz in contact), as the thesis "
+               "drives at 119 kHz below its 122.5 kHz mode (Tables 4.3, 6.2)")
 
 
 @dataclass
 class LoadParams:
     """External wrench on the rotor in the stator frame (a brake on a +z spin has torque_z < 0)."""
 
-    torque_z_Nm: float = param(0.0, -1.0, 1.0, source="no load")
-    bias_torque_x_Nm: float = param(0.0, -1.0, 1.0, source="imperfection: constant bias torque (Table 6.1 cases 3, 4)")
-    bias_torque_y_Nm: float = param(0.0, -1.0, 1.0, source="imperfection: constant bias torque (Table 6.1 cases 3, 4)")
-    force_x_N: float = param(0.0, -100.0, 100.0, source="external force")
-    force_y_N: float = param(0.0, -100.0, 100.0, source="external force")
+    torque_z_Nm: float = param(0.0, -1.0, 1.0, description="external torque about the spin axis", source="no load")
+    bias_torque_x_Nm: float = param(0.0, -1.0, 1.0, description="constant external torque about x (tilting)",
+                                    source="none (Table 6.1 cases 3 and 4 have one)")
+    bias_torque_y_Nm: float = param(0.0, -1.0, 1.0, description="constant external torque about y (tilting)",
+                                    source="none (Table 6.1 cases 3 and 4 have one)")
+    force_x_N: float = param(0.0, -100.0, 100.0, description="external lateral force along x", source="no load")
+    force_y_N: float = param(0.0, -100.0, 100.0, description="external lateral force along y", source="no load")
 
 
 @dataclass
 class ImperfectionParams:
     """Assembly imperfections (chapter 6): each is zero for the perfect motor."""
 
-    initial_tilt_x_rad: float = param(0.0, -0.01, 0.01, source="chapter 6: initial tilt 1e-5 rad in the thesis cases")
-    initial_tilt_y_rad: float = param(0.0, -0.01, 0.01, source="chapter 6: initial tilt 1e-5 rad in the thesis cases")
-    radial_misalignment_m: float = param(0.0, -1e-3, 1e-3, source="spring anchor offset along x: rotor axis off the stator axis")
-    axial_clearance_m: float = param(0.0, 0.0, 1e-4, source="free play of the axial spring (the preload still acts)")
+    initial_tilt_x_rad: float = param(0.0, -0.01, 0.01, description="rotor tilt about x at t = 0",
+                                      source="the perfect motor (chapter 6's cases: 1e-5 rad)")
+    initial_tilt_y_rad: float = param(0.0, -0.01, 0.01, description="rotor tilt about y at t = 0",
+                                      source="the perfect motor (chapter 6's cases: 1e-5 rad)")
+    radial_misalignment_m: float = param(
+        0.0, -1e-3, 1e-3, description="offset of the spring's anchor along x: the rotor axis off the stator axis",
+        source="the perfect motor")
+    axial_clearance_m: float = param(0.0, 0.0, 1e-4, description="free play of the axial spring (the preload "
+                                                                 "still acts)", source="the perfect motor")
 
 
 @dataclass
 class SolverParams:
     """Numerics of the resolved integrator."""
 
-    steps_per_period: int = param(36, 8, 4096, source="assumed: RK4 steps per drive period; step-refinement tests show < 1 % change at 2×")
-    output_decimation: int = param(4, 1, 100000, source="integration steps per output sample: 36/4 = 9 samples per period (1.09 MHz)")
-    initial_spin_rad_s: float = param(0.0, -1e4, 1e4, source="rotor spin at t = 0")
-    prescribed_spin_rad_s: float = param(math.nan, None, None, source="NaN = free rotor; a number holds the spin at that speed (speed–torque points)", nan_means="free rotor")
-    steady_window_fraction: float = param(0.5, 0.05, 1.0, source="share of the run at its end used for steady-state means")
+    steps_per_period: int = param(36, 8, 4096, unit="1", description="RK4 steps per drive period",
+                                  source="assumed: step-refinement tests show < 1 % change at 2×")
+    output_decimation: int = param(4, 1, 100000, unit="1", description="integration steps per output sample",
+                                   source="assumed: 36/4 = 9 samples per period (1.09 MHz)")
+    initial_spin_rad_s: float = param(0.0, -1e4, 1e4, description="rotor spin at t = 0", source="at rest")
+    prescribed_spin_rad_s: float = param(
+        math.nan, None, None, nan_means="free rotor",
+        description="a spin the rotor is held at (speed–torque points); NaN: the rotor is free",
+        source="a free rotor")
+    steady_window_fraction: float = param(0.5, 0.05, 1.0, unit="1",
+                                          description="share of a run, at its end, that steady-state means use",
+                                          source="assumed: the second half")
 
 
 @dataclass
 class AveragedParams:
     """Numerics of the averaged (real-time) integrator."""
 
-    time_step_s: float = param(200e-6, 1e-7, 1e-3, source="measured: the largest step of the step-size control while the rotor moves laterally, axially or in tilt (where the motion is smooth; the tilted cases run at 20–40 µs under the tolerance); per period a 1 kHz mode (the lateral ripple) keeps 96.5 % of its amplitude at 0.2 ms, 99.5 % at 0.1 ms; the agreement tests pass")
-    quiet_time_step_s: float = param(1e-3, 1e-7, 1e-2, source="measured: the largest step while the rotor's lateral offset and tilt are still (their step error below 1e-4 of the tolerance: a perfect motor, by symmetry); the default motor's steady spin and axial position at 1 ms steps agree with 0.2 ms to 1e-6; the sim node's control period, so nothing is gained beyond it there")
-    tolerance: float = param(1e-2, 1e-8, 1.0, source="measured: local error per step (of the embedded first-order solution) as a fraction of each state's natural scale (averaged_kernel._error_scales); case 1's 3.3 kHz tilt whirl peaks 12 % below the resolved model's at 1e-2 and 1e-3, 40 % at 1e-1")
-    nodes_per_tooth: int = param(1, 1, 4000, source="measured: the period averages of 1 and 8 circumferential nodes per tooth agree to 1e-5 (the wave-phase quadrature samples what the fine grid samples); radial nodes as contact.nodes_radial")
-    arc_points: int = param(6, 2, 64, source="measured: 6 and 16 Gauss points over each contact arc agree to 0.1 % in torque")
-    output_rate_Hz: float = param(500e3, 1e3, 1e7, source="assumed: output samples per second; > 2× the drive frequency keeps the rebuilt drive line")
+    time_step_s: float = param(200e-6, 1e-7, 1e-3,
+                               description="largest step of the step-size control while the rotor moves "
+                                           "laterally, axially or in tilt",
+                               source="measured: see docs/numerics.md")
+    quiet_time_step_s: float = param(1e-3, 1e-7, 1e-2,
+                                     description="largest step while the rotor's lateral offset and tilt are "
+                                                 "still", source="measured: see docs/numerics.md")
+    tolerance: float = param(1e-2, 1e-8, 1.0, unit="1",
+                             description="local error per step (of the embedded first-order solution) as a "
+                                         "fraction of each state's natural scale",
+                             source="measured: see docs/numerics.md")
+    nodes_per_tooth: int = param(1, 1, 4000, unit="1",
+                                 description="circumferential contact nodes per tooth of the period averages "
+                                             "(radially: contact.nodes_radial)",
+                                 source="measured: see docs/numerics.md")
+    arc_points: int = param(6, 2, 64, unit="1", description="Gauss points over each contact arc",
+                            source="measured: see docs/numerics.md")
+    output_rate_Hz: float = param(500e3, 1e3, 1e7, description="output samples per second",
+                                  source="assumed: > 2× the drive frequency keeps the rebuilt drive line")
 
 
 @dataclass
@@ -292,14 +415,35 @@ def _yaml_scalar(value: Any) -> str:
 
 
 def params_to_yaml(params: ModelParams, header: str = "") -> str:
-    """Parameter file text with every value and, as a comment, where it comes from."""
+    """Parameter file text with every value; above it, as a comment, what it means and its
+    unit, and beside it where its default comes from."""
     lines = [f"# {line}" if line else "#" for line in header.splitlines()]
     lines.append(f"name: {params.name}")
     for name, cls in _SECTION_TYPES.items():
-        lines.append(f"{name}:")
+        lines.append(f"{name}:  # {cls.__doc__.splitlines()[0]}")
         section = getattr(params, name)
         for f in dataclasses.fields(cls):
-            source = spec_of(f).source
-            comment = f"  # {source}" if source else ""
-            lines.append(f"  {f.name}: {_yaml_scalar(getattr(section, f.name))}{comment}")
+            spec = spec_of(f)
+            unit = spec.unit_of(f.name)
+            lines.append(f"  # {spec.description}" + (f" [{unit}]" if unit else ""))
+            lines.append(f"  {f.name}: {_yaml_scalar(getattr(section, f.name))}  # {spec.source}")
     return "\n".join(lines) + "\n"
+
+
+#: the header of ``config/hdd_pull_spring.yaml``
+DEFAULT_CONFIG_HEADER = """\
+trum_ros parameter file: the default motor, every parameter at its default (SI units).
+Generated from trum_ros/model/params.py by default_config_yaml(); edit the defaults there.
+Each value has, above it, what it means and its unit, and beside it where it comes from
+(thesis table, equation or section, or "assumed" and why). Thesis: "Dynamic study of piezo
+driven arm in HDD" (NUS, 2015). The other configs are overlays: they list only the keys that
+differ from these. Load with `trum simulate --config FILE`; override any key with
+`--set section.key=value`.
+
+The thesis's HDD actuator with the new flat pull spring (Table 4.5), perfect assembly,
+100 V peak-to-peak per phase, 90° apart, no load."""
+
+
+def default_config_yaml() -> str:
+    """The text of ``config/hdd_pull_spring.yaml``: the defaults, commented."""
+    return params_to_yaml(ModelParams(name="hdd_pull_spring"), DEFAULT_CONFIG_HEADER)
