@@ -64,6 +64,7 @@ from trum_ros.servo.loop import (BENCHMARK_SEEKS, SCRIPT_TIMING, TIMINGS, Script
                                  default_servo_params, evaluate, seek_script)
 from trum_ros.servo.metrics import metrics_dict, realtime_timing
 
+
 @dataclass
 class ServoNodeParams:
     """The servo node's own parameters (besides every :class:`ServoParams` field); read at
@@ -86,8 +87,7 @@ class ServoNodeParams:
                                     description="spindle revolutions of track following after the last seek",
                                     source="assumed: three revolutions give the repeatable part")
     drive_frequency_Hz: float = param(
-        DriveParams().frequency_Hz, 1.0, 1e7,
-        read_only=True, description="the motor's drive frequency (its config's drive.frequency_Hz): the "
+        DriveParams().frequency_Hz, 1.0, 1e7, read_only=True, description="the motor's drive frequency (its config's drive.frequency_Hz): the "
                                     "idle command's, the phase mode's and the speed maps' base",
         source="drive.frequency_Hz of the default motor; trum servo passes its config's")
     steady_s: float = param(0.5, 0.0, 1e3, read_only=True,
