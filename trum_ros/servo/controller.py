@@ -118,12 +118,12 @@ class ServoParams:
         description="ki of the phase mode: the integral of ki·(speed reference − speed)/A is added to the "
                     "effort; it cancels the small push of the standing wave (≈ 0.1 % effort) that would "
                     "otherwise leave a static PES",
-        source="assumed: the integral's zero near the loop's bandwidth")
+        source="assumed: the integral's zero at ki/k2 ≈ 1900 rad/s, below ωn = 5000 rad/s")
     integral_band_track: float = param(
         20.0, 1e-6, 1e9, read_only=True,
         description="the speed integral runs only while |PES| is below this (no wind-up during a seek) and is "
                     "cleared outside it",
-        source="assumed: well outside the linear zone of the speed reference")
+        source="assumed: about the linear zone of the speed reference (a/(2·k1²) ≈ 26 tracks)")
     lead_time_s: float = param(
         0.3e-3, 0.0, 1.0, read_only=True,
         description="phase lead τ on the effort (phase mode), u + τ·du/dt: cancels the lag of the stator's "
