@@ -174,6 +174,7 @@ def main(argv: list[str] | None = None) -> int:
     """Measure and print the speed maps of a config (the source of the constants above)."""
     from trum_ros.model.params import load_params
     from trum_ros.resources import config_path
+    from trum_ros.servo.controller import ServoParams  # it imports this module
 
     parser = argparse.ArgumentParser(
         prog="python -m trum_ros.servo.speed_map",
@@ -181,7 +182,9 @@ def main(argv: list[str] | None = None) -> int:
         epilog="example:\n  python -m trum_ros.servo.speed_map --config config/thesis_case4.yaml",
         formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--config", default=None, help="motor YAML (default: the packaged hdd_pull_spring.yaml)")
-    parser.add_argument("--track-pitch", type=float, default=75e-9, metavar="M", help="track pitch (default 75e-9 m)")
+    pitch = ServoParams().track_pitch_m
+    parser.add_argument("--track-pitch", type=float, default=pitch, metavar="M",
+                        help=f"track pitch (default the servo's, {pitch:g} m)")
     args = parser.parse_args(argv)
     params = load_params(args.config or config_path("hdd_pull_spring.yaml"), ["solver.initial_spin_rad_s=0"])
     track_per_rad = params.rotor.arm_length_m / args.track_pitch
