@@ -147,13 +147,13 @@ def last_measurement(traj: Trajectory) -> Measurement:
 
 def run_in_process(stepper, params: ServoParams, steps: Sequence[ScriptStep],
                    progress: Callable[[float, float], None] | None = None, delay_samples: int = 0) -> ServoRecord:
-    """Run the scripted seeks with the controller in the loop of ``stepper``.
+    """Run the scripted seeks with the controller in the loop of ``stepper``, driving at the
+    stepper's drive frequency (``stepper.params.drive.frequency_Hz``).
 
     Parameters
     ----------
     stepper : :class:`~trum_ros.model.averaged.AveragedStepper` or
-        :class:`~trum_ros.model.resolved.ResolvedStepper`, at rest; the servo drives at its
-        ``params.drive.frequency_Hz``.
+        :class:`~trum_ros.model.resolved.ResolvedStepper`, at rest.
     params : servo parameters.
     steps : the script (:func:`seek_script`).
     progress : called with (simulated s, total s) after each sample.
