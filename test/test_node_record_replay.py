@@ -77,9 +77,9 @@ def test_record_all_topics_types_and_counts(ros, tmp_path):
     # /clock goes out last in a period: once the last one is in, the sim's counts are final.
     wait_for(lambda: record.counts["/clock"] >= steps, 30, "the last /clock")
     published = {"/trum/cmd/drive": steps, "/trum/test/counter": steps, "/clock": steps,
-                 "/trum/arm_tip/waveform": steps, "/trum/joint_states": sim._published}
+                 "/trum/arm_tip/waveform": steps, "/trum/joint_states": sim.published_samples}
     for topic in ("/trum/rotor/pose", "/trum/rotor/twist", "/trum/arm_tip/position", "/trum/arm_tip/vibration"):
-        published[topic] = sim._published
+        published[topic] = sim.published_samples
     wait_for(lambda: all(record.counts[t] >= n for t, n in published.items()) and
              record.counts["/diagnostics"] >= 5, 20, f"the messages: {record.counts} of {published}")
     ros.remove(record)

@@ -13,6 +13,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
+from trum_ros.model.parameter import ParameterError, param, validate
 from trum_ros.model.params import ModelParams
 from trum_ros.model.trajectory import Trajectory
 
@@ -88,18 +89,38 @@ class LoadCommand:
 
 @dataclass(frozen=True)
 class CommandLimits:
-    """Bounds a command must respect (the sim node's parameters ``limits.*``).
+    """Bounds a command must respect (the sim node's parameters ``limits.<field>``).
 
-    The frequency band brackets the default motor's (0,4) resonance (121.4 kHz free);
-    the torque limit is 10× the default motor's stall torque (μ·F·r ≈ 1.7 mN·m); the force
-    limit is 10× the preload.
+    Raises
+    ------
+    ParameterError
+        A bound outside its range, or a frequency band that is empty.
     """
 
-    max_voltage_V: float = 200.0
-    min_frequency_Hz: float = 100e3
-    max_frequency_Hz: float = 150e3
-    max_torque_Nm: float = 0.01
-    max_force_N: float = 10.0
+    max_voltage_V: float = param(
+        200.0, 0.0, 1000.0, description="largest accepted cmd/drive phase amplitude (V_A, V_B); "
+                                        "a command above it is rejected",
+        source="assumed: twice the thesis's 100 V drive amplitude")
+    min_frequency_Hz: float = param(
+        100e3, 1.0, 1e7, description="lower edge of the accepted cmd/drive frequency band",
+        source="assumed: brackets the default motor's (0,4) resonance (121.4 kHz free; thesis Table 4.3: "
+               "122.5 kHz FEM, 133 kHz measured)")
+    max_frequency_Hz: float = param(
+        150e3, 1.0, 1e7, description="upper edge of the accepted cmd/drive frequency band",
+        source="assumed: brackets the default motor's (0,4) resonance (121.4 kHz free; thesis Table 4.3: "
+               "122.5 kHz FEM, 133 kHz measured)")
+    max_torque_Nm: float = param(
+        0.01, 0.0, 1.0, description="largest accepted cmd/load torque magnitude, per axis",
+        source="assumed: 10× the default motor's stall torque (μ·F·r ≈ 1.7 mN·m)")
+    max_force_N: float = param(
+        10.0, 0.0, 100.0, description="largest accepted cmd/load lateral force magnitude (force.x, force.y)",
+        source="assumed: 10× the default 1 N spring preload")
+
+    def __post_init__(self) -> None:
+        validate(self, "limits.")
+        if self.min_frequency_Hz >= self.max_frequency_Hz:
+            raise ParameterError(f"limits.min_frequency_Hz = {self.min_frequency_Hz} must be below "
+                                 f"limits.max_frequency_Hz = {self.max_frequency_Hz}")
 
 
 def check_drive(values: Sequence[float], limits: CommandLimits) -> DriveCommand:

@@ -1,8 +1,9 @@
 """Parameters declared with :func:`trum_ros.model.parameter.param` as ROS 2 parameters.
 
-:func:`descriptor` turns any such field into a ``ParameterDescriptor`` (type, meaning,
-unit, range or choices, read-only), so the nodes' own parameters and the physics
-parameters are declared alike. For the ``sim`` node, every field of :class:`~trum_ros.model.params.ModelParams` but the ``drive`` and ``load``
+:func:`descriptor` turns any such field into a ``ParameterDescriptor`` (type, meaning, unit,
+range or choices, read-only), so the nodes' own parameters and the physics parameters are
+declared alike (:func:`declare_fields` declares a whole dataclass). For the ``sim`` node,
+every field of :class:`~trum_ros.model.params.ModelParams` but the ``drive`` and ``load``
 sections (commands arrive on ``cmd/drive`` and ``cmd/load`` only) becomes a parameter with
 its dotted name (``spring.preload_N``), its type, a description that says where the default
 comes from, and its range as a ``FloatingPointRange`` or ``IntegerRange``. The config file
@@ -16,6 +17,7 @@ from difflib import get_close_matches
 from typing import Any
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
+from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from trum_ros.model.parameter import ParameterError, default_of, spec_of
@@ -61,9 +63,35 @@ def descriptor(name: str, f: dataclasses.Field, additional_constraints: str = ""
                                                             step=0.0)]
     elif isinstance(default, str):
         desc.type = ParameterType.PARAMETER_STRING
+    elif default and all(isinstance(v, str) for v in default):
+        desc.type = ParameterType.PARAMETER_STRING_ARRAY
     else:
         desc.type = ParameterType.PARAMETER_DOUBLE_ARRAY
     return desc
+
+
+def declare_fields(node: Node, cls: type, prefix: str = "") -> dict[str, Any]:
+    """Declare every field of the :func:`~trum_ros.model.parameter.param` dataclass ``cls``
+    as the parameter ``prefix + field`` of ``node``, with its descriptor and default.
+
+    Returns
+    -------
+    dict
+        Each field's value (the override, else the default), by field name.
+
+    Raises
+    ------
+    ParameterError
+        An override of the wrong type or out of range, naming the parameter.
+    """
+    values = {}
+    for f in dataclasses.fields(cls):
+        name = prefix + f.name
+        try:
+            values[f.name] = node.declare_parameter(name, default_of(f), descriptor(name, f)).value
+        except Exception as exc:  # rclpy's InvalidParameter*Exception: name the parameter
+            raise ParameterError(f"parameter {name}: {exc}") from None
+    return values
 
 
 #: what the sim node says of a physics parameter besides its range

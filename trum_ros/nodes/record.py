@@ -19,16 +19,31 @@ import queue
 import re
 import sys
 import threading
+from dataclasses import dataclass
 from pathlib import Path
 
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from trum_ros.io.mcap_log import Ros2McapWriter
 from trum_ros.io.ros2_messages import MSG_DEFINITIONS, full_name, schema_text
+from trum_ros.model.parameter import param
+from trum_ros.nodes.parameters import declare_fields
 
-DEFAULT_TOPICS = ["/trum", "/diagnostics", "/clock"]
+
+@dataclass(frozen=True)
+class RecordSettings:
+    """The ``record`` node's parameters (read at start)."""
+
+    output: str = param("trum_record.mcap", read_only=True, description="MCAP file to write",
+                        source="a file in the working folder, named after the node")
+    topics: list[str] = param(["/trum", "/diagnostics", "/clock"], read_only=True,
+                         description="topics to record: names, or prefixes that take every topic below them",
+                         source="the sim's topics (below /trum), its diagnostics and its clock")
+    discovery_period_s: float = param(0.5, 1e-3, 60.0, read_only=True,
+                                      description="how often new topics are looked for",
+                                      source="assumed: a new topic's first half second at most is missed")
+
 _FIELD_TYPE = re.compile(r"(?:^|\n)\s*([a-zA-Z0-9_/]+)(?:\[[^\]]*\])?\s+")
 _PRIMITIVES = frozenset({"bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16",
                          "int32", "uint32", "int64", "uint64", "string", "wstring"})
@@ -91,20 +106,14 @@ class RecordNode(Node):
     Parameters
     ----------
     parameter_overrides : list of rclpy.parameter.Parameter, optional
-        Values of ``output`` (path), ``topics`` (names or prefixes) and
-        ``discovery_period_s``.
+        Values of the :class:`RecordSettings`.
     """
 
     def __init__(self, *, node_name: str = "record", parameter_overrides=None) -> None:
         super().__init__(node_name, parameter_overrides=parameter_overrides)
-        self.output = Path(self.declare_parameter(
-            "output", "trum_record.mcap", ParameterDescriptor(description="MCAP file to write", read_only=True)).value)
-        self.patterns = list(self.declare_parameter(
-            "topics", DEFAULT_TOPICS, ParameterDescriptor(
-                description="topics to record: names, or prefixes that take every topic below them",
-                read_only=True)).value)
-        period = self.declare_parameter("discovery_period_s", 0.5, ParameterDescriptor(
-            description="how often new topics are looked for", read_only=True)).value
+        settings = RecordSettings(**declare_fields(self, RecordSettings))
+        self.output = Path(settings.output)
+        self.patterns = list(settings.topics)
         self.output.parent.mkdir(parents=True, exist_ok=True)
         self._writer = Ros2McapWriter(self.output)
         self._queue: queue.SimpleQueue = queue.SimpleQueue()
@@ -114,7 +123,7 @@ class RecordNode(Node):
         self.counts: dict[str, int] = {}
         self._skipped: set[str] = set()
         self._closed = False
-        self.create_timer(period, self.discover)
+        self.create_timer(settings.discovery_period_s, self.discover)
         self.discover()
         self.get_logger().info(f"recording {', '.join(self.patterns)} to {self.output}")
 

@@ -15,20 +15,42 @@ import threading
 import time
 from collections import deque
 from collections.abc import Iterator
+from dataclasses import dataclass
 
 import numpy as np
 import yaml
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
 from trum_ros.io.mcap_log import open_log
 from trum_ros.io.ros2_messages import encode_clock
+from trum_ros.model.parameter import param
+from trum_ros.nodes.parameters import declare_fields
 from trum_ros.nodes.record import message_class, wanted
 
 _SPIN_S = 2e-4
 """The last part of each wait is spun, not slept (sleep overshoots by up to ~0.1 ms)."""
+
+
+@dataclass(frozen=True)
+class ReplaySettings:
+    """The ``replay`` node's parameters (read at start)."""
+
+    log: str = param("", read_only=True, description="MCAP log to replay",
+                     source="none: a log must be given (parameter log, or `replay FILE.mcap`)")
+    rate: float = param(1.0, 1e-3, 1e3, unit="1", read_only=True, description="speed factor (2: twice as fast)",
+                        source="the log's own timing")
+    loop: bool = param(False, read_only=True, description="start over at the end", source="once through")
+    clock_rate_Hz: float = param(0.0, 0.0, 1e4, read_only=True,
+                                 description="publish /clock at this rate (0: no clock)",
+                                 source="no clock of its own: the log's /clock, if it has one, is replayed")
+    topics: list[str] = param([""], read_only=True,
+                              description="topics to replay: names or prefixes (empty: all)",
+                              source="every topic of the log (one empty name: a string array must not be empty "
+                                     "to have its type)")
+    delay_s: float = param(0.0, 0.0, 3600.0, read_only=True,
+                           description="wait before the first message (discovery)", source="none: start at once")
 
 
 def _qos(offered: str) -> QoSProfile:
@@ -49,8 +71,7 @@ class ReplayNode(Node):
     Parameters
     ----------
     parameter_overrides : list of rclpy.parameter.Parameter, optional
-        Values of ``log`` (path), ``rate``, ``loop``, ``clock_rate_Hz``, ``topics`` and
-        ``delay_s``.
+        Values of the :class:`ReplaySettings`.
     start : bool, optional
         Start replaying at once (else call :meth:`start`).
     """
@@ -66,18 +87,13 @@ class ReplayNode(Node):
             self.start()
 
     def _setup(self) -> None:
-        def param(name, default, description, lo=None, hi=None):
-            desc = ParameterDescriptor(description=description, read_only=True)
-            if lo is not None:
-                desc.floating_point_range = [FloatingPointRange(from_value=lo, to_value=hi, step=0.0)]
-            return self.declare_parameter(name, default, desc).value
-
-        self.path = param("log", "", "MCAP log to replay")
-        self.rate = param("rate", 1.0, "speed factor (2: twice as fast)", 1e-3, 1e3)
-        self.loop = param("loop", False, "start over at the end")
-        self.clock_rate_Hz = param("clock_rate_Hz", 0.0, "publish /clock at this rate (0: no clock)", 0.0, 1e4)
-        patterns = list(param("topics", [""], "topics to replay: names or prefixes (empty: all)"))
-        self.delay_s = param("delay_s", 0.0, "wait before the first message (discovery)", 0.0, 3600.0)
+        settings = ReplaySettings(**declare_fields(self, ReplaySettings))
+        self.path = settings.log
+        self.rate = settings.rate
+        self.loop = settings.loop
+        self.clock_rate_Hz = settings.clock_rate_Hz
+        patterns = list(settings.topics)
+        self.delay_s = settings.delay_s
         if not self.path:
             raise ValueError("replay needs a log: parameter log (or `replay FILE.mcap`)")
         self._log = open_log(self.path)
