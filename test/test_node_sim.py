@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -21,11 +24,13 @@ from std_msgs.msg import Float64MultiArray, String  # noqa: E402
 from std_srvs.srv import SetBool, Trigger  # noqa: E402
 
 from trum_ros.io.sample_log import read_samples  # noqa: E402
-from trum_ros.model.api import DriveCommand, LoadCommand  # noqa: E402
+from trum_ros.model.api import CommandLimits, DriveCommand, LoadCommand  # noqa: E402
+from trum_ros.model.parameter import default_of, spec_of  # noqa: E402
 from trum_ros.model.params import ParameterError, load_params  # noqa: E402
 from trum_ros.model.stepper import ResolvedStepper  # noqa: E402
 from trum_ros.nodes.demo import DemoDriver, Segment  # noqa: E402
 from trum_ros.nodes.sim import SimNode  # noqa: E402
+from trum_ros.nodes.sim.parameters import declarations  # noqa: E402
 
 RUN = [50.0, 50.0, math.pi / 2, 121e3]
 REVERSE = [50.0, 50.0, -math.pi / 2, 121e3]
@@ -286,3 +291,35 @@ def test_lockstep_is_deterministic(ros, tmp_path):
     assert (tmp_path / "a" / "run.mcap").read_bytes() == (tmp_path / "b" / "run.mcap").read_bytes()
     samples = read_samples(tmp_path / "a" / "run.mcap", namespace="/lockstep")
     assert samples.t_s[-1] == pytest.approx(first[-1] * 1e-9, abs=1e-9)
+
+
+def test_node_parameters_declared_from_their_dataclasses(ros):
+    """``limits.*`` carry CommandLimits' declarations (default, range, meaning, source), the
+    settings their choices; an empty frequency band is refused."""
+    sim = SimNode(node_name="declared", parameter_overrides=TINY + [Parameter("timing", value="lockstep")])
+    try:
+        for f in dataclasses.fields(CommandLimits):
+            spec, desc = spec_of(f), sim.describe_parameter(f"limits.{f.name}")
+            assert sim.get_parameter(f"limits.{f.name}").value == getattr(CommandLimits(), f.name)
+            assert (desc.floating_point_range[0].from_value, desc.floating_point_range[0].to_value) == (spec.lo, spec.hi)
+            assert spec.description in desc.description and spec.source in desc.description
+        assert sim.describe_parameter("timing").additional_constraints == "one of realtime, fast, lockstep"
+        result = sim.set_parameters([Parameter("limits.min_frequency_Hz", value=2e5)])[0]
+        assert not result.successful and "must be below limits.max_frequency_Hz" in result.reason
+    finally:
+        sim.destroy_node()
+
+
+def test_parameter_table_lists_every_node_parameter():
+    """docs/ros_nodes.md's parameter table names every node parameter with its default."""
+    text = (Path(__file__).parents[1] / "docs" / "ros_nodes.md").read_text()
+    section = text[text.index("**Parameters.**"):text.index("**Bad commands**")]
+    rows = dict(re.findall(r"^\| `([\w.]+)` \| ([^|]+?) \|", section, re.MULTILINE))
+    fields = declarations()
+    assert list(rows) == list(fields)
+    for name, f in fields.items():
+        default = default_of(f)
+        if isinstance(default, str):
+            assert rows[name] == (f"`{default}`" if default else '`""`'), name
+        else:
+            assert float(rows[name]) == default, name

@@ -35,8 +35,9 @@ class SimSettings:
     """
 
     config: str = param(
-        "", read_only=True, description="parameter YAML the model is built from",
-        source="empty: the packaged hdd_pull_spring.yaml, the full default")
+        "", read_only=True, description="parameter YAML the model is built from (empty: the packaged "
+                                        "hdd_pull_spring.yaml)",
+        source="the packaged config, the full, commented default")
     model: str = param(
         "averaged", choices=MODELS,
         description="integrator: averaged (over the drive period) or resolved (the wave resolved, node by "
