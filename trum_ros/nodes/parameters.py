@@ -84,14 +84,22 @@ def declare_fields(node: Node, cls: type, prefix: str = "") -> dict[str, Any]:
     ParameterError
         An override of the wrong type or out of range, naming the parameter.
     """
-    values = {}
-    for f in dataclasses.fields(cls):
-        name = prefix + f.name
-        try:
-            values[f.name] = node.declare_parameter(name, default_of(f), descriptor(name, f)).value
-        except Exception as exc:  # rclpy's InvalidParameter*Exception: name the parameter
-            raise ParameterError(f"parameter {name}: {exc}") from None
-    return values
+    return {f.name: declare(node, prefix + f.name, default_of(f), descriptor(prefix + f.name, f))
+            for f in dataclasses.fields(cls)}
+
+
+def declare(node: Node, name: str, value: Any, desc: ParameterDescriptor) -> Any:
+    """Declare one parameter of ``node``; its value (the override, else ``value``).
+
+    Raises
+    ------
+    ParameterError
+        An override of the wrong type or out of range, naming the parameter.
+    """
+    try:
+        return node.declare_parameter(name, value, desc).value
+    except Exception as exc:  # rclpy's InvalidParameter*Exception: name the parameter
+        raise ParameterError(f"parameter {name}: {exc}") from None
 
 
 #: what the sim node says of a physics parameter besides its range

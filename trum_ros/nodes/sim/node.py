@@ -14,7 +14,7 @@ from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import WrenchStamped
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
@@ -29,8 +29,8 @@ from trum_ros.model.parameter import build
 from trum_ros.model.params import ModelParams, ParameterError, load_params, params_from_dict, params_to_dict
 from trum_ros.model.runs import stepper_class
 from trum_ros.model.trajectory import Trajectory
-from trum_ros.nodes.parameters import (REBUILD_NOTE, declare_fields, declared_value, descriptor, physics_fields,
-                                      ros_value)
+from trum_ros.nodes.parameters import (REBUILD_NOTE, declare, declare_fields, declared_value, descriptor,
+                                      physics_fields, ros_value)
 from trum_ros.nodes.sim.diagnostics import PeriodLog, diagnostic_status
 from trum_ros.nodes.sim.pacing import Pacing, sim_ns
 from trum_ros.nodes.sim.parameters import LIMITS, SimSettings, declarations, read
@@ -83,7 +83,7 @@ class SimNode(Node):
         base = params_to_dict(load_params(config))
         self._physics = physics_fields()
         for name, (section, f) in self._physics.items():
-            self._declare(name, declared_value(base[section][f.name], f), descriptor(name, f, REBUILD_NOTE))
+            declare(self, name, declared_value(base[section][f.name], f), descriptor(name, f, REBUILD_NOTE))
         self._check_unknown_overrides()
         self._base = base
         self.params = self._model_params({})
@@ -131,12 +131,6 @@ class SimNode(Node):
             f"control period {self.control_period_s * 1e3:g} ms, publishing at "
             f"{self.settings.publish_rate_Hz:g} Hz"
             + (f", recording to {self.record_path}" if self.record_path else "") + "; idle at 0 V")
-
-    def _declare(self, name: str, value: Any, desc: ParameterDescriptor) -> None:
-        try:
-            self.declare_parameter(name, value, desc)
-        except Exception as exc:  # rclpy's InvalidParameter*Exception: name the parameter
-            raise ParameterError(f"parameter {name}: {exc}") from None
 
     def _check_unknown_overrides(self) -> None:
         declared = set(self._parameters)
