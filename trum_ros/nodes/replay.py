@@ -47,8 +47,8 @@ class ReplaySettings:
                                  source="no clock of its own: the log's /clock, if it has one, is replayed")
     topics: list[str] = param([""], read_only=True,
                               description="topics to replay: names or prefixes (empty: all)",
-                              source="every topic of the log (one empty name: a string array must not be empty "
-                                     "to have its type)")
+                              source="every topic of the log (one empty name, not none: ROS gives an empty "
+                                     "array no type)")
     delay_s: float = param(0.0, 0.0, 3600.0, read_only=True,
                            description="wait before the first message (discovery)", source="none: start at once")
 
