@@ -38,8 +38,8 @@ class RecordSettings:
     output: str = param("trum_record.mcap", read_only=True, description="MCAP file to write",
                         source="a file in the working folder, named after the node")
     topics: list[str] = param(["/trum", "/diagnostics", "/clock"], read_only=True,
-                         description="topics to record: names, or prefixes that take every topic below them",
-                         source="the sim's topics (below /trum), its diagnostics and its clock")
+                              description="topics to record: names, or prefixes that take every topic below them",
+                              source="the sim's topics (below /trum), its diagnostics and its clock")
     discovery_period_s: float = param(0.5, 1e-3, 60.0, read_only=True,
                                       description="how often new topics are looked for",
                                       source="assumed: a new topic's first half second at most is missed")
