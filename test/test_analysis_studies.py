@@ -54,7 +54,8 @@ def test_efficiency_peaks_at_an_intermediate_preload_and_power_peaks_lower():
 
 
 def test_tooth_height_up_raises_no_load_speed():
-    short, tall = (no_load_speed_rad_s(params("hdd_pull_spring", *TINY, f"teeth.height_m={h}"), guess, 1.0)
+    short, tall = (no_load_speed_rad_s(params("hdd_pull_spring", *TINY, f"teeth.height_m={h}"), guess,
+                                       tolerance_rad_s=1.0)
                    for h, guess in ((0.6e-3, -100.0), (1.1e-3, -150.0)))
     assert abs(tall) > 1.2 * abs(short)
 
@@ -102,7 +103,7 @@ def test_bias_torque_raises_the_ripple_only_once_it_outweighs_the_initial_tilt()
     multiplies the ripple."""
     def ripple(case, bias):
         p = with_values(params(case, *QUICK, *SPIN), {"load.bias_torque_y_Nm": bias})
-        return vibration_metrics(p, "resolved", 0.012, 0.005)["ripple_radial_nm"]
+        return vibration_metrics(p, "resolved", duration_s=0.012, settle_s=0.005)["ripple_radial_nm"]
 
     rows = _cases()
     tilt_only = {"thesis_case1": rows[("case1", "perfect")]["ripple_radial_nm"],

@@ -25,7 +25,7 @@ def _with_spin(params: ModelParams, omega_rad_s: float) -> ModelParams:
     return dataclasses.replace(params, solver=dataclasses.replace(params.solver, prescribed_spin_rad_s=omega_rad_s))
 
 
-def torque_at_speed(params: ModelParams, omega_rad_s: float, settle_s: float = SETTLE_S,
+def torque_at_speed(params: ModelParams, omega_rad_s: float, *, settle_s: float = SETTLE_S,
                     average_s: float = AVERAGE_S, model: str = "resolved") -> dict:
     """Mean contact torque (N·m), electrical input power (W), stator amplitude (m) and axial
     position of the rotor (m, centre of mass) at a held spin speed."""
@@ -36,18 +36,19 @@ def torque_at_speed(params: ModelParams, omega_rad_s: float, settle_s: float = S
             "axial_position_m": float(traj.position_m[:, 2].mean())}
 
 
-def stall_torque_Nm(params: ModelParams, model: str = "resolved") -> float:
+def stall_torque_Nm(params: ModelParams, *, model: str = "resolved") -> float:
     """Contact torque with the rotor held still."""
     return torque_at_speed(params, 0.0, model=model)["torque_Nm"]
 
 
-def no_load_speed_rad_s(params: ModelParams, guess_rad_s: float, tolerance_rad_s: float = 0.05,
+def no_load_speed_rad_s(params: ModelParams, guess_rad_s: float, *, tolerance_rad_s: float = 0.05,
                         max_points: int = 12, model: str = "resolved") -> float:
     """Speed at which the contact torque vanishes (:func:`steady_speed_rad_s` at no load)."""
-    return steady_speed_rad_s(params, 0.0, guess_rad_s, tolerance_rad_s, max_points, model)
+    return steady_speed_rad_s(params, load_torque_Nm=0.0, guess_rad_s=guess_rad_s, tolerance_rad_s=tolerance_rad_s,
+                              max_points=max_points, model=model)
 
 
-def steady_speed_rad_s(params: ModelParams, load_torque_Nm: float, guess_rad_s: float,
+def steady_speed_rad_s(params: ModelParams, *, load_torque_Nm: float, guess_rad_s: float,
                        tolerance_rad_s: float = 0.05, max_points: int = 12, model: str = "resolved") -> float:
     """Speed at which the contact torque balances a load torque about z.
 

@@ -14,6 +14,7 @@ Amplitude definitions (all at the arm tip, frame ``trum_arm_tip``, after ``settl
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
@@ -74,13 +75,14 @@ def with_values(params: ModelParams, values: Mapping[str, float | int | str]) ->
 NO_LOAD_MAX_POINTS = 24
 
 
-def _no_load_task(params: ModelParams, model: str, guess_rad_s: float, tolerance_rad_s: float) -> float:
-    return no_load_speed_rad_s(params, guess_rad_s, tolerance_rad_s, NO_LOAD_MAX_POINTS, model=model)
+def _no_load_task(params: ModelParams, guess_rad_s: float, *, model: str, tolerance_rad_s: float) -> float:
+    return no_load_speed_rad_s(params, guess_rad_s, tolerance_rad_s=tolerance_rad_s, max_points=NO_LOAD_MAX_POINTS,
+                               model=model)
 
 
-def speed_torque_study(params: ModelParams, key: str, values: Sequence[float], runner: Runner, model: str = "resolved",
-                       speeds: int = 6, guess_rad_s: float | Sequence[float] = -100.0, tolerance_rad_s: float = 0.05,
-                       progress: ProgressFactory = lambda label: None) -> dict:
+def speed_torque_study(params: ModelParams, key: str, values: Sequence[float], runner: Runner, *,
+                       model: str = "resolved", speeds: int = 6, guess_rad_s: float | Sequence[float] = -100.0,
+                       tolerance_rad_s: float = 0.05, progress: ProgressFactory = lambda label: None) -> dict:
     """Speed–, efficiency– and power–torque curves for each value of one parameter.
 
     Phase 1 finds each value's no-load speed (a sequential root search per value, values
@@ -99,8 +101,8 @@ def speed_torque_study(params: ModelParams, key: str, values: Sequence[float], r
     """
     variants = [with_values(params, {key: v}) for v in values]
     guesses = [guess_rad_s] * len(values) if isinstance(guess_rad_s, (int, float)) else list(guess_rad_s)
-    no_load = runner.map(_no_load_task, [(p, model, g, tolerance_rad_s) for p, g in zip(variants, guesses)],
-                         progress("no-load speeds"))
+    no_load = runner.map(functools.partial(_no_load_task, model=model, tolerance_rad_s=tolerance_rad_s),
+                         list(zip(variants, guesses)), progress("no-load speeds"))
     grid = [(k, p, w0 * j / (speeds - 1)) for k, (p, w0) in enumerate(zip(variants, no_load)) for j in range(speeds)]
     results = runner.map(held_spin_point, [(p, w, model) for _, p, w in grid], progress("speed-torque points"))
     points = [dict(value=float(values[k]), **r) for (k, _, _), r in zip(grid, results)]
@@ -117,7 +119,7 @@ def speed_torque_study(params: ModelParams, key: str, values: Sequence[float], r
 
 # --- vibration of one run (Tables 6.2–6.7) ----------------------------------------------
 
-def vibration_metrics(params: ModelParams, model: str, duration_s: float, settle_s: float) -> dict:
+def vibration_metrics(params: ModelParams, model: str, *, duration_s: float, settle_s: float) -> dict:
     """Run ``params`` and measure the arm tip's ripple and ultrasonic amplitudes.
 
     Returns
@@ -148,7 +150,7 @@ def vibration_metrics(params: ModelParams, model: str, duration_s: float, settle
             "omega_z_rad_s": float(traj.angular_velocity_rad_s[:, 2].mean())}
 
 
-def thesis_cases_study(case_params: Mapping[str, ModelParams], runner: Runner, model: str = "resolved",
+def thesis_cases_study(case_params: Mapping[str, ModelParams], runner: Runner, *, model: str = "resolved",
                        duration_s: float = 0.03, settle_s: float = 0.005, scatter_rms_m: float = 0.0,
                        scatter_seed: int = 7, progress: ProgressFactory = lambda label: None) -> dict:
     """The Table 6.1 cases, perfect teeth and (``scatter_rms_m > 0``) with a seeded tooth-height scatter.
@@ -173,8 +175,8 @@ def thesis_cases_study(case_params: Mapping[str, ModelParams], runner: Runner, m
         variants += [(name, "scatter", with_values(p, {"teeth.height_error_rms_m": scatter_rms_m,
                                                        "teeth.height_error_seed": scatter_seed}))
                      for name, p in case_params.items()]
-    results = runner.map(vibration_metrics, [(p, model, duration_s, settle_s) for _, _, p in variants],
-                         progress("thesis cases"))
+    measure = functools.partial(vibration_metrics, model=model, duration_s=duration_s, settle_s=settle_s)
+    results = runner.map(measure, [(p,) for _, _, p in variants], progress("thesis cases"))
     rows = []
     for (name, teeth, _), metrics in zip(variants, results):
         _, spring, imperfection = THESIS_CASES.get(name, (name, "?", "?"))
@@ -267,7 +269,7 @@ def rank_correlations(inputs: Mapping[str, np.ndarray], output: np.ndarray) -> d
     return dict(sorted(rho.items(), key=lambda kv: -abs(kv[1]) if math.isfinite(kv[1]) else 1.0))
 
 
-def monte_carlo_study(params: ModelParams, distributions: Sequence[Distribution], samples: int, seed: int,
+def monte_carlo_study(params: ModelParams, distributions: Sequence[Distribution], *, samples: int, seed: int,
                       runner: Runner, model: str = "resolved", duration_s: float = 0.02, settle_s: float = 0.005,
                       progress: ProgressFactory = lambda label: None) -> dict:
     """Arm-tip ripple and ultrasonic amplitudes over random assembly tolerances.
@@ -286,8 +288,8 @@ def monte_carlo_study(params: ModelParams, distributions: Sequence[Distribution]
     """
     draws = draw_samples(distributions, samples, seed)
     variants = [with_values(params, d) for d in draws]
-    results = runner.map(vibration_metrics, [(p, model, duration_s, settle_s) for p in variants],
-                         progress("monte carlo samples"))
+    measure = functools.partial(vibration_metrics, model=model, duration_s=duration_s, settle_s=settle_s)
+    results = runner.map(measure, [(p,) for p in variants], progress("monte carlo samples"))
     rows = [{"sample": i, **d, **r} for i, (d, r) in enumerate(zip(draws, results))]
     inputs = {d.key: np.array([row[d.key] for row in rows]) for d in distributions}
     ranking, statistics = {}, {}

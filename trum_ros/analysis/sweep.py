@@ -20,11 +20,11 @@ from trum_ros.model.params import ModelParams
 Progress = Callable[[float, float], None]
 
 
-def held_spin_point(params: ModelParams, omega_rad_s: float, model: str = "resolved",
+def held_spin_point(params: ModelParams, omega_rad_s: float, model: str = "resolved", *,
                     settle_s: float = SETTLE_S, average_s: float = AVERAGE_S) -> dict:
     """:func:`~trum_ros.analysis.speed_torque.torque_at_speed` plus ``output_power_W`` = τ·ω
     and ``efficiency`` = τ·ω / P_in (NaN without input power)."""
-    point = torque_at_speed(params, omega_rad_s, settle_s, average_s, model=model)
+    point = torque_at_speed(params, omega_rad_s, settle_s=settle_s, average_s=average_s, model=model)
     torque, p_in = point["torque_Nm"], point["input_power_W"]
     return {**point, "omega_rad_s": float(omega_rad_s), "output_power_W": torque * omega_rad_s,
             "efficiency": torque * omega_rad_s / p_in if p_in > 0 else float("nan")}

@@ -7,20 +7,21 @@ import sys
 from importlib import import_module
 
 from trum_ros import __version__
+from trum_ros.cli import bench, simulate
+from trum_ros.cli.arguments import CommandParser, UsageError
+from trum_ros.cli.examples import render_epilog
 from trum_ros.model.params import ParameterError
 
 #: subcommand name -> module in trum_ros.cli
 COMMANDS = {"simulate": "simulate", "bench": "bench", "analyze": "analyze", "sweep": "sweep",
             "sim": "sim", "record": "record", "replay": "replay", "servo": "servo"}
 
-EPILOG = """examples:
-  trum simulate --duration 0.05 --out runs/default.mcap --json
-  trum bench resolved
-Run `trum COMMAND --help` for each command's options."""
+EXAMPLES = (simulate.DEFAULT_RUN, bench.RESOLVED)
+EPILOG = render_epilog(EXAMPLES, "Run `trum COMMAND --help` for each command's options and examples.")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = CommandParser(
         prog="trum", description="Virtual travelling-wave ultrasonic motor (TRUM) HDD actuator.",
         epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--version", action="version", version=f"trum_ros {__version__}")
@@ -35,14 +36,21 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run ``trum`` with ``argv`` (default ``sys.argv[1:]``) and return its exit status.
+
+    A bad argument or combination of arguments prints one line on stderr and returns 2.
+    """
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # --help, --version, or a parse error already reported
+        return exc.code if isinstance(exc.code, int) else 0
     if args.command is None:
         parser.print_help()
         return 2
     try:
         return int(args.handler(args) or 0)
-    except ParameterError as exc:
+    except (ParameterError, UsageError, OSError) as exc:  # OSError: a path that cannot be read or written
         print(f"trum {args.command}: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

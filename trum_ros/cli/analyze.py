@@ -10,27 +10,30 @@ from pathlib import Path
 import numpy as np
 
 from trum_ros.analysis.peaks import format_peak_table, peak_table, peaks_to_dict
+from trum_ros.cli.arguments import UsageError, existing_file, nonnegative_float, nonnegative_int
+from trum_ros.cli.examples import Example, render_epilog
+from trum_ros.cli.simulate import CASE1_RUN
 from trum_ros.model.trajectory import Trajectory
 
 HELP = "spectral peak tables (thesis Tables 6.2-6.5), speed, power and efficiency of an MCAP log"
-EPILOG = """example:
-  trum simulate --config config/thesis_case1.yaml --set solver.initial_spin_rad_s=-100 \\
-      --duration 0.03 --out runs/case1.mcap
-  trum analyze runs/case1.mcap --start 0.005 --plots runs/case1_plots
-  trum analyze runs/case1.mcap --json > runs/case1_peaks.json
-"""
+EXAMPLES = (
+    CASE1_RUN,
+    Example("trum analyze runs/case1.mcap --start 0.005 --plots runs/case1_plots", needs=(CASE1_RUN,)),
+    Example("trum analyze runs/case1.mcap --json > runs/case1_peaks.json", needs=(CASE1_RUN,)),
+)
+EPILOG = render_epilog(EXAMPLES)
 
 #: Default settling time skipped before the analysed window (capped at half the record).
 DEFAULT_START_S = 5e-3
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("log", type=Path, metavar="LOG.mcap", help="log written by `trum simulate` or the recorder")
-    parser.add_argument("--start", type=float, default=None, metavar="SECONDS",
+    parser.add_argument("log", type=existing_file, metavar="LOG.mcap", help="log written by `trum simulate` or the recorder")
+    parser.add_argument("--start", type=nonnegative_float, default=None, metavar="SECONDS",
                         help=f"start of the analysed window (default {DEFAULT_START_S * 1e3:g} ms, "
                              "at most half the record)")
-    parser.add_argument("--stop", type=float, default=None, metavar="SECONDS", help="end of the window (default: end)")
-    parser.add_argument("--peaks", type=int, default=4, metavar="N", help="other peaks listed per channel (default 4)")
+    parser.add_argument("--stop", type=nonnegative_float, default=None, metavar="SECONDS", help="end of the window (default: end)")
+    parser.add_argument("--peaks", type=nonnegative_int, default=4, metavar="N", help="other peaks listed per channel (default 4)")
     parser.add_argument("--namespace", default="/trum", help="topic namespace (default /trum)")
     parser.add_argument("--json", action="store_true", help="print one JSON object instead of the tables")
     parser.add_argument("--plots", type=Path, default=None, metavar="DIR", help="write PNG figures into DIR")
@@ -68,20 +71,25 @@ def analyze(path: Path, start_s: float | None = None, stop_s: float | None = Non
 
     Raises
     ------
-    SystemExit
-        The window holds too few samples.
+    UsageError
+        The file is no MCAP log, or the window holds too few samples.
     """
+    from mcap.exceptions import McapError
+
     from trum_ros.io.trajectory_log import read_trajectory
 
-    full = read_trajectory(path, namespace)
+    try:
+        full = read_trajectory(path, namespace)
+    except McapError as exc:
+        raise UsageError(f"{path} is not a readable MCAP log ({exc})") from None
     if len(full) < 16:
-        raise SystemExit(f"trum analyze: {path} holds {len(full)} samples; too few to analyse")
+        raise UsageError(f"{path} holds {len(full)} samples; too few to analyse")
     t0, t1 = float(full.t_s[0]), float(full.t_s[-1])
     start = min(t0 + DEFAULT_START_S, t0 + 0.5 * (t1 - t0)) if start_s is None else start_s
     stop = t1 + 1.0 if stop_s is None else stop_s
     traj = full.window(start, stop)
     if len(traj) < 16:
-        raise SystemExit(f"trum analyze: window [{start}, {stop}) s of {path} holds {len(traj)} samples")
+        raise UsageError(f"window [{start}, {stop}) s of {path} holds {len(traj)} samples")
     f_drive = float(np.median(traj.drive_frequency_Hz))
     waveform = _tip_waveform(path, namespace, start, stop) if traj.sample_rate_Hz < 2.5 * f_drive else None
     rows = peak_table(traj, f_drive, others, waveform)
@@ -96,8 +104,6 @@ def analyze(path: Path, start_s: float | None = None, stop_s: float | None = Non
 def run(args: argparse.Namespace) -> int:
     from trum_ros.analysis.plots import write_run_plots
 
-    if not args.log.is_file():
-        raise SystemExit(f"trum analyze: {args.log}: no such file")
     traj, result = analyze(args.log, args.start, args.stop, args.peaks, args.namespace)
     if args.plots is not None:
         result["plots"] = [str(p) for p in write_run_plots(traj, result["drive_frequency_Hz"], args.plots)]

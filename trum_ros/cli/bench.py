@@ -8,6 +8,8 @@ import time
 
 import numpy as np
 
+from trum_ros.cli.arguments import positive_float
+from trum_ros.cli.examples import Example, render_epilog
 from trum_ros.model.kernel import rhs
 from trum_ros.model.layout import N_AUX, N_STATE
 from trum_ros.model.params import load_params
@@ -18,13 +20,23 @@ from trum_ros.model.system import MotorSystem
 
 HELP = ("benchmark the resolved integrator against scipy.integrate.solve_ivp on the NumPy reference, "
         "or the averaged integrator against the resolved one")
-EPILOG = """examples:
-  trum bench resolved                 # 40,000 contact nodes, as in the thesis; solve_ivp at 864
-  trum bench resolved --numba-ms 0.2 --scipy-ms 0.002 --json
-  trum bench averaged                 # real-time factors of both integrators, default config, 1 ms chunks
-  trum bench averaged --config config/thesis_case3.yaml --averaged-ms 100
-  trum bench averaged --set averaged.output_rate_Hz=20000   # samples up to 10 kHz, no drive line
-"""
+#: Fewer contact nodes and shorter runs: what the test gives every bench example.
+_QUICK_RESOLVED = ("--nodes-radial", "1", "--nodes-per-tooth", "2")
+_QUICK_AVERAGED = ("--resolved-ms", "1", "--set", "contact.nodes_per_tooth=2", "--set", "contact.nodes_radial=1")
+RESOLVED = Example("trum bench resolved", "40,000 contact nodes, as in the thesis; solve_ivp at 864",
+                   quick=(*_QUICK_RESOLVED, "--numba-ms", "0.05", "--scipy-ms", "0.001"))
+EXAMPLES = (
+    RESOLVED,
+    Example("trum bench resolved --numba-ms 0.2 --scipy-ms 0.002 --json",
+            replace={"--numba-ms": "0.05", "--scipy-ms": "0.001"}, quick=_QUICK_RESOLVED),
+    Example("trum bench averaged", "real-time factors of both integrators, default config, 1 ms chunks",
+            quick=("--averaged-ms", "5", *_QUICK_AVERAGED)),
+    Example("trum bench averaged --config config/thesis_case3.yaml --averaged-ms 100",
+            replace={"--averaged-ms": "5"}, quick=_QUICK_AVERAGED),
+    Example("trum bench averaged --set averaged.output_rate_Hz=20000", "samples up to 10 kHz, no drive line",
+            quick=("--averaged-ms", "5", *_QUICK_AVERAGED)),
+)
+EPILOG = render_epilog(EXAMPLES)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -36,17 +48,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--nodes-radial", type=int, default=10, help="radial nodes per tooth (default 10)")
     parser.add_argument("--nodes-per-tooth", type=int, default=111,
                         help="circumferential nodes per tooth (default 111: 36·10·111 = 39,960 nodes)")
-    parser.add_argument("--numba-ms", type=float, default=0.5, help="simulated ms for the numba run (default 0.5)")
-    parser.add_argument("--scipy-ms", type=float, default=0.005,
+    parser.add_argument("--numba-ms", type=positive_float, default=0.5, help="simulated ms for the numba run (default 0.5)")
+    parser.add_argument("--scipy-ms", type=positive_float, default=0.005,
                         help="simulated ms for both solvers in the head-to-head (default 0.005)")
     parser.add_argument("--scipy-nodes", choices=("default", "bench"), default="default",
                         help="node grid of the head-to-head: the config's (default, 864 nodes) or the "
                              "benchmark's (solve_ivp then takes about an hour)")
     parser.add_argument("--method", default="LSODA", choices=("LSODA", "BDF", "RK45"),
                         help="solve_ivp method of the baseline (default LSODA)")
-    parser.add_argument("--averaged-ms", type=float, default=500.0,
+    parser.add_argument("--averaged-ms", type=positive_float, default=500.0,
                         help="averaged: simulated ms of the averaged model (default 500)")
-    parser.add_argument("--resolved-ms", type=float, default=20.0,
+    parser.add_argument("--resolved-ms", type=positive_float, default=20.0,
                         help="averaged: simulated ms of the resolved model beside it (default 20)")
     parser.add_argument("--json", action="store_true", help="print the figures as JSON")
 

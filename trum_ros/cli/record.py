@@ -5,12 +5,16 @@ from __future__ import annotations
 import argparse
 import time
 
+from trum_ros.cli.arguments import positive_float
+from trum_ros.cli.examples import Example, render_epilog
+
 HELP = "record ROS 2 topics (default: /trum, /diagnostics, /clock) into an MCAP log"
-EPILOG = """examples:
-  trum record -o runs/session.mcap               # everything under /trum, /diagnostics, /clock
-  ros2 run trum_ros record -o runs/tip.mcap /trum/arm_tip /clock
-Stop with Ctrl-C (or SIGTERM): the log is finished and indexed.
-"""
+EXAMPLES = (
+    Example("trum record -o runs/session.mcap", "everything under /trum, /diagnostics, /clock",
+            quick=("--duration", "1")),
+    Example("ros2 run trum_ros record -o runs/tip.mcap /trum/arm_tip /clock", requires="ros2cli"),
+)
+EPILOG = render_epilog(EXAMPLES, "Stop with Ctrl-C (or SIGTERM): the log is finished and indexed.")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -18,7 +22,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="topic names or prefixes (default: /trum /diagnostics /clock)")
     parser.add_argument("-o", "--output", default=None, metavar="FILE.mcap",
                         help="log to write (default: runs/record_<UTC time>.mcap)")
-    parser.add_argument("--duration", type=float, default=None, metavar="SECONDS",
+    parser.add_argument("--duration", type=positive_float, default=None, metavar="SECONDS",
                         help="stop after this much wall time (default: until stopped)")
 
 

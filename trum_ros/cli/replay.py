@@ -5,23 +5,33 @@ from __future__ import annotations
 import argparse
 import sys
 
+from trum_ros.cli.arguments import existing_file, nonnegative_float, positive_float
+from trum_ros.cli.examples import Example, render_epilog
+
 HELP = "replay an MCAP log on ROS 2 topics with its original timing"
-EPILOG = """examples:
-  trum replay runs/session.mcap
-  trum replay runs/session.mcap --rate 0.5 --loop --clock 100 --topics /trum/rotor
-  ros2 run trum_ros replay runs/session.mcap      # `ros2 bag play` reads the same files
-"""
+#: A short log to replay (`trum record` writes the same kind).
+SESSION = Example("trum simulate --model averaged --duration 0.05 --rate 1000 --out runs/session.mcap",
+                  "or a log of `trum record`")
+EXAMPLES = (
+    SESSION,
+    Example("trum replay runs/session.mcap", needs=(SESSION,)),
+    Example("trum replay runs/session.mcap --rate 0.5 --loop --clock 100 --topics /trum/rotor", needs=(SESSION,),
+            stop_on="looping"),
+    Example("ros2 run trum_ros replay runs/session.mcap", "`ros2 bag play` reads the same files",
+            requires="ros2cli"),
+)
+EPILOG = render_epilog(EXAMPLES)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("log", metavar="FILE.mcap", help="log to replay")
-    parser.add_argument("--rate", type=float, default=None, help="speed factor (default 1)")
+    parser.add_argument("log", type=existing_file, metavar="FILE.mcap", help="log to replay")
+    parser.add_argument("--rate", type=positive_float, default=None, help="speed factor (default 1)")
     parser.add_argument("--loop", action="store_true", default=None, help="start over at the end")
-    parser.add_argument("--clock", type=float, default=None, metavar="HZ",
+    parser.add_argument("--clock", type=positive_float, default=None, metavar="HZ",
                         help="publish /clock with the log's time at this rate")
     parser.add_argument("--topics", nargs="+", default=None, metavar="TOPIC",
                         help="replay only these topics or prefixes")
-    parser.add_argument("--delay", type=float, default=None, metavar="SECONDS",
+    parser.add_argument("--delay", type=nonnegative_float, default=None, metavar="SECONDS",
                         help="wait before the first message (lets subscribers connect)")
 
 
@@ -32,7 +42,7 @@ def run(args: argparse.Namespace, ros_args: list[str] | None = None) -> int:
 
     from trum_ros.nodes.replay import ReplayNode
 
-    values = {"log": args.log, "rate": args.rate, "loop": args.loop, "clock_rate_Hz": args.clock,
+    values = {"log": str(args.log), "rate": args.rate, "loop": args.loop, "clock_rate_Hz": args.clock,
               "topics": args.topics, "delay_s": args.delay}
     overrides = [Parameter(k, value=v) for k, v in values.items() if v is not None]
     rclpy.init(args=ros_args)

@@ -11,6 +11,7 @@ import argparse
 import sys
 from importlib import import_module
 
+from trum_ros.cli.arguments import CommandParser, UsageError
 from trum_ros.model.params import ParameterError
 
 #: executable -> (module in trum_ros.cli, keyword arguments of its add_arguments)
@@ -29,13 +30,13 @@ def ros_main(prog: str, argv: list[str] | None = None) -> int:
     module_name, add_kwargs = EXECUTABLES[prog]
     command = import_module(f"trum_ros.cli.{module_name}")
     argv = sys.argv[1:] if argv is None else list(argv)
-    parser = argparse.ArgumentParser(prog=prog, description=command.HELP, epilog=command.EPILOG,
+    parser = CommandParser(prog=prog, description=command.HELP, epilog=command.EPILOG,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     command.add_arguments(parser, **add_kwargs)
     args = parser.parse_args(remove_ros_args(args=[prog, *argv])[1:])
     try:
         return command.run(args, ros_args=[prog, *argv])
-    except ParameterError as exc:
+    except (ParameterError, UsageError, OSError) as exc:
         print(f"{prog}: {exc}", file=sys.stderr)
         return 2
 

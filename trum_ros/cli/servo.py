@@ -10,24 +10,35 @@ import sys
 import time
 from pathlib import Path
 
+from trum_ros.cli.arguments import nonnegative_float, revolutions
+from trum_ros.cli.examples import Example, render_epilog
 from trum_ros.servo.controller import ServoParams
 from trum_ros.servo.loop import BENCHMARK_SEEKS, SCRIPT_TIMING, TIMINGS
 
 HELP = "closed-loop HDD servo: scripted seeks and track following, with metrics (in-process or as a ROS 2 node)"
-EPILOG = """examples:
-  trum servo --in-process --seeks 1,10,100,1000 --revolutions 3 --out runs/servo.mcap
-  trum servo --with-sim --seeks 10,100 --revolutions 2       # servo and sim nodes, lockstep
-  trum servo --in-process --servo-set drive_mode=phase        # drive by the phase difference
-  trum servo --with-sim --timing realtime --seeks 10,100      # both paced to the wall clock, 500 Hz
-  trum servo --in-process --timing realtime --seeks 10,100    # what realtime should give, offline
-  trum servo --report docs                                    # docs/servo_report.md and plots
-  # against a sim started on its own (in lockstep, one servo period per command):
-  ros2 run trum_ros sim --timing lockstep --ros-args -p control_period_s:=4e-05 -p publish_rate_Hz:=25000.0
-  ros2 run trum_ros servo --seeks 10,100 --revolutions 2
-  # against a sim paced to the wall clock, with the realtime servo's 2 ms periods:
-  ros2 run trum_ros sim --no-demo --ros-args -p control_period_s:=0.002 -p publish_rate_Hz:=500.0
-  ros2 run trum_ros servo --timing realtime --seeks 10,100
-"""
+#: The test's short scripts: one or two seeks, the two revolutions track following needs.
+_ONE_SEEK = {"--seeks": "10"}
+_SHORT = ("--seeks", "10", "--revolutions", "2")
+EXAMPLES = (
+    Example("trum servo --in-process --seeks 1,10,100,1000 --revolutions 3 --out runs/servo.mcap",
+            replace={"--seeks": "1,10", "--revolutions": "2"}),
+    Example("trum servo --with-sim --seeks 10,100 --revolutions 2", "servo and sim nodes, lockstep", replace=_ONE_SEEK),
+    Example("trum servo --in-process --servo-set drive_mode=phase", "drive by the phase difference", quick=_SHORT),
+    Example("trum servo --with-sim --timing realtime --seeks 10,100", "both paced to the wall clock, 500 Hz",
+            replace=_ONE_SEEK, quick=("--revolutions", "2")),
+    Example("trum servo --in-process --timing realtime --seeks 10,100", "what realtime should give, offline",
+            replace=_ONE_SEEK, quick=("--revolutions", "2")),
+    Example("trum servo --report docs", "docs/servo_report.md and plots", quick=_SHORT),
+    "against a sim started on its own (in lockstep, one servo period per command):",
+    Example("ros2 run trum_ros sim --timing lockstep --ros-args -p control_period_s:=4e-05 -p publish_rate_Hz:=25000.0",
+            requires="ros2cli"),
+    Example("ros2 run trum_ros servo --seeks 10,100 --revolutions 2", requires="ros2cli"),
+    "against a sim paced to the wall clock, with the realtime servo's 2 ms periods:",
+    Example("ros2 run trum_ros sim --no-demo --ros-args -p control_period_s:=0.002 -p publish_rate_Hz:=500.0",
+            requires="ros2cli"),
+    Example("ros2 run trum_ros servo --timing realtime --seeks 10,100", requires="ros2cli"),
+)
+EPILOG = render_epilog(EXAMPLES)
 
 
 def _floats(text: str) -> list[float]:
@@ -47,10 +58,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              f"(keys: {', '.join(f.name for f in dataclasses.fields(ServoParams))})")
     parser.add_argument("--seeks", type=_floats, default=list(BENCHMARK_SEEKS), metavar="N,N,...",
                         help="successive seek lengths in tracks (default 1,10,100,1000)")
-    parser.add_argument("--dwell", type=float, default=None, metavar="S",
+    parser.add_argument("--dwell", type=nonnegative_float, default=None, metavar="S",
                         help="time on each target before the next seek (default 5 ms in lockstep, 120 ms in "
                              "realtime; doubled for ≥ 1000 tracks)")
-    parser.add_argument("--revolutions", type=int, default=3, metavar="N",
+    parser.add_argument("--revolutions", type=revolutions, default=3, metavar="N",
                         help="spindle revolutions of track following at the end (default 3; 0: none)")
     where = parser.add_mutually_exclusive_group()
     where.add_argument("--in-process", action="store_true",

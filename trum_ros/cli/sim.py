@@ -1,4 +1,7 @@
-"""`trum sim`: the motor as a ROS 2 node; with no options, the recorded 10 s demo."""
+"""`trum sim`: the ROS 2 sim node (what ``ros2 run trum_ros sim`` runs); alone, the recorded 10 s demo.
+
+`trum simulate` is the offline run of the model to a log, without ROS.
+"""
 
 from __future__ import annotations
 
@@ -7,13 +10,24 @@ import sys
 import time
 from pathlib import Path
 
-HELP = "run the motor as a ROS 2 node (`trum sim` alone: a recorded 10 s real-time demo)"
-EPILOG = """examples:
-  trum sim                                    # demo profile, real time, recorded under runs/
-  trum sim --no-demo --timing fast --record runs/fast.mcap
-  ros2 run trum_ros sim --ros-args -p model:=resolved -p contact.nodes_per_tooth:=2
-  ros2 topic pub --once /trum/cmd/drive std_msgs/msg/Float64MultiArray "{data: [50, 50, 1.5708, 121000]}"
-"""
+from trum_ros.cli.arguments import positive_float
+from trum_ros.cli.examples import Example, render_epilog
+from trum_ros.model.runs import MODELS
+
+HELP = ("the ROS 2 sim node, as `ros2 run trum_ros sim` runs it, taking commands and publishing the motor's "
+        "state (`trum sim` alone: a recorded 10 s real-time demo; `trum simulate`: an offline run to a log)")
+#: What the node logs once it is up and waiting for commands.
+READY = "idle at 0 V"
+#: The test runs the node without the demo's 10 s, as fast as it goes, and stops it once it is up.
+_BRIEFLY = dict(stop_on=READY, quick=("--no-demo", "--timing", "fast"))
+EXAMPLES = (
+    Example("trum sim", "demo profile, real time, recorded under runs/", **_BRIEFLY),
+    Example("trum sim --no-demo --timing fast --record runs/fast.mcap", stop_on=READY),
+    Example("ros2 run trum_ros sim --ros-args -p model:=resolved -p contact.nodes_per_tooth:=2", requires="ros2cli"),
+    Example("ros2 topic pub --once /trum/cmd/drive std_msgs/msg/Float64MultiArray \"{data: [50, 50, 1.5708, 121000]}\"",
+            requires="ros2cli"),
+)
+EPILOG = render_epilog(EXAMPLES, "Runs until stopped (Ctrl-C), or until the demo ends.")
 
 
 def add_arguments(parser: argparse.ArgumentParser, *, demo_default: bool = True) -> None:
@@ -21,13 +35,14 @@ def add_arguments(parser: argparse.ArgumentParser, *, demo_default: bool = True)
                         help="parameter YAML (default: the packaged hdd_pull_spring.yaml)")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                         help="override one physics parameter, e.g. --set spring.preload_N=1.5 (repeatable)")
-    parser.add_argument("--model", default=None, help="averaged (default) or resolved")
+    parser.add_argument("--model", choices=MODELS, default=None, help="averaged (default) or resolved")
     parser.add_argument("--timing", choices=("realtime", "fast", "lockstep"), default=None,
                         help="pacing (default realtime)")
-    parser.add_argument("--record", default=None, metavar="FILE.mcap",
-                        help="log every model sample to this file (the demo records to runs/sim_<UTC time>.mcap)")
-    parser.add_argument("--no-record", action="store_true", help="do not record, not even the demo")
-    parser.add_argument("--publish-rate", type=float, default=None, metavar="HZ",
+    recording = parser.add_mutually_exclusive_group()
+    recording.add_argument("--record", default=None, metavar="FILE.mcap",
+                           help="log every model sample to this file (the demo records to runs/sim_<UTC time>.mcap)")
+    recording.add_argument("--no-record", action="store_true", help="do not record, not even the demo")
+    parser.add_argument("--publish-rate", type=positive_float, default=None, metavar="HZ",
                         help="rate of pose, twist, joint state and arm tip (default 1000)")
     parser.add_argument("--namespace", default="trum", help="node namespace (default trum)")
     parser.add_argument("--demo", action=argparse.BooleanOptionalAction, default=demo_default,

@@ -4,23 +4,27 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 import time
 from pathlib import Path
 
 from trum_ros.analysis.summary import steady_summary
+from trum_ros.cli.arguments import nonnegative_float, nonnegative_int, positive_float
+from trum_ros.cli.examples import Example, render_epilog
 from trum_ros.model.params import load_params, params_to_dict
 from trum_ros.model.api import DivergenceError
 from trum_ros.model.runs import MODELS, run_model
 from trum_ros.progress import ProgressLine
 
-HELP = "integrate the motor model offline and write an MCAP log"
-EPILOG = """example:
-  trum simulate --duration 0.05 --out runs/default.mcap --json
-  trum simulate --config config/thesis_case1.yaml --set solver.initial_spin_rad_s=-100 \\
-      --duration 0.03 --out runs/case1.mcap
-"""
+HELP = ("offline run of the motor model to an MCAP log, no ROS needed "
+        "(`trum sim` is the ROS 2 node)")
+#: The default config for 50 ms (a short run in the test).
+DEFAULT_RUN = Example("trum simulate --duration 0.05 --out runs/default.mcap --json", replace={"--duration": "0.002"})
+#: Thesis case 1 from a spinning start: the log `trum analyze` reads in its examples.
+CASE1_RUN = Example("trum simulate --config config/thesis_case1.yaml --set solver.initial_spin_rad_s=-100 \\\n"
+                    "      --duration 0.03 --out runs/case1.mcap", replace={"--duration": "0.006"})
+EXAMPLES = (DEFAULT_RUN, CASE1_RUN)
+EPILOG = render_epilog(EXAMPLES, "Writes the log offline, as fast as the model runs; nothing is published on ROS topics.")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -30,12 +34,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="override one parameter, e.g. --set spring.preload_N=1.5 (repeatable)")
     parser.add_argument("--model", choices=MODELS, default="resolved",
                         help="resolved (the wave resolved in time, ground truth) or averaged (period-averaged, fast)")
-    parser.add_argument("--duration", type=float, required=True, metavar="SECONDS", help="simulated time")
+    parser.add_argument("--duration", type=positive_float, required=True, metavar="SECONDS", help="simulated time")
     parser.add_argument("--out", type=Path, required=True, metavar="FILE.mcap", help="MCAP log to write")
-    parser.add_argument("--rate", type=float, default=0.0, metavar="HZ",
+    parser.add_argument("--rate", type=nonnegative_float, default=0.0, metavar="HZ",
                         help="sample rate of the logged topics (default 0: every model sample: "
                              "1.09 MHz resolved, 500 kHz averaged, with the default settings)")
-    parser.add_argument("--waveform-batch", type=int, default=1000, metavar="N",
+    parser.add_argument("--waveform-batch", type=nonnegative_int, default=1000, metavar="N",
                         help="samples per /trum/arm_tip/waveform message at the full model rate "
                              "(0: no waveform topic; default 1000)")
     parser.add_argument("--json", action="store_true", help="print one JSON object with the run's summary")
@@ -51,8 +55,6 @@ def _decimation(rate_Hz: float, sample_rate_Hz: float) -> int:
 def run(args: argparse.Namespace) -> int:
     from trum_ros.io.trajectory_log import write_trajectory
 
-    if not (math.isfinite(args.duration) and args.duration > 0):
-        raise SystemExit(f"trum simulate: --duration = {args.duration} must be a positive number of seconds")
     params = load_params(args.config, args.overrides)
     progress = None if args.quiet else ProgressLine("simulate")
     started = time.perf_counter()

@@ -12,23 +12,37 @@ import numpy as np
 from trum_ros.analysis import plots, report, studies
 from trum_ros.analysis.studies import (DEFAULT_DISTRIBUTIONS, SPEED_TORQUE_PARAMETERS, THESIS_CASES,
                                        VIBRATION_OUTPUTS, Distribution)
+from trum_ros.analysis.spectrum import RIPPLE_BAND_HZ
 from trum_ros.analysis.sweep import make_runner
+from trum_ros.cli.arguments import UsageError, finite_float, nonnegative_float, nonnegative_int, positive_float
+from trum_ros.cli.examples import Example, render_epilog
 from trum_ros.model.params import ModelParams, ParameterError, load_params
 from trum_ros.model.runs import MODELS
 from trum_ros.progress import ProgressLine
 from trum_ros.resources import config_path
 
 HELP = "parameter studies: speed-torque families, the thesis cases, Monte Carlo tolerances"
-EPILOG = """examples:
-  trum sweep speed-torque --vary preload --out runs/preload
-  trum sweep speed-torque --vary teeth.height_m --values 0.5e-3,0.85e-3,1.2e-3 --workers 4 --out runs/height
-  trum sweep cases --scatter-rms 10e-9 --out runs/cases
-  trum sweep monte-carlo --samples 64 --seed 1 --scheduler tcp://10.0.0.5:8786 --out runs/mc
-  trum sweep monte-carlo --samples 8 --workers 0 --set contact.nodes_per_tooth=4 --out runs/mc_small
+#: The test's quick motor (72 contact nodes) and short vibration runs.
+_FEW_NODES = ("--set", "contact.nodes_per_tooth=2", "--set", "contact.nodes_radial=1")
+_SHORT_RUNS = ("--duration", "0.003", "--settle", "0.001")
+#: The address the test puts in place of a remote scheduler's: one it starts itself.
+TEST_SCHEDULER = "{scheduler}"
+EXAMPLES = (
+    Example("trum sweep speed-torque --vary preload --out runs/preload",
+            quick=("--workers", "0", "--values", "1.0", "--speeds", "2", *_FEW_NODES)),
+    Example("trum sweep speed-torque --vary teeth.height_m --values 0.5e-3,0.85e-3,1.2e-3 --workers 4 "
+            "--out runs/height", replace={"--values": "0.85e-3", "--workers": "1"},
+            quick=("--speeds", "2", *_FEW_NODES)),
+    Example("trum sweep cases --scatter-rms 10e-9 --out runs/cases", quick=("--workers", "0", *_SHORT_RUNS, *_FEW_NODES)),
+    Example("trum sweep monte-carlo --samples 64 --seed 1 --scheduler tcp://10.0.0.5:8786 --out runs/mc",
+            replace={"--samples": "2", "--scheduler": TEST_SCHEDULER}, quick=(*_SHORT_RUNS, *_FEW_NODES)),
+    Example("trum sweep monte-carlo --samples 8 --workers 0 --set contact.nodes_per_tooth=4 --out runs/mc_small",
+            replace={"--samples": "2"}, quick=(*_SHORT_RUNS, "--set", "contact.nodes_radial=1")),
+)
+EPILOG = render_epilog(EXAMPLES, """\
 Every study writes results.json, CSV tables, PNG figures and index.html into --out.
 The same --seed gives the same numbers in process (--workers 0), on the local cluster
-and on a remote scheduler.
-"""
+and on a remote scheduler.""")
 
 STUDIES = ("speed-torque", "cases", "monte-carlo")
 
@@ -41,31 +55,32 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "the thesis_case1..4 configs)")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                         help="override one parameter of every run (repeatable)")
-    parser.add_argument("--model", default="resolved", help=f"integrator ({', '.join(MODELS)}; default resolved)")
-    parser.add_argument("--workers", type=int, default=None, metavar="N",
-                        help="LocalCluster worker processes (default: CPU count; 0: in process)")
-    parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                        help="run on the dask scheduler at ADDRESS instead of a LocalCluster")
+    parser.add_argument("--model", choices=MODELS, default="resolved", help="integrator (default resolved)")
+    where = parser.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=nonnegative_int, default=None, metavar="N",
+                       help="LocalCluster worker processes (default: CPU count; 0: in process)")
+    where.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                       help="run on the dask scheduler at ADDRESS instead of a LocalCluster")
     parser.add_argument("--quiet", action="store_true", help="no progress lines")
     st = parser.add_argument_group("speed-torque")
     st.add_argument("--vary", default="preload", metavar="NAME",
                     help=f"{', '.join(SPEED_TORQUE_PARAMETERS)} or a parameter key (default preload)")
     st.add_argument("--values", default=None, metavar="V1,V2,...", help="values of the swept parameter")
-    st.add_argument("--speeds", type=int, default=6, metavar="N", help="speeds per curve, stall to no load (default 6)")
-    st.add_argument("--guess", type=float, default=-100.0, metavar="RAD_S",
+    st.add_argument("--speeds", type=nonnegative_int, default=6, metavar="N", help="speeds per curve, stall to no load (default 6)")
+    st.add_argument("--guess", type=finite_float, default=-100.0, metavar="RAD_S",
                     help="start of the no-load speed search; its sign is the spin direction (default -100)")
     vib = parser.add_argument_group("cases and monte-carlo")
-    vib.add_argument("--duration", type=float, default=None, metavar="SECONDS",
+    vib.add_argument("--duration", type=positive_float, default=None, metavar="SECONDS",
                      help="run length (default 0.03 for cases, 0.02 for monte-carlo)")
-    vib.add_argument("--settle", type=float, default=0.005, metavar="SECONDS",
+    vib.add_argument("--settle", type=nonnegative_float, default=0.005, metavar="SECONDS",
                      help="settling skipped before measuring (default 0.005)")
-    vib.add_argument("--initial-spin", type=float, default=-100.0, metavar="RAD_S",
+    vib.add_argument("--initial-spin", type=finite_float, default=-100.0, metavar="RAD_S",
                      help="rotor spin at t = 0, near the no-load speed to skip the spin-up (default -100)")
-    vib.add_argument("--scatter-rms", type=float, default=10e-9, metavar="M",
+    vib.add_argument("--scatter-rms", type=nonnegative_float, default=10e-9, metavar="M",
                      help="cases: tooth-height scatter RMS of the second set of runs (default 10e-9; 0: none)")
-    vib.add_argument("--scatter-seed", type=int, default=7, help="cases: seed of that scatter (default 7)")
-    vib.add_argument("--samples", type=int, default=32, metavar="N", help="monte-carlo: samples (default 32)")
-    vib.add_argument("--seed", type=int, default=0, help="monte-carlo: seed of the draws (default 0)")
+    vib.add_argument("--scatter-seed", type=nonnegative_int, default=7, help="cases: seed of that scatter (default 7)")
+    vib.add_argument("--samples", type=nonnegative_int, default=32, metavar="N", help="monte-carlo: samples (default 32)")
+    vib.add_argument("--seed", type=nonnegative_int, default=0, help="monte-carlo: seed of the draws (default 0)")
     vib.add_argument("--dist", action="append", default=[], metavar="KEY=KIND:A:B",
                      help="monte-carlo: a drawn parameter, KIND normal (A mean, B SD) or uniform "
                           "(A low, B high); repeatable; default: "
@@ -104,18 +119,69 @@ def _values(text: str) -> list[float]:
     try:
         return [float(v) for v in text.split(",") if v.strip()]
     except ValueError:
-        raise ParameterError(f"--values {text!r} must be numbers separated by commas") from None
+        raise UsageError(f"--values {text!r} must be numbers separated by commas") from None
 
 
-def _speed_torque(args: argparse.Namespace, runner, base: ModelParams) -> tuple[dict, list[tuple[str, str]], list[Path]]:
+def _swept(args: argparse.Namespace, base: ModelParams) -> tuple[str, list[float]]:
+    """The swept parameter's key and values, each checked against the parameter's range.
+
+    Raises
+    ------
+    UsageError, ParameterError
+        No values, an unknown parameter, a value out of range or fewer than 2 speeds.
+    """
     key, default_values = SPEED_TORQUE_PARAMETERS.get(args.vary, (args.vary, ()))
     values = _values(args.values) if args.values else list(default_values)
     if not values:
-        raise ParameterError(f"--vary {args.vary}: give --values")
+        raise UsageError(f"--vary {args.vary}: give --values")
     if args.speeds < 2:
-        raise ParameterError(f"--speeds {args.speeds}: need at least 2 (stall and no load)")
-    result = studies.speed_torque_study(base, key, values, runner, args.model, args.speeds, args.guess,
-                                        _progress(args.quiet))
+        raise UsageError(f"--speeds {args.speeds}: need at least 2 (stall and no load)")
+    for value in values:
+        studies.with_values(base, {key: value})
+    return key, values
+
+
+def _duration(args: argparse.Namespace) -> float:
+    """Run length of a vibration study; the window after the settling must hold the ripple band.
+
+    Raises
+    ------
+    UsageError
+        The measured window is shorter than one period of the band's top frequency.
+    """
+    duration = {"cases": 0.03, "monte-carlo": 0.02}[args.study] if args.duration is None else args.duration
+    if duration - args.settle < 1.0 / RIPPLE_BAND_HZ[1]:
+        raise UsageError(f"--duration {duration:g} s leaves {max(0.0, duration - args.settle) * 1e3:.3g} ms after "
+                         f"--settle {args.settle:g} s; the ripple band ({RIPPLE_BAND_HZ[0]:g}-{RIPPLE_BAND_HZ[1]:g} Hz) "
+                         f"needs at least {1e3 / RIPPLE_BAND_HZ[1]:.2g} ms")
+    return duration
+
+
+def _check(args: argparse.Namespace, base: ModelParams) -> None:
+    """Every check that needs no model run, before a cluster starts.
+
+    Raises
+    ------
+    UsageError, ParameterError
+        A bad argument or combination of arguments.
+    """
+    if args.study == "speed-torque":
+        _swept(args, base)
+        return
+    _duration(args)
+    if args.study == "monte-carlo":
+        if args.samples < 1:
+            raise UsageError(f"--samples {args.samples}: need at least 1")
+        distributions = [Distribution.parse(text) for text in args.dist] or list(DEFAULT_DISTRIBUTIONS)
+        spinning = studies.with_values(base, {"solver.initial_spin_rad_s": args.initial_spin})
+        for values in studies.draw_samples(distributions, args.samples, args.seed):
+            studies.with_values(spinning, values)
+
+
+def _speed_torque(args: argparse.Namespace, runner, base: ModelParams) -> tuple[dict, list[tuple[str, str]], list[Path]]:
+    key, values = _swept(args, base)
+    result = studies.speed_torque_study(base, key, values, runner, model=args.model, speeds=args.speeds,
+                                        guess_rad_s=args.guess, progress=_progress(args.quiet))
     report.write_csv(args.out / "points.csv", result["points"])
     report.write_csv(args.out / "summary.csv", result["summary"])
     curves = {f"{v:g}": [p for p in result["points"] if p["value"] == v] for v in values}
@@ -133,9 +199,10 @@ def _case_params(args: argparse.Namespace) -> dict[str, ModelParams]:
 
 
 def _cases(args: argparse.Namespace, runner, _base: ModelParams) -> tuple[dict, list[tuple[str, str]], list[Path]]:
-    duration = 0.03 if args.duration is None else args.duration
-    result = studies.thesis_cases_study(_case_params(args), runner, args.model, duration, args.settle,
-                                        args.scatter_rms, args.scatter_seed, _progress(args.quiet))
+    duration = _duration(args)
+    result = studies.thesis_cases_study(_case_params(args), runner, model=args.model, duration_s=duration,
+                                        settle_s=args.settle, scatter_rms_m=args.scatter_rms,
+                                        scatter_seed=args.scatter_seed, progress=_progress(args.quiet))
     rows = result["rows"]
     report.write_csv(args.out / "cases.csv", rows)
     labels = [f"{r['case']} {r['spring']}\n{r['imperfection']}\n{r['teeth']}" for r in rows]
@@ -153,12 +220,11 @@ def _cases(args: argparse.Namespace, runner, _base: ModelParams) -> tuple[dict, 
 
 def _monte_carlo(args: argparse.Namespace, runner, base: ModelParams) -> tuple[dict, list[tuple[str, str]], list[Path]]:
     distributions = [Distribution.parse(text) for text in args.dist] or list(DEFAULT_DISTRIBUTIONS)
-    if args.samples < 1:
-        raise ParameterError(f"--samples {args.samples}: need at least 1")
-    duration = 0.02 if args.duration is None else args.duration
+    duration = _duration(args)
     base = studies.with_values(base, {"solver.initial_spin_rad_s": args.initial_spin})
-    result = studies.monte_carlo_study(base, distributions, args.samples, args.seed, runner, args.model, duration,
-                                       args.settle, _progress(args.quiet))
+    result = studies.monte_carlo_study(base, distributions, samples=args.samples, seed=args.seed, runner=runner,
+                                       model=args.model, duration_s=duration, settle_s=args.settle,
+                                       progress=_progress(args.quiet))
     report.write_csv(args.out / "samples.csv", result["rows"])
     ranking_rows = [{"output": name, "input": key, "spearman_rho": rho}
                     for name, ranks in result["ranking"].items() for key, rho in ranks.items()]
@@ -187,15 +253,10 @@ _INTROS = {
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.model not in MODELS:
-        print(f"trum sweep: model {args.model!r} is not available (available: {', '.join(MODELS)})",
-              file=sys.stderr)
-        return 2
-    if args.workers is not None and args.workers < 0:
-        raise ParameterError(f"--workers {args.workers}: must be >= 0")
     if args.study == "cases" and args.config is not None:
-        raise ParameterError("the cases study runs config/thesis_case1..4.yaml; change them with --set, not --config")
+        raise UsageError("the cases study runs config/thesis_case1..4.yaml; change them with --set, not --config")
     base = load_params(args.config, args.overrides)
+    _check(args, base)
     args.out.mkdir(parents=True, exist_ok=True)
     with make_runner(args.workers, args.scheduler) as runner:
         if not args.quiet:
