@@ -11,6 +11,7 @@ checkout. Examples that need what this environment lacks (``ros2`` from ros2cli 
 from __future__ import annotations
 
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -45,6 +46,8 @@ def _all_examples() -> list[Example]:
 
 
 EXAMPLES = _all_examples()
+#: Example line -> the folder it ran in: a needed example runs once and its files are copied.
+_RAN: dict[str, Path] = {}
 
 
 def _params() -> list:
@@ -115,16 +118,24 @@ def _run_until_up(command: list[str], cwd: Path, ready: str) -> subprocess.Compl
 
 
 @pytest.mark.parametrize("example", _params())
-def test_help_example_runs(example: Example, tmp_path, request):
+def test_help_example_runs(example: Example, tmp_path, tmp_path_factory, request):
     (tmp_path / "config").symlink_to(REPO / "config")
     for needed in example.needs:
-        proc = _run(needed, tmp_path, request)
-        assert proc.returncode == 0, f"{needed.line} (needed) exited {proc.returncode}:\n{proc.stdout}{proc.stderr}"
+        if needed.line not in _RAN:
+            folder = tmp_path_factory.mktemp("needed")
+            (folder / "config").symlink_to(REPO / "config")
+            proc = _run(needed, folder, request)
+            assert proc.returncode == 0, f"{needed.line} (needed) exited {proc.returncode}:\n{proc.stdout}{proc.stderr}"
+            _RAN[needed.line] = folder
+        for output in needed.outputs():
+            (tmp_path / output).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy(_RAN[needed.line] / output, tmp_path / output)
     proc = _run(example, tmp_path, request)
     assert proc.returncode == 0, f"exited {proc.returncode}:\n{proc.stdout[-4000:]}{proc.stderr[-4000:]}"
     assert "Traceback" not in proc.stdout + proc.stderr
     for output in example.outputs():
         assert (tmp_path / output).exists(), f"{output} not written"
+    _RAN[example.line] = tmp_path
 
 
 def test_every_help_shows_its_examples():
