@@ -70,7 +70,8 @@ def scheduler():
 
 
 def _env() -> dict:
-    env = dict(os.environ, ROS_DOMAIN_ID="66", ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    env.setdefault("ROS_DOMAIN_ID", "66")
     # this checkout's trum_ros, whatever the working folder
     env["PYTHONPATH"] = os.pathsep.join([str(REPO), *filter(None, [os.environ.get("PYTHONPATH")])])
     return env

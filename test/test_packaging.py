@@ -1,9 +1,7 @@
 """Packaging tests: colcon (ament_python) layout and a ROS-free pip install.
 
 Both tests work on a copy of the package in a temporary directory, so the
-source tree is never written to.  If the lead's ``trum_ros/cli.py`` or
-``config/hdd_pull_spring.yaml`` do not exist yet, stand-ins are written into
-the *copy* only; once the real files exist they are what gets tested.
+source tree is never written to.
 """
 
 from __future__ import annotations
@@ -31,6 +29,8 @@ PACKAGE_FILES = [
     'requirements.txt', 'requirements-test.txt', 'README.md',
 ]
 PACKAGE_DIRS = ['resource', PACKAGE, 'config']
+# The console scripts setup.py declares: `trum`, then the `ros2 run trum_ros NAME` nodes.
+EXECUTABLES = ('trum', 'sim', 'record', 'replay', 'servo')
 IGNORE = shutil.ignore_patterns(
     '__pycache__', '*.pyc', '*.egg-info', 'build', 'install', 'log',
     '.pytest_cache', '_config')
@@ -42,20 +42,6 @@ LEAKY_ENV = [
     'COLCON_CURRENT_PREFIX', 'ROS_DISTRO', 'ROS_VERSION',
     'ROS_PYTHON_VERSION', 'PIP_REQUIRE_VIRTUALENV', 'PIP_USER',
 ]
-
-STUB_CLI = textwrap.dedent('''\
-    """Stand-in for trum_ros.cli written by test_packaging (copy only)."""
-    import argparse
-
-
-    def main(argv=None):
-        parser = argparse.ArgumentParser(prog='trum')
-        parser.parse_args(argv)
-        return 0
-    ''')
-
-STUB_CONFIG = '# stand-in written by test_packaging (copy only)\nstub: true\n'
-
 
 def _clean_env(**extra: str) -> dict:
     env = {k: v for k, v in os.environ.items() if k not in LEAKY_ENV}
@@ -80,20 +66,9 @@ def _copy_package(dest: Path) -> Path:
     """Copy the package's source files to `dest` and return `dest`."""
     dest.mkdir(parents=True)
     for name in PACKAGE_FILES:
-        if (REPO_ROOT / name).is_file():
-            shutil.copy2(REPO_ROOT / name, dest / name)
+        shutil.copy2(REPO_ROOT / name, dest / name)
     for name in PACKAGE_DIRS:
-        src = REPO_ROOT / name
-        if src.is_dir():
-            shutil.copytree(src, dest / name, ignore=IGNORE)
-        else:
-            (dest / name).mkdir()
-    # Stand-ins for files other developers are still writing.
-    if not (dest / PACKAGE / 'cli.py').is_file():
-        (dest / PACKAGE / 'cli.py').write_text(STUB_CLI, encoding='utf-8')
-    if not (dest / 'config' / CONFIG_NAME).is_file():
-        (dest / 'config' / CONFIG_NAME).write_text(
-            STUB_CONFIG, encoding='utf-8')
+        shutil.copytree(REPO_ROOT / name, dest / name, ignore=IGNORE)
     return dest
 
 
@@ -128,9 +103,10 @@ def test_colcon_build_ament_layout(tmp_path):
     assert proc.returncode == 0, _explain(proc)
 
     prefix = ws / 'install' / PACKAGE
-    script = prefix / 'lib' / PACKAGE / 'trum'
-    assert script.is_file(), f'{script} missing'
-    assert os.access(script, os.X_OK), f'{script} is not executable'
+    lib = prefix / 'lib' / PACKAGE
+    for name in EXECUTABLES:
+        assert (lib / name).is_file(), f'{lib / name} missing'
+        assert os.access(lib / name, os.X_OK), f'{lib / name} is not executable'
     marker = prefix / 'share/ament_index/resource_index/packages' / PACKAGE
     assert marker.is_file(), f'{marker} missing'
     share = prefix / 'share' / PACKAGE
@@ -165,21 +141,19 @@ def test_colcon_build_ament_layout(tmp_path):
     assert Path(found['config']).resolve() == (
         share / 'config' / CONFIG_NAME).resolve()
 
-    proc = _run([script, '--help'], cwd=tmp_path, env=run_env, timeout=300)
-    assert proc.returncode == 0, _explain(proc)
-    _check_node_executables(prefix / 'lib' / PACKAGE, tmp_path, run_env)
+    proc = _run([lib / 'trum', '--help'], cwd=tmp_path, env=run_env, timeout=300)
+    assert proc.returncode == 0 and 'usage: trum' in proc.stdout, _explain(proc)
+    _check_node_executables(lib, tmp_path, run_env)
 
 
 def _check_node_executables(lib: Path, tmp_path: Path, env: dict) -> None:
-    """``sim``, ``record`` and ``replay`` are in lib/trum_ros/ and start as ROS 2 nodes."""
+    """The ``ros2 run`` executables in lib/trum_ros/ print their help and start as ROS 2 nodes."""
     if importlib.util.find_spec('rclpy') is None:
         pytest.skip('rclpy is not importable: the node executables cannot start')
-    env = dict(env, ROS_DOMAIN_ID=str(1 + (os.getpid() + 7) % 200),
+    env = dict(env, ROS_DOMAIN_ID=os.environ.get('ROS_DOMAIN_ID', str(1 + (os.getpid() + 7) % 200)),
                ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
-    for name in ('sim', 'record', 'replay'):
-        script = lib / name
-        assert script.is_file() and os.access(script, os.X_OK), f'{script} missing'
-        proc = _run([script, '--help'], cwd=tmp_path, env=env, timeout=300)
+    for name in EXECUTABLES[1:]:
+        proc = _run([lib / name, '--help'], cwd=tmp_path, env=env, timeout=300)
         assert proc.returncode == 0 and f'usage: {name}' in proc.stdout, _explain(proc)
     log = tmp_path / 'started.mcap'
     proc = _run([lib / 'record', '--duration', '1', '-o', log], cwd=tmp_path, env=env, timeout=300)

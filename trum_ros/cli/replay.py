@@ -3,9 +3,8 @@
 from __future__ import annotations
 
 import argparse
-import sys
 
-from trum_ros.cli.arguments import existing_file, nonnegative_float, positive_float
+from trum_ros.cli.arguments import UsageError, existing_file, nonnegative_float, positive_float
 from trum_ros.cli.examples import Example, render_epilog
 
 HELP = "replay an MCAP log on ROS 2 topics with its original timing"
@@ -38,6 +37,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace, ros_args: list[str] | None = None) -> int:
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from mcap.exceptions import McapError
     from rclpy.parameter import Parameter
 
     from trum_ros.nodes.replay import ReplayNode
@@ -48,10 +48,9 @@ def run(args: argparse.Namespace, ros_args: list[str] | None = None) -> int:
     rclpy.init(args=ros_args)
     try:
         node = ReplayNode(parameter_overrides=overrides)
-    except (ValueError, OSError) as exc:
+    except (ValueError, OSError, McapError) as exc:
         rclpy.try_shutdown()
-        print(f"replay: {exc}", file=sys.stderr)
-        return 2
+        raise UsageError(f"{args.log}: {exc}") from None
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     try:

@@ -43,9 +43,12 @@ EPILOG = render_epilog(EXAMPLES)
 
 def _floats(text: str) -> list[float]:
     try:
-        return [float(v) for v in text.split(",") if v.strip()]
+        values = [float(v) for v in text.split(",") if v.strip()]
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not a comma-separated list of numbers") from None
+    if not values:
+        raise argparse.ArgumentTypeError(f"{text!r} holds no number")
+    return values
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
