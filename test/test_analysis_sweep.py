@@ -118,3 +118,15 @@ def test_either_model_evaluates_a_study_point():
     resolved, averaged = held_spin_point(p, -80.0, "resolved"), held_spin_point(p, -80.0, "averaged")
     for key in ("torque_Nm", "input_power_W", "stator_amplitude_m"):
         assert averaged[key] == pytest.approx(resolved[key], rel=0.02), key
+
+
+def test_study_options_are_keyword_only():
+    """Options of one type in a row cannot be passed in the wrong slot (as a progress
+    factory once landed in ``tolerance_rad_s``)."""
+    p = params("hdd_pull_spring", *QUICK)
+    with pytest.raises(TypeError):
+        studies.speed_torque_study(p, "spring.preload_N", [1.0], InProcessRunner(), "resolved", 2)
+    with pytest.raises(TypeError):
+        studies.vibration_metrics(p, "resolved", 0.003, 0.001)
+    with pytest.raises(TypeError):
+        torque_at_speed(p, -80.0, 1e-3)

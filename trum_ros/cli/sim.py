@@ -14,8 +14,8 @@ from trum_ros.cli.arguments import positive_float
 from trum_ros.cli.examples import Example, render_epilog
 from trum_ros.model.runs import MODELS
 
-HELP = ("the ROS 2 sim node, as `ros2 run trum_ros sim` runs it, taking commands and publishing the motor's "
-        "state (`trum sim` alone: a recorded 10 s real-time demo; `trum simulate`: an offline run to a log)")
+HELP = ("the ROS 2 sim node, what `ros2 run trum_ros sim` runs (alone: a recorded 10 s real-time demo; "
+        "`trum simulate` is the offline run)")
 #: What the node logs once it is up and waiting for commands.
 READY = "idle at 0 V"
 #: The test runs the node without the demo's 10 s, as fast as it goes, and stops it once it is up.

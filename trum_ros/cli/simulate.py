@@ -1,4 +1,4 @@
-"""`trum simulate`: integrate the motor offline and write an MCAP log."""
+"""`trum simulate`: an offline run of the motor model to an MCAP log, without ROS (`trum sim` is the ROS 2 node)."""
 
 from __future__ import annotations
 
@@ -16,8 +16,7 @@ from trum_ros.model.api import DivergenceError
 from trum_ros.model.runs import MODELS, run_model
 from trum_ros.progress import ProgressLine
 
-HELP = ("offline run of the motor model to an MCAP log, no ROS needed "
-        "(`trum sim` is the ROS 2 node)")
+HELP = "offline run of the motor model to an MCAP log, without ROS (`trum sim` is the ROS 2 node)"
 #: The default config for 50 ms (a short run in the test).
 DEFAULT_RUN = Example("trum simulate --duration 0.05 --out runs/default.mcap --json", replace={"--duration": "0.002"})
 #: Thesis case 1 from a spinning start: the log `trum analyze` reads in its examples.

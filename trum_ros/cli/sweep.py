@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from trum_ros.analysis import plots, report, studies
+from trum_ros.analysis import studies
 from trum_ros.analysis.studies import (DEFAULT_DISTRIBUTIONS, SPEED_TORQUE_PARAMETERS, THESIS_CASES,
                                        VIBRATION_OUTPUTS, Distribution)
 from trum_ros.analysis.spectrum import RIPPLE_BAND_HZ
@@ -179,6 +179,8 @@ def _check(args: argparse.Namespace, base: ModelParams) -> None:
 
 
 def _speed_torque(args: argparse.Namespace, runner, base: ModelParams) -> tuple[dict, list[tuple[str, str]], list[Path]]:
+    from trum_ros.analysis import plots, report
+
     key, values = _swept(args, base)
     result = studies.speed_torque_study(base, key, values, runner, model=args.model, speeds=args.speeds,
                                         guess_rad_s=args.guess, progress=_progress(args.quiet))
@@ -199,6 +201,8 @@ def _case_params(args: argparse.Namespace) -> dict[str, ModelParams]:
 
 
 def _cases(args: argparse.Namespace, runner, _base: ModelParams) -> tuple[dict, list[tuple[str, str]], list[Path]]:
+    from trum_ros.analysis import plots, report
+
     duration = _duration(args)
     result = studies.thesis_cases_study(_case_params(args), runner, model=args.model, duration_s=duration,
                                         settle_s=args.settle, scatter_rms_m=args.scatter_rms,
@@ -219,6 +223,8 @@ def _cases(args: argparse.Namespace, runner, _base: ModelParams) -> tuple[dict, 
 
 
 def _monte_carlo(args: argparse.Namespace, runner, base: ModelParams) -> tuple[dict, list[tuple[str, str]], list[Path]]:
+    from trum_ros.analysis import plots, report
+
     distributions = [Distribution.parse(text) for text in args.dist] or list(DEFAULT_DISTRIBUTIONS)
     duration = _duration(args)
     base = studies.with_values(base, {"solver.initial_spin_rad_s": args.initial_spin})
@@ -257,6 +263,8 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError("the cases study runs config/thesis_case1..4.yaml; change them with --set, not --config")
     base = load_params(args.config, args.overrides)
     _check(args, base)
+    from trum_ros.analysis import report
+
     args.out.mkdir(parents=True, exist_ok=True)
     with make_runner(args.workers, args.scheduler) as runner:
         if not args.quiet:
