@@ -139,6 +139,6 @@ def test_peak_table_in_memory_matches_the_log(synthetic_log):
     assert rows["theta_y"].unit == "µrad" and rows["x"].unit == "nm"
 
 
-def test_analyze_rejects_a_missing_log(tmp_path):
-    with pytest.raises(SystemExit, match="no such file"):
-        main(["analyze", str(tmp_path / "none.mcap")])
+def test_analyze_rejects_a_missing_log(tmp_path, capsys):
+    assert main(["analyze", str(tmp_path / "none.mcap")]) == 2
+    assert "no such file" in capsys.readouterr().err
