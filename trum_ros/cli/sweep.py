@@ -16,7 +16,7 @@ from trum_ros.analysis.spectrum import RIPPLE_BAND_HZ
 from trum_ros.analysis.sweep import make_runner
 from trum_ros.cli.arguments import UsageError, finite_float, nonnegative_float, nonnegative_int, positive_float
 from trum_ros.cli.examples import Example, render_epilog
-from trum_ros.model.params import ModelParams, ParameterError, load_params
+from trum_ros.model.params import ModelParams, load_params
 from trum_ros.model.runs import MODELS
 from trum_ros.progress import ProgressLine
 from trum_ros.resources import config_path
