@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import signal
 
 from trum_ros.cli.arguments import UsageError, existing_file, nonnegative_float, positive_float
 from trum_ros.cli.examples import Example, render_epilog
@@ -36,16 +37,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace, ros_args: list[str] | None = None) -> int:
     import rclpy
-    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
     from mcap.exceptions import McapError
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
     from rclpy.parameter import Parameter
+    from rclpy.signals import SignalHandlerOptions
 
     from trum_ros.nodes.replay import ReplayNode
 
     values = {"log": str(args.log), "rate": args.rate, "loop": args.loop, "clock_rate_Hz": args.clock,
               "topics": args.topics, "delay_s": args.delay}
     overrides = [Parameter(k, value=v) for k, v in values.items() if v is not None]
-    rclpy.init(args=ros_args)
+    # Ctrl-C and SIGTERM stop the replay thread before the context goes: with rclpy's own
+    # handlers the context shuts down first and the thread's next publish fails.
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, signal.default_int_handler)
+    rclpy.init(args=ros_args, signal_handler_options=SignalHandlerOptions.NO)
     try:
         node = ReplayNode(parameter_overrides=overrides)
     except (ValueError, OSError, McapError) as exc:
