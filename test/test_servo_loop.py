@@ -10,10 +10,11 @@ import pytest
 
 from trum_ros.cli import main
 from trum_ros.io.mcap_log import open_log
+from trum_ros.model.api import DriveCommand
 from trum_ros.model.averaged import AveragedStepper
+from trum_ros.model.parameter import ParameterError
 from trum_ros.model.params import load_params
 from trum_ros.resources import config_path
-from trum_ros.model.api import DriveCommand
 from trum_ros.servo.controller import ServoParams, realtime_params
 from trum_ros.servo.loop import SCRIPT_TIMING, evaluate, run_in_process, seek_script
 
@@ -162,9 +163,9 @@ def test_servo_set_takes_numbers_as_floats_and_names_a_bad_value():
     assert sp.speed_integral_gain_1_s2 == 1e8 and isinstance(sp.sample_rate_Hz, float)
     assert sp.drive_mode == "amplitude"
     assert params(timing="realtime").sample_rate_Hz == realtime_params().sample_rate_Hz
-    with pytest.raises(SystemExit, match="track_pitch_m must be a number"):
+    with pytest.raises(ParameterError, match="track_pitch_m must be a number"):
         params("track_pitch_m=fine")
-    with pytest.raises(SystemExit, match="key must be one of"):
+    with pytest.raises(ParameterError, match="key must be one of"):
         params("gain=3")
 
 

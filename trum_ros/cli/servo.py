@@ -12,6 +12,7 @@ from pathlib import Path
 
 from trum_ros.cli.arguments import nonnegative_float, revolutions
 from trum_ros.cli.examples import Example, render_epilog
+from trum_ros.model.parameter import ParameterError
 from trum_ros.servo.controller import ServoParams
 from trum_ros.servo.loop import BENCHMARK_SEEKS, SCRIPT_TIMING, TIMINGS
 
@@ -98,7 +99,7 @@ def servo_params(args: argparse.Namespace, arm_length_m: float) -> ServoParams:
     for text in args.servo_overrides:
         key, sep, raw = text.partition("=")
         if not sep or key not in fields:
-            raise SystemExit(f"trum servo: --servo-set {text!r}: key must be one of {', '.join(sorted(fields))}")
+            raise ParameterError(f"--servo-set {text!r}: key must be one of {', '.join(sorted(fields))}")
         value = yaml.safe_load(raw)
         if isinstance(getattr(defaults, key), float) and not isinstance(value, bool):
             # 1000 is a float where the parameter is one (ROS parameters are typed), and so is
@@ -106,12 +107,9 @@ def servo_params(args: argparse.Namespace, arm_length_m: float) -> ServoParams:
             try:
                 value = float(value)
             except (TypeError, ValueError):
-                raise SystemExit(f"trum servo: --servo-set {text!r}: {key} must be a number") from None
+                raise ParameterError(f"--servo-set {text!r}: {key} must be a number") from None
         values[key] = value
-    try:
-        return ServoParams(**values)
-    except (TypeError, ValueError) as exc:
-        raise SystemExit(f"trum servo: {exc}") from None
+    return ServoParams(**values)
 
 
 def _print(metrics: dict, as_json: bool) -> None:
