@@ -129,10 +129,37 @@ def test_schema_text_follows_rosbag2_layout() -> None:
 
 
 def test_schema_text_rejects_unknown_types() -> None:
-    with pytest.raises(KeyError, match="nav_msgs/msg/Odometry"):
-        rm.schema_text("nav_msgs/msg/Odometry")
+    with pytest.raises(KeyError, match="no_such_msgs/msg/Odometry"):
+        rm.schema_text("no_such_msgs/msg/Odometry")
     with pytest.raises(ValueError):
         rm.full_name("Odometry")
+
+
+def test_any_jazzy_type_has_a_schema_from_the_type_store() -> None:
+    odometry = rm.schema_text("nav_msgs/msg/Odometry")
+    assert odometry.startswith("std_msgs/Header header\n")
+    assert "MSG: geometry_msgs/PoseWithCovariance" in odometry and "MSG: builtin_interfaces/Time" in odometry
+
+
+def test_a_type_outside_the_type_store_is_added_with_its_missing_dependencies() -> None:
+    texts = {"trum_test_msgs/msg/Outer": "std_msgs/Header header\nInner[] inner\nfloat64 gain\n",
+             "trum_test_msgs/msg/Inner": "int32 count\n"}
+    read = []
+
+    def read_definition(name: str) -> str:
+        read.append(name)
+        return texts[name]
+
+    rm.register_missing("trum_test_msgs/Outer", read_definition)
+    assert sorted(read) == sorted(texts)  # std_msgs/Header comes from the store
+    sections = rm.schema_text("trum_test_msgs/msg/Outer").split("\n" + "=" * 80 + "\n")
+    assert [section.split("\n", 1)[0] for section in sections[1:]] == [
+        "MSG: std_msgs/Header", "MSG: builtin_interfaces/Time", "MSG: trum_test_msgs/Inner"]
+    assert sections[-1].split("\n", 1)[1].strip() == "int32 count"
+    rm.register_missing("trum_test_msgs/msg/Outer", read_definition)  # already there: nothing read
+    assert len(read) == 2
+    with pytest.raises(ValueError, match="does not parse"):
+        rm.register_missing("trum_test_msgs/msg/Broken", lambda name: "float64[ broken\n")
 
 
 def test_pose_stamped() -> None:

@@ -5,7 +5,7 @@ an entry of ``topics`` or lies below one (``/trum`` takes ``/trum/rotor/pose``).
 subscribed raw (no deserialisation) with a QoS every publisher matches (reliable only if all
 publishers are, transient-local only if all are) and written by
 :class:`~trum_ros.io.mcap_log.Ros2McapWriter` on a writer thread: ros2 profile, ``ros2msg``
-schemas with their dependencies (the embedded definitions, else the ``.msg`` files of the
+schemas with their dependencies (the ROS 2 Jazzy type store, else the ``.msg`` files of the
 installed packages), the publishers' QoS in ``offered_qos_profiles``, chunked and indexed.
 The log time is the receive time on the node's clock (sim time with ``use_sim_time``), the
 publish time the publisher's source timestamp. SIGINT or SIGTERM finishes the file; a killed
@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import importlib
 import queue
-import re
 import sys
 import threading
 from dataclasses import dataclass
@@ -26,7 +25,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from trum_ros.io.mcap_log import Ros2McapWriter
-from trum_ros.io.ros2_messages import MSG_DEFINITIONS, full_name, schema_text
+from trum_ros.io.ros2_messages import full_name, register_missing, schema_text
 from trum_ros.model.parameter import param
 from trum_ros.nodes.parameters import declare_fields
 
@@ -44,11 +43,6 @@ class RecordSettings:
                                       description="how often new topics are looked for",
                                       source="assumed: a new topic's first half second at most is missed")
 
-_FIELD_TYPE = re.compile(r"(?:^|\n)\s*([a-zA-Z0-9_/]+)(?:\[[^\]]*\])?\s+")
-_PRIMITIVES = frozenset({"bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16",
-                         "int32", "uint32", "int64", "uint64", "string", "wstring"})
-
-
 def _installed_definition(msgtype: str) -> str:
     """The ``.msg`` text of a type: from the ament index, else ``<sys.prefix>/share`` (the
     layout of ROS 2 installed by pip)."""
@@ -63,30 +57,19 @@ def _installed_definition(msgtype: str) -> str:
 
 
 def message_schema(msgtype: str) -> str:
-    """The ``ros2msg`` schema of a type, laid out as rosbag2 does (definition, then each
-    dependency after a line of 80 ``=`` and ``MSG: pkg/Type``).
+    """The ``ros2msg`` schema of a type, laid out as rosbag2 does: from the ROS 2 Jazzy type
+    store, or, for a type it lacks (a message package of one's own), from the ``.msg`` files
+    of the installed packages.
 
     Raises
     ------
     OSError, LookupError
-        The type has no embedded definition and no installed ``.msg`` file.
+        The type is not in the type store and has no installed ``.msg`` file.
+    ValueError
+        An installed ``.msg`` file does not parse.
     """
-    if full_name(msgtype) in MSG_DEFINITIONS:
-        return schema_text(msgtype)
-    seen: set[str] = set()
-
-    def expand(name: str) -> str:
-        text = MSG_DEFINITIONS.get(full_name(name)) or _installed_definition(name)
-        package = name.split("/")[0]
-        found = sorted({t if "/" in t else f"{package}/{t}"
-                        for t in _FIELD_TYPE.findall(re.sub(r"#[^\n]*", "", text)) if t not in _PRIMITIVES})
-        for dependency in found:
-            if dependency not in seen:
-                seen.add(dependency)
-                text += f"\n{'=' * 80}\nMSG: {dependency}\n" + expand(dependency)
-        return text
-
-    return expand(msgtype)
+    register_missing(msgtype, _installed_definition)
+    return schema_text(msgtype)
 
 
 def message_class(msgtype: str) -> type:

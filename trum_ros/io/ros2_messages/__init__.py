@@ -33,6 +33,7 @@ from trum_ros.io.ros2_messages.schemas import (
     STAMPED_FLOAT64_COUNTS,
     TYPE_HASHES,
     full_name,
+    register_missing,
     schema_text,
 )
 from trum_ros.io.ros2_messages.template import (
@@ -66,6 +67,7 @@ __all__ = [
     "float64_multi_array_template",
     "full_name",
     "joint_state_template",
+    "register_missing",
     "schema_text",
     "stamped_template",
 ]

@@ -11,10 +11,11 @@ CDR layout or the hash; the tests compare them with the installed ``.msg`` files
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from functools import cache
 
-from rosbags.typesys import Stores, get_typestore
 from rosbags.interfaces import Nodetype
+from rosbags.typesys import Stores, TypesysError, get_types_from_msg, get_typestore
 
 _TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 _SEPARATOR = "=" * 80
@@ -64,10 +65,11 @@ def full_name(msgtype: str) -> str:
     raise ValueError(f"not a ROS 2 message type name: {msgtype!r}")
 
 
-def _dependencies(msgtype: str) -> list[str]:
-    """The message types a type's fields use, sorted as rosbag2 orders them."""
+def _dependencies(msgtype: str, fielddefs: dict | None = None) -> list[str]:
+    """The message types a type's fields use, sorted as rosbag2 orders them (from
+    ``fielddefs``, default the type store's)."""
     found = set()
-    for _, (node, args) in _TYPESTORE.fielddefs[msgtype][1]:
+    for _, (node, args) in (fielddefs or _TYPESTORE.fielddefs)[msgtype][1]:
         if node in (Nodetype.ARRAY, Nodetype.SEQUENCE):
             node, args = args[0]
         if node == Nodetype.NAME:
@@ -87,6 +89,7 @@ def _closure(msgtypes: tuple[str, ...]) -> list[str]:
     return names
 
 
+@cache
 def _definition(msgtype: str) -> str:
     """The ``.msg`` text of one type, without its dependencies."""
     return _TYPESTORE.generate_msgdef(msgtype, ros_version=2)[0].split(_SEPARATOR)[0]
@@ -105,6 +108,39 @@ def _short_name(msgtype: str) -> str:
     return f"{package}/{name}"
 
 
+def register_missing(msgtype: str, read_definition: Callable[[str], str]) -> None:
+    """Add a type that the Jazzy type store lacks (a message package of one's own), and each
+    dependency it lacks, to the store, from their ``.msg`` texts.
+
+    Parameters
+    ----------
+    msgtype : str
+        ``pkg/msg/Type`` or ``pkg/Type``; nothing happens if the store has it.
+    read_definition : callable
+        Returns the ``.msg`` text of a ``pkg/msg/Type`` (e.g. from the installed package).
+
+    Raises
+    ------
+    ValueError
+        A ``.msg`` text does not parse.
+    OSError, LookupError
+        From ``read_definition``: a definition cannot be found.
+    """
+    found: dict = {}
+    pending = [full_name(msgtype)]
+    while pending:
+        name = pending.pop()
+        if name in found or name in _TYPESTORE.fielddefs:
+            continue
+        try:
+            found.update(get_types_from_msg(read_definition(name), name))
+        except TypesysError as exc:
+            raise ValueError(f"the .msg text of {name} does not parse: {exc}") from None
+        pending += _dependencies(name, found)
+    if found:
+        _TYPESTORE.register(found)
+
+
 @cache
 def schema_text(msgtype: str) -> str:
     """Return the complete ``ros2msg`` definition of a message type, as rosbag2 lays it out.
@@ -116,7 +152,8 @@ def schema_text(msgtype: str) -> str:
     Parameters
     ----------
     msgtype : str
-        ``pkg/msg/Type`` or ``pkg/Type``; must be in :data:`MSG_DEFINITIONS`.
+        ``pkg/msg/Type`` or ``pkg/Type``: a type of the Jazzy type store, or one added by
+        :func:`register_missing`.
 
     Returns
     -------
@@ -126,15 +163,15 @@ def schema_text(msgtype: str) -> str:
     Raises
     ------
     KeyError
-        If the package does not log that type.
+        If the type store does not hold that type.
     """
     msgtype = full_name(msgtype)
-    if msgtype not in MSG_DEFINITIONS:
-        raise KeyError(f"no message definition for {msgtype!r}: the package does not log it")
+    if msgtype not in _TYPESTORE.fielddefs:
+        raise KeyError(f"no message definition for {msgtype!r}: not a ROS 2 Jazzy type of the type store")
     seen: set[str] = set()
 
     def expand(name: str) -> str:
-        text = MSG_DEFINITIONS[name]
+        text = _definition(name)
         for dependency in _dependencies(name):
             if dependency not in seen:
                 seen.add(dependency)
