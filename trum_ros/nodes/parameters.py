@@ -72,7 +72,7 @@ def descriptor(name: str, f: dataclasses.Field, additional_constraints: str = ""
 
 def declare_fields(node: Node, cls: type, prefix: str = "") -> dict[str, Any]:
     """Declare every field of the :func:`~trum_ros.model.parameter.param` dataclass ``cls``
-    as the parameter ``prefix + field`` of ``node``, with its descriptor and default.
+    as the parameter ``prefix + field`` of ``node``, at its default.
 
     Returns
     -------
@@ -84,22 +84,27 @@ def declare_fields(node: Node, cls: type, prefix: str = "") -> dict[str, Any]:
     ParameterError
         An override of the wrong type or out of range, naming the parameter.
     """
-    return {f.name: declare(node, prefix + f.name, default_of(f), descriptor(prefix + f.name, f))
-            for f in dataclasses.fields(cls)}
+    return {f.name: declare(node, prefix + f.name, f, default_of(f)) for f in dataclasses.fields(cls)}
 
 
-def declare(node: Node, name: str, value: Any, desc: ParameterDescriptor) -> Any:
-    """Declare one parameter of ``node``; its value (the override, else ``value``).
+def declare(node: Node, name: str, f: dataclasses.Field, value: Any, additional_constraints: str = "") -> Any:
+    """Declare the :func:`~trum_ros.model.parameter.param` field ``f`` as parameter ``name``
+    of ``node`` with its descriptor and the default ``value``; returns the parameter's value
+    (the override, else ``value``).
 
     Raises
     ------
     ParameterError
-        An override of the wrong type or out of range, naming the parameter.
+        An override of the wrong type or out of range, naming the parameter, the value and
+        what is allowed.
     """
     try:
-        return node.declare_parameter(name, value, desc).value
-    except Exception as exc:  # rclpy's InvalidParameter*Exception: name the parameter
-        raise ParameterError(f"parameter {name}: {exc}") from None
+        return node.declare_parameter(name, declared_value(value, f),
+                                      descriptor(name, f, additional_constraints)).value
+    except Exception as exc:  # rclpy's InvalidParameter*Exception
+        given = node._parameter_overrides.get(name)
+        raise ParameterError(f"{name} = {given.value if given else value!r} is not accepted "
+                             f"(allowed: {spec_of(f).allowed()}): {exc}") from None
 
 
 #: what the sim node says of a physics parameter besides its range
@@ -109,6 +114,8 @@ REBUILD_NOTE = "changes rebuild the model: set while paused (~/pause) or call ~/
 def declared_value(value: Any, f: dataclasses.Field) -> Any:
     """The value to declare: typed like the field (an empty list as a typed DOUBLE_ARRAY)."""
     default = default_of(f)
+    if isinstance(default, list) and default and isinstance(default[0], str):
+        return [str(v) for v in value]
     if isinstance(default, list):
         return [float(v) for v in value] if value else Parameter.Type.DOUBLE_ARRAY
     if isinstance(default, float):

@@ -55,9 +55,9 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, Float64MultiArray, MultiArrayDimension
 
 from trum_ros.model.api import DriveCommand
-from trum_ros.model.parameter import ParameterError, build, check, param, spec_of
+from trum_ros.model.parameter import build, check, param, spec_of
 from trum_ros.model.params import DriveParams
-from trum_ros.nodes.parameters import declared_value, descriptor, ros_value
+from trum_ros.nodes.parameters import declare, ros_value
 from trum_ros.servo.controller import Measurement, ServoParams, TrackServo
 from trum_ros.servo.log import PES_FIELDS, pes_values, write_servo_log
 from trum_ros.servo.loop import (BENCHMARK_SEEKS, SCRIPT_TIMING, TIMINGS, ScriptRunner, ServoRecord,
@@ -132,15 +132,15 @@ class ServoNode(Node):
                  parameter_overrides: list | None = None) -> None:
         super().__init__(node_name, namespace=namespace, parameter_overrides=parameter_overrides)
         timing, *node_fields = dataclasses.fields(ServoNodeParams)
-        self._declare(timing, timing.default)
+        declare(self, timing.name, timing, timing.default)
         self.timing = self.get_parameter("timing").value
         check("timing", self.timing, spec_of(timing))
         servo_defaults = dataclasses.asdict(default_servo_params(self.timing))
         node_defaults = {**dataclasses.asdict(ServoNodeParams()), **SCRIPT_TIMING[self.timing]}
         for f in dataclasses.fields(ServoParams):  # read only: the controller is built from them once
-            self._declare(f, servo_defaults[f.name])
+            declare(self, f.name, f, servo_defaults[f.name])
         for f in node_fields:
-            self._declare(f, node_defaults[f.name])
+            declare(self, f.name, f, node_defaults[f.name])
         self.params = ServoParams(**self._values(ServoParams))
         self.node_params = build(ServoNodeParams, self._values(ServoNodeParams))
         n = self.node_params
@@ -178,17 +178,6 @@ class ServoNode(Node):
         self.get_logger().info(
             f"servo: {self.params.drive_mode} drive, {self.params.sample_rate_Hz:g} Hz, track pitch "
             f"{self.params.track_pitch_m * 1e9:g} nm, {self.timing}; script of {self.script.total_samples} samples")
-
-    def _declare(self, f: dataclasses.Field, value: Any) -> None:
-        """Declare the :func:`~trum_ros.model.parameter.param` field ``f`` with its
-        descriptor; an override of the wrong type or out of range raises naming the key,
-        the value and the allowed range."""
-        try:
-            self.declare_parameter(f.name, declared_value(value, f), descriptor(f.name, f))
-        except Exception as exc:  # rclpy's InvalidParameter*Exception
-            given = self._parameter_overrides.get(f.name)
-            raise ParameterError(f"{f.name} = {given.value if given else value!r} is not accepted "
-                                 f"(allowed: {spec_of(f).allowed()}): {exc}") from None
 
     def _values(self, cls: type) -> dict[str, Any]:
         """The declared values of every field of ``cls``."""

@@ -29,8 +29,7 @@ from trum_ros.model.parameter import build
 from trum_ros.model.params import ModelParams, ParameterError, load_params, params_from_dict, params_to_dict
 from trum_ros.model.runs import stepper_class
 from trum_ros.model.trajectory import Trajectory
-from trum_ros.nodes.parameters import (REBUILD_NOTE, declare, declare_fields, declared_value, descriptor,
-                                      physics_fields, ros_value)
+from trum_ros.nodes.parameters import REBUILD_NOTE, declare, declare_fields, physics_fields, ros_value
 from trum_ros.nodes.sim.diagnostics import PeriodLog, diagnostic_status
 from trum_ros.nodes.sim.pacing import Pacing, sim_ns
 from trum_ros.nodes.sim.parameters import LIMITS, SimSettings, declarations, read
@@ -83,7 +82,7 @@ class SimNode(Node):
         base = params_to_dict(load_params(config))
         self._physics = physics_fields()
         for name, (section, f) in self._physics.items():
-            declare(self, name, declared_value(base[section][f.name], f), descriptor(name, f, REBUILD_NOTE))
+            declare(self, name, f, base[section][f.name], REBUILD_NOTE)
         self._check_unknown_overrides()
         self._base = base
         self.params = self._model_params({})
