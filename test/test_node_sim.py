@@ -176,7 +176,7 @@ def test_garbage_rejected_and_counted(ros, fast):
     after = diagnostic_values(sim)
     assert int(after["rejected_commands"]) - int(before["rejected_commands"]) == expected_drive + 4
     for reason, count in (("non_finite", 3), ("length", 3), ("frequency", 3), ("voltage", 2), ("phase", 1),
-                          ("malformed", 1), ("torque", 1), ("force", 2)):
+                          ("malformed", 1), ("friction", 2), ("force", 1)):
         assert int(after[f"rejected_{reason}"]) - int(before[f"rejected_{reason}"]) == count, reason
     assert after["drive_accepted"] == before["drive_accepted"]
     assert sim.drive.values() == RUN

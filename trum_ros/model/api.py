@@ -18,7 +18,7 @@ from trum_ros.model.params import ModelParams
 from trum_ros.model.trajectory import Trajectory
 
 #: Rejection reason keys, in the order the diagnostics list them.
-REASONS = ("malformed", "length", "non_finite", "voltage", "phase", "frequency", "torque", "force")
+REASONS = ("malformed", "length", "non_finite", "voltage", "phase", "frequency", "friction", "torque", "force")
 
 
 class DivergenceError(RuntimeError):
@@ -109,12 +109,24 @@ class CommandLimits:
         150e3, 1.0, 1e7, description="upper edge of the accepted cmd/drive frequency band",
         source="assumed: brackets the default motor's (0,4) resonance (121.4 kHz free; thesis Table 4.3: "
                "122.5 kHz FEM, 133 kHz measured)")
-    max_torque_Nm: float = param(
-        0.01, 0.0, 1.0, description="largest accepted cmd/load torque magnitude, per axis",
-        source="assumed: 10× the default motor's stall torque (μ·F·r ≈ 1.7 mN·m)")
-    max_force_N: float = param(
-        10.0, 0.0, 100.0, description="largest accepted cmd/load lateral force magnitude (force.x, force.y)",
-        source="assumed: 10× the default 1 N spring preload")
+    max_friction_share: float = param(
+        0.5, 0.0, 1.0, unit="1",
+        description="largest accepted share of the contact's friction capacity that cmd/load's torque.z and "
+                    "lateral force (force.x, force.y) take together: |torque.z|/(μ·F·r_in) + "
+                    "|force.xy|/(μ·F) (μ contact.friction_coefficient, F spring.preload_N, r_in "
+                    "teeth.inner_radius_m), so the limit scales with the motor",
+        source="measured: a load above the friction capacity spins the free rotor up without bound, and "
+               "the friction's tilt moment drives a wobble that grows with the torque carried and lifts "
+               "the rotor off the teeth (default motor: 3 mN·m, drive on, 1900 rad/s², wobbling from "
+               "≈ 1100 rad/s; drive off, 1 s from 1e-5 rad of tilt (thesis_case1): share 0.4 settles, "
+               "0.6 wobbles to 0.014 rad, 0.8 to 0.024 rad); 0.5 stays below the runaway with a margin "
+               "and takes the demo's 0.5 mN·m brake")
+    max_tilt_share: float = param(
+        0.5, 0.0, 1.0, unit="1",
+        description="largest accepted cmd/load bias torque (torque.x, torque.y) magnitude as a share of the "
+                    "preload's righting moment F·r_in (F spring.preload_N, r_in teeth.inner_radius_m)",
+        source="assumed: up to F·r_in/2 a linear pressure across the tooth ring stays positive, so the rotor "
+               "stays seated on every tooth")
 
     def __post_init__(self) -> None:
         validate(self, "limits.")
@@ -136,8 +148,9 @@ def check_drive(values: Sequence[float], limits: CommandLimits) -> DriveCommand:
         raise CommandRejected("length", f"cmd/drive needs 4 values [V_A, V_B, phase_rad, frequency_Hz], "
                                         f"got {len(values)}")
     values = [float(v) for v in values]
-    if not all(math.isfinite(v) for v in values):
-        raise CommandRejected("non_finite", f"cmd/drive has a non-finite value: {values}")
+    for name, value in zip(("V_A", "V_B", "phase", "frequency"), values):
+        if not math.isfinite(value):
+            raise CommandRejected("non_finite", f"cmd/drive {name} = {value} is not finite")
     amplitude_a, amplitude_b, phase, frequency = values
     for name, amplitude in (("V_A", amplitude_a), ("V_B", amplitude_b)):
         if not 0.0 <= amplitude <= limits.max_voltage_V:
@@ -152,28 +165,68 @@ def check_drive(values: Sequence[float], limits: CommandLimits) -> DriveCommand:
     return DriveCommand(amplitude_a, amplitude_b, phase, frequency)
 
 
-def check_load(force_N: Sequence[float], torque_Nm: Sequence[float], limits: CommandLimits) -> LoadCommand:
-    """Validate a ``cmd/load`` wrench (force x, y, z; torque x, y, z).
+@dataclass(frozen=True)
+class LoadCapacity:
+    """What a motor's contact holds, the scale of the ``cmd/load`` limits.
+
+    ``torque_z_Nm`` = μ·F·r_in, the least torque the fully sliding contact carries (all
+    of it on the inner tooth edge); ``lateral_N`` = μ·F; ``tilt_Nm`` = F·r_in, the
+    preload's least righting moment about a tooth-ring diameter.
+    """
+
+    torque_z_Nm: float
+    lateral_N: float
+    tilt_Nm: float
+
+    @classmethod
+    def of_params(cls, params: ModelParams) -> LoadCapacity:
+        """The capacity of a parameter set's motor."""
+        preload, radius = params.spring.preload_N, params.teeth.inner_radius_m
+        grip = params.contact.friction_coefficient * preload
+        return cls(grip * radius, grip, preload * radius)
+
+
+def _fields(values: Sequence[float]) -> str:
+    return ", ".join(f"{axis} = {value}" for axis, value in zip("xyz", values))
+
+
+def _share(value: float, capacity: float) -> float:
+    """|value| as a share of ``capacity`` (a motor without friction or preload holds nothing)."""
+    if value == 0.0:
+        return 0.0
+    return abs(value) / capacity if capacity > 0.0 else math.inf
+
+
+def check_load(force_N: Sequence[float], torque_Nm: Sequence[float], limits: CommandLimits,
+               capacity: LoadCapacity) -> LoadCommand:
+    """Validate a ``cmd/load`` wrench (force x, y, z; torque x, y, z) against the motor's
+    ``capacity``.
 
     Raises
     ------
     CommandRejected
-        A non-finite value, a torque beyond max_torque_Nm, a lateral force beyond
-        max_force_N, or a non-zero force.z (the axial force is the spring preload, a
-        parameter: ``spring.preload_N``).
+        A non-finite value (``non_finite``); torque.z and lateral force taking more than
+        ``max_friction_share`` of the friction capacity (``friction``); a bias torque
+        beyond ``max_tilt_share`` of the righting moment (``torque``); a non-zero force.z
+        (``force``: the axial force is the spring preload, a parameter: ``spring.preload_N``).
     """
     force = [float(v) for v in force_N]
     torque = [float(v) for v in torque_Nm]
     if not all(math.isfinite(v) for v in force + torque):
-        raise CommandRejected("non_finite", f"cmd/load has a non-finite value: force {force}, torque {torque}")
-    for axis, value in zip("xyz", torque):
-        if abs(value) > limits.max_torque_Nm:
-            raise CommandRejected("torque", f"cmd/load torque.{axis} = {value} N·m is beyond "
-                                            f"±{limits.max_torque_Nm} N·m (limits.max_torque_Nm)")
-    for axis, value in zip("xy", force):
-        if abs(value) > limits.max_force_N:
-            raise CommandRejected("force", f"cmd/load force.{axis} = {value} N is beyond "
-                                           f"±{limits.max_force_N} N (limits.max_force_N)")
+        raise CommandRejected("non_finite", f"cmd/load has a non-finite value: force {_fields(force)}; "
+                                            f"torque {_fields(torque)}")
+    lateral = math.hypot(force[0], force[1])
+    share = _share(torque[2], capacity.torque_z_Nm) + _share(lateral, capacity.lateral_N)
+    if share > limits.max_friction_share:
+        raise CommandRejected("friction", f"cmd/load torque.z = {torque[2]} N·m and lateral force {lateral:.6g} N "
+                                          f"take {share:.3g} of the friction capacity (μ·F·r_in = "
+                                          f"{capacity.torque_z_Nm:.4g} N·m, μ·F = {capacity.lateral_N:.4g} N), "
+                                          f"beyond limits.max_friction_share = {limits.max_friction_share}")
+    bias = math.hypot(torque[0], torque[1])
+    if _share(bias, capacity.tilt_Nm) > limits.max_tilt_share:
+        raise CommandRejected("torque", f"cmd/load bias torque |torque.xy| = {bias:.6g} N·m is beyond "
+                                        f"limits.max_tilt_share = {limits.max_tilt_share} of F·r_in = "
+                                        f"{capacity.tilt_Nm:.4g} N·m")
     if force[2] != 0.0:
         raise CommandRejected("force", f"cmd/load force.z = {force[2]} N is not supported: the axial "
                                        "force is the spring preload (parameter spring.preload_N)")

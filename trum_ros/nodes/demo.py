@@ -1,7 +1,7 @@
 """The demo drive profile of ``trum sim``: a node that commands the sim through its topics.
 
 The profile runs on the sim's own time (so a model slower than real time plays the same
-profile, only later): idle, start, steady run, a brake step, brake off, reverse, stop.
+profile, only later): idle, start, steady run, a brake step, brake off, the other way, stop.
 """
 
 from __future__ import annotations
@@ -29,18 +29,26 @@ class Segment:
     brake_Nm: float = 0.0
 
 
+def turning(phase_rad: float) -> str:
+    """Which way a drive of phase φ (B relative to A) turns the rotor, seen from +z (REP-103:
+    +z out of the stator face): φ > 0 clockwise (ωz < 0), φ < 0 counter-clockwise, as
+    measured on every packaged config (+90°: ωz ≈ −128 rad/s on the default motor)."""
+    way = "clockwise" if phase_rad > 0 else "counter-clockwise" if phase_rad < 0 else "standing wave"
+    return f"{way} ({math.degrees(phase_rad):+.0f}°)"
+
+
 def demo_profile(drive: DriveParams) -> tuple[Segment, ...]:
     """The demo's segments for a motor's config: it runs at the config's drive (amplitudes,
-    phase and frequency), reverses with the phase negated and stops at 0 V."""
+    phase and frequency), then the other way with the phase negated, and stops at 0 V."""
     run = (drive.amplitude_A_V, drive.amplitude_B_V, drive.phase_rad, drive.frequency_Hz)
-    reverse = (drive.amplitude_A_V, drive.amplitude_B_V, -drive.phase_rad, drive.frequency_Hz)
+    other_way = (drive.amplitude_A_V, drive.amplitude_B_V, -drive.phase_rad, drive.frequency_Hz)
     stop = tuple(DriveCommand.off(drive.frequency_Hz, drive.phase_rad).values())
     return (
         Segment(0.0, "idle", stop),
-        Segment(0.5, "start", run),
+        Segment(0.5, f"start {turning(drive.phase_rad)}", run),
         Segment(3.0, "brake 0.5 mN·m", run, 0.5e-3),
         Segment(5.0, "brake off", run),
-        Segment(6.0, "reverse", reverse),
+        Segment(6.0, turning(-drive.phase_rad), other_way),
         Segment(8.5, "stop", stop),
     )
 

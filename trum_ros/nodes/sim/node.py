@@ -23,7 +23,7 @@ from rclpy.time import Time
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool, Trigger
 
-from trum_ros.model.api import (REASONS, CommandLimits, CommandRejected, DriveCommand, LoadCommand,
+from trum_ros.model.api import (REASONS, CommandLimits, CommandRejected, DriveCommand, LoadCapacity, LoadCommand,
                                 check_drive, check_load)
 from trum_ros.model.parameter import build
 from trum_ros.model.params import ModelParams, ParameterError, load_params, params_from_dict, params_to_dict
@@ -370,7 +370,7 @@ class SimNode(Node):
     def _on_load(self, data: bytes) -> None:
         def check(msg: WrenchStamped) -> LoadCommand:
             f, m = msg.wrench.force, msg.wrench.torque
-            return check_load((f.x, f.y, f.z), (m.x, m.y, m.z), self._limits)
+            return check_load((f.x, f.y, f.z), (m.x, m.y, m.z), self._limits, LoadCapacity.of_params(self.params))
 
         self._receive("load", data, WrenchStamped, check, lambda load: setattr(self, "load", load))
 
