@@ -3,7 +3,9 @@
 Everything that drives a model goes through these types: the ``sim`` node's ``cmd/drive``
 and ``cmd/load`` topics, the servo harness, the demo profile and the studies. A command
 that fails a check raises :class:`CommandRejected` with a short ``reason`` key (the sim
-node counts them in its diagnostics) and a message that names the value and the limit.
+node counts them in its diagnostics) and a message that names the value and the limit. The
+load limits are shares of what the motor's contact holds (:class:`LoadCapacity`), so they
+scale with the motor.
 """
 
 from __future__ import annotations
@@ -117,10 +119,11 @@ class CommandLimits:
                     "teeth.inner_radius_m), so the limit scales with the motor",
         source="measured: a load above the friction capacity spins the free rotor up without bound, and "
                "the friction's tilt moment drives a wobble that grows with the torque carried and lifts "
-               "the rotor off the teeth (default motor: 3 mN·m, drive on, 1900 rad/s², wobbling from "
-               "≈ 1100 rad/s; drive off, 1 s from 1e-5 rad of tilt (thesis_case1): share 0.4 settles, "
-               "0.6 wobbles to 0.014 rad, 0.8 to 0.024 rad); 0.5 stays below the runaway with a margin "
-               "and takes the demo's 0.5 mN·m brake")
+               "the rotor off the teeth (default motor, 3 mN·m, drive on: 1900 rad/s², wobbling from "
+               "≈ 1100 rad/s until the tilt passes 0.05 rad); from 1e-5 rad of tilt (thesis_case1) "
+               "share 0.4 settles, 0.5 wobbles in a steady 0.011 rad (drive off) or 0.014 rad (drive on, "
+               "against it) over 4 s, 0.8 reaches 0.024 rad within 1 s; the resolved model wobbles alike. "
+               "0.5 keeps a margin below the runaway and takes the demo's 0.5 mN·m brake")
     max_tilt_share: float = param(
         0.5, 0.0, 1.0, unit="1",
         description="largest accepted cmd/load bias torque (torque.x, torque.y) magnitude as a share of the "
