@@ -16,7 +16,10 @@ from rclpy.parameter import Parameter  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
 
-from trum_ros.model.api import CommandLimits, LoadCapacity  # noqa: E402
+from trum_ros.model.api import CommandLimits, DriveCommand, LoadCapacity  # noqa: E402
+from trum_ros.model.averaged import AveragedStepper  # noqa: E402
+from trum_ros.model.params import load_params  # noqa: E402
+from trum_ros.nodes.demo import demo_profile  # noqa: E402
 from trum_ros.nodes.sim import SimNode  # noqa: E402
 
 RUN = [50.0, 50.0, math.pi / 2, 121e3]
@@ -88,3 +91,17 @@ def test_limit_torque_keeps_the_model_running(sim_and_probe, sign):
     assert all(math.isfinite(w) and abs(w) < 1e3 for _, w in speeds[-100:])
     load.publish(wrench(0.0))
     wait_for(lambda: sim.load.torque_z_Nm == 0.0, 10, "the load off")
+
+
+def test_demo_labels_name_the_direction_the_rotor_turns():
+    """The demo's segments say which way the rotor turns seen from +z (REP-103), and it does:
+    +90° clockwise (ωz < 0), −90° counter-clockwise."""
+    params = load_params(None)
+    labels = {segment.label: segment.drive for segment in demo_profile(params.drive)}
+    assert labels["start clockwise (+90°)"][2] == pytest.approx(math.pi / 2)
+    assert labels["counter-clockwise (-90°)"][2] == pytest.approx(-math.pi / 2)
+    stepper = AveragedStepper(params)
+    for drive, sign in ((labels["start clockwise (+90°)"], -1.0), (labels["counter-clockwise (-90°)"], 1.0)):
+        stepper.reset()
+        stepper.set_drive(DriveCommand(*drive))
+        assert sign * stepper.advance(0.05).angular_velocity_rad_s[-1, 2] > 10.0

@@ -119,8 +119,8 @@ class CommandLimits:
                     "teeth.inner_radius_m), so the limit scales with the motor",
         source="measured: a load above the friction capacity spins the free rotor up without bound, and "
                "the friction's tilt moment drives a wobble that grows with the torque carried and lifts "
-               "the rotor off the teeth (default motor, 3 mN·m, drive on: 1900 rad/s², wobbling from "
-               "≈ 1100 rad/s until the tilt passes 0.05 rad); from 1e-5 rad of tilt (thesis_case1) "
+               "the rotor off the teeth (default motor, 3 mN·m: drive on 1900 rad/s², wobbling from "
+               "≈ 1100 rad/s; drive off 2100 rad/s², tilt past the 0.05 rad bound at 0.52 s); from 1e-5 rad of tilt (thesis_case1) "
                "share 0.4 settles, 0.5 wobbles in a steady 0.011 rad (drive off) or 0.014 rad (drive on, "
                "against it) over 4 s, 0.8 reaches 0.024 rad within 1 s; the resolved model wobbles alike. "
                "0.5 keeps a margin below the runaway and takes the demo's 0.5 mN·m brake")
