@@ -105,3 +105,19 @@ def test_demo_labels_name_the_direction_the_rotor_turns():
         stepper.reset()
         stepper.set_drive(DriveCommand(*drive))
         assert sign * stepper.advance(0.05).angular_velocity_rad_s[-1, 2] > 10.0
+
+
+def test_a_load_the_new_limits_do_not_allow_is_dropped(sim_and_probe):
+    """Lowering limits.max_friction_share (or rebuilding a weaker motor) drops a load in
+    force that the new limits would reject, instead of running the rotor away."""
+    sim, _, load, _ = sim_and_probe
+    torque = 0.4 * LoadCapacity.of_params(sim.params).torque_z_Nm
+    load.publish(wrench(torque))
+    wait_for(lambda: sim.load.torque_z_Nm == torque, 10, "the load")
+    try:
+        assert sim.set_parameters([Parameter("limits.max_friction_share", value=0.5)])[0].successful
+        assert sim.load.torque_z_Nm == torque
+        assert sim.set_parameters([Parameter("limits.max_friction_share", value=0.2)])[0].successful
+        assert sim.load.torque_z_Nm == 0.0
+    finally:
+        sim.set_parameters([Parameter("limits.max_friction_share", value=CommandLimits().max_friction_share)])

@@ -82,6 +82,10 @@ class LoadCommand:
     force_x_N: float = 0.0
     force_y_N: float = 0.0
 
+    def wrench(self) -> tuple[list[float], list[float]]:
+        """(force x, y, z; torque x, y, z), the ``cmd/load`` layout :func:`check_load` takes."""
+        return [self.force_x_N, self.force_y_N, 0.0], [self.bias_x_Nm, self.bias_y_Nm, self.torque_z_Nm]
+
     @classmethod
     def of_params(cls, params: ModelParams) -> LoadCommand:
         """The load of a parameter set's ``load`` section."""

@@ -442,9 +442,20 @@ class SimNode(Node):
         except ParameterError as exc:
             return SetParametersResult(successful=False, reason=str(exc))
         self.settings, self._limits = settings, limits
+        self._check_load_in_force()
         if "diagnostics_rate_Hz" in changes:
             self._diag_timer.timer_period_ns = int(1e9 / settings.diagnostics_rate_Hz)
         return SetParametersResult(successful=True)
+
+    def _check_load_in_force(self) -> None:
+        """Drop a load in force that the limits or the (rebuilt) motor no longer allow: a load
+        accepted for a stronger contact would run the rotor away."""
+        with self._lock:
+            try:
+                check_load(*self.load.wrench(), self._limits, LoadCapacity.of_params(self.params))
+            except CommandRejected as exc:
+                self.load = LoadCommand()
+                self.get_logger().warning(f"load in force dropped: {exc}")
 
     def _rebuild(self, model: str, changes: dict[str, Any]) -> None:
         params = self._model_params(changes)
