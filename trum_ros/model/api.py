@@ -116,7 +116,7 @@ class CommandLimits:
         source="assumed: brackets the default motor's (0,4) resonance (121.4 kHz free; thesis Table 4.3: "
                "122.5 kHz FEM, 133 kHz measured)")
     max_friction_share: float = param(
-        0.5, 0.0, 1.0, unit="1",
+        0.5, 0.0, 0.8, unit="1",
         description="largest accepted share of the contact's friction capacity that cmd/load's torque.z and "
                     "lateral force (force.x, force.y) take together: |torque.z|/(μ·F·r_in) + "
                     "|force.xy|/(μ·F) (μ contact.friction_coefficient, F spring.preload_N, r_in "
@@ -124,10 +124,11 @@ class CommandLimits:
         source="measured: a load above the friction capacity spins the free rotor up without bound, and "
                "the friction's tilt moment drives a wobble that grows with the torque carried and lifts "
                "the rotor off the teeth (default motor, 3 mN·m: drive on 1900 rad/s², wobbling from "
-               "≈ 1100 rad/s; drive off 2100 rad/s², tilt past the 0.05 rad bound at 0.52 s); from 1e-5 rad of tilt (thesis_case1) "
-               "share 0.4 settles, 0.5 wobbles in a steady 0.011 rad (drive off) or 0.014 rad (drive on, "
-               "against it) over 4 s, 0.8 reaches 0.024 rad within 1 s; the resolved model wobbles alike. "
-               "0.5 keeps a margin below the runaway and takes the demo's 0.5 mN·m brake")
+               "≈ 1100 rad/s; drive off 2100 rad/s², tilt past the 0.05 rad bound at 0.52 s). Below "
+               "the capacity the wobble settles at a tilt that grows with the share (thesis_case1, "
+               "1e-5 rad initial tilt, 4 s: 0.4 none; 0.5 0.011 rad drive off, 0.014 rad drive on "
+               "against it; 0.8 0.029 and 0.035 rad; 1.0 0.048 rad, at the bound, hence the range); "
+               "the resolved model wobbles alike. 0.5 keeps a margin and takes the demo's 0.5 mN·m brake")
     max_tilt_share: float = param(
         0.5, 0.0, 1.0, unit="1",
         description="largest accepted cmd/load bias torque (torque.x, torque.y) magnitude as a share of the "
