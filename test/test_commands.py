@@ -53,7 +53,8 @@ def test_non_finite_load_field_rejected(field, value, capacity):
     error = rejection(lambda: check_load(*load_with(field, value), LIMITS, capacity))
     assert error.reason == "non_finite"
     part, axis = field.split(".")
-    assert f"{part} {axis} = {value}" in str(error) or f"{axis} = {value}" in str(error)
+    forces, torques = str(error).split(";")
+    assert f"{axis} = {value}" in (forces if part == "force" else torques)
 
 
 @pytest.mark.parametrize(("slot", "value", "reason"), [

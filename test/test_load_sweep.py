@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from conftest import CONFIG_DIR
-from trum_ros.model.api import CommandLimits, DriveCommand, LoadCapacity, LoadCommand, check_load
+from trum_ros.model.api import CommandLimits, DivergenceError, DriveCommand, LoadCapacity, LoadCommand, check_load
 from trum_ros.model.averaged import AveragedStepper
 from trum_ros.model.params import load_params
 from trum_ros.model.resolved import ResolvedStepper
@@ -75,3 +75,19 @@ def test_resolved_model_runs_at_the_load_limits(load, drive_on):
     speed, tilt = run_with(ResolvedStepper(params), limit_load(params, load), drive_on, 4e-3, 1e-3)
     assert np.all(np.isfinite(speed)) and np.max(np.abs(speed)) < SPEED_BOUND_RAD_S
     assert np.max(np.abs(tilt)) < DIVERGENCE_LIMITS[2]
+
+
+def test_past_the_friction_capacity_the_rotor_wobbles_off_its_seat():
+    """What the limits keep out: 3 mN·m (twice μ·F·r_in) with the drive off spins the default
+    rotor up at ≈ 2100 rad/s² (torque less the sliding friction μ·F·r ≈ 1.73 mN·m, over
+    600 g·mm²) until the friction's tilt moment wobbles it past the tilt bound; the error
+    names the bound, not a step or a speed."""
+    stepper = averaged_stepper("hdd_pull_spring")
+    stepper.reset()
+    stepper.set_drive(DriveCommand.off(stepper.params.drive.frequency_Hz))
+    stepper.set_load(LoadCommand(3e-3))
+    early = stepper.advance(0.1).angular_velocity_rad_s[-1, 2]
+    assert early / 0.1 == pytest.approx((3e-3 - 1.73e-3) / 6e-7, rel=0.05)
+    with pytest.raises(DivergenceError, match=r"averaged integration diverged .*tilt_[xy] = \S+ \(limit ±0.05\)"):
+        for _ in range(100):
+            stepper.advance(0.01)

@@ -28,6 +28,7 @@ from trum_ros.model.averaged.linearisation import N_STIFF
 from trum_ros.model.averaged.rosenbrock import integrate_averaged
 from trum_ros.model.averaged.samples import rebuild_samples
 from trum_ros.model.params import ModelParams
+from trum_ros.model.resolved.integrator import describe_divergence
 from trum_ros.model.system import DIVERGENCE_LIMITS, MotorSystem
 from trum_ros.model.trajectory import Trajectory
 
@@ -119,8 +120,11 @@ class AveragedStepper:
                 times, states, rates, aux, DIVERGENCE_LIMITS[1], DIVERGENCE_LIMITS[2])
             self._fresh = sound
             if not sound:
-                raise DivergenceError(f"averaged integration diverged at t = {times[written]:.9g} s: state "
-                                      f"{np.array2string(states[written, :16], precision=4)}")
+                if self._next_dt < 1e-9:  # the step control gave up, within the bounds
+                    raise DivergenceError(f"averaged integration diverged at t = {times[written]:.9g} s: the step "
+                                          f"fell below 1 ns; state {np.array2string(states[written, :16], precision=4)}")
+                raise DivergenceError("averaged " + describe_divergence(self.system, float(times[written]),
+                                                                        states[written]))
             row += written
             t = float(times[written - 1]) if written else t
         self.state = y

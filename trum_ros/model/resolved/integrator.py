@@ -35,7 +35,9 @@ class ResolvedRun:
     wall_s: float
 
 
-def _describe_divergence(system: MotorSystem, t_s: float, y: np.ndarray) -> str:
+def describe_divergence(system: MotorSystem, t_s: float, y: np.ndarray) -> str:
+    """"integration diverged at t = …: " and the state components that left their bounds
+    (:data:`~trum_ros.model.system.DIVERGENCE_LIMITS`) or are not finite."""
     limits = {"xi_A": DIVERGENCE_LIMITS[0], "xi_B": DIVERGENCE_LIMITS[0], "x": DIVERGENCE_LIMITS[1],
               "y": DIVERGENCE_LIMITS[1], "tilt_x": DIVERGENCE_LIMITS[2], "tilt_y": DIVERGENCE_LIMITS[2]}
     bad = [f"{name} = {value!r}" for name, value in zip(_STATE_NAMES, y) if not math.isfinite(value)]
@@ -84,7 +86,7 @@ def simulate_resolved(system: MotorSystem, duration_s: float, *, state: np.ndarr
                                 states[row:stop], aux[row:stop], DIVERGENCE_LIMITS)
         if written < stop - row:
             bad_row = row + written
-            raise DivergenceError(_describe_divergence(system, t0_s + (bad_row + 1) * decimation * dt,
+            raise DivergenceError(describe_divergence(system, t0_s + (bad_row + 1) * decimation * dt,
                                                        states[bad_row]))
         row = stop
         if progress is not None:
