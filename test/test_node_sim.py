@@ -128,11 +128,11 @@ def test_drive_load_reverse_reset(ros, fast):
     assert settled == pytest.approx(reference, rel=0.03)
     assert abs(speed_after(sim, probe, 0.01) - settled) < 0.02 * abs(settled), "not settled"
 
-    brake = -math.copysign(1.0e-3, settled)
+    brake = -math.copysign(0.7e-3, settled)  # within limits.max_friction_share of μ·F·r_in
     probe.publish_load(brake)
     wait_for(lambda: sim.load.torque_z_Nm == brake, 10, "the load command")
     braked = speed_after(sim, probe, 0.03)
-    assert abs(braked) < 0.9 * abs(settled)
+    assert abs(braked) < 0.95 * abs(settled)  # measured 0.93 after 30 ms
     assert np.sign(braked) == np.sign(settled)
 
     probe.publish_load(0.0)
@@ -176,7 +176,7 @@ def test_garbage_rejected_and_counted(ros, fast):
     after = diagnostic_values(sim)
     assert int(after["rejected_commands"]) - int(before["rejected_commands"]) == expected_drive + 4
     for reason, count in (("non_finite", 3), ("length", 3), ("frequency", 3), ("voltage", 2), ("phase", 1),
-                          ("malformed", 1), ("torque", 1), ("force", 2)):
+                          ("malformed", 1), ("friction", 2), ("force", 1)):
         assert int(after[f"rejected_{reason}"]) - int(before[f"rejected_{reason}"]) == count, reason
     assert after["drive_accepted"] == before["drive_accepted"]
     assert sim.drive.values() == RUN

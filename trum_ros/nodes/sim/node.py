@@ -23,7 +23,7 @@ from rclpy.time import Time
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool, Trigger
 
-from trum_ros.model.api import (REASONS, CommandLimits, CommandRejected, DriveCommand, LoadCommand,
+from trum_ros.model.api import (REASONS, CommandLimits, CommandRejected, DriveCommand, LoadCapacity, LoadCommand,
                                 check_drive, check_load)
 from trum_ros.model.parameter import build
 from trum_ros.model.params import ModelParams, ParameterError, load_params, params_from_dict, params_to_dict
@@ -370,7 +370,7 @@ class SimNode(Node):
     def _on_load(self, data: bytes) -> None:
         def check(msg: WrenchStamped) -> LoadCommand:
             f, m = msg.wrench.force, msg.wrench.torque
-            return check_load((f.x, f.y, f.z), (m.x, m.y, m.z), self._limits)
+            return check_load((f.x, f.y, f.z), (m.x, m.y, m.z), self._limits, LoadCapacity.of_params(self.params))
 
         self._receive("load", data, WrenchStamped, check, lambda load: setattr(self, "load", load))
 
@@ -442,9 +442,20 @@ class SimNode(Node):
         except ParameterError as exc:
             return SetParametersResult(successful=False, reason=str(exc))
         self.settings, self._limits = settings, limits
+        self._check_load_in_force()
         if "diagnostics_rate_Hz" in changes:
             self._diag_timer.timer_period_ns = int(1e9 / settings.diagnostics_rate_Hz)
         return SetParametersResult(successful=True)
+
+    def _check_load_in_force(self) -> None:
+        """Drop a load in force that the limits or the (rebuilt) motor no longer allow: a load
+        accepted for a stronger contact would run the rotor away."""
+        with self._lock:
+            try:
+                check_load(*self.load.wrench(), self._limits, LoadCapacity.of_params(self.params))
+            except CommandRejected as exc:
+                self.load = LoadCommand()
+                self.get_logger().warning(f"load in force dropped: {exc}")
 
     def _rebuild(self, model: str, changes: dict[str, Any]) -> None:
         params = self._model_params(changes)
