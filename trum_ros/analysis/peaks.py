@@ -16,6 +16,7 @@ import numpy as np
 from scipy.signal import detrend, find_peaks
 
 from trum_ros.analysis.spectrum import RIPPLE_BAND_HZ, Peak, amplitude_spectrum, line_amplitude, peak_in_band
+from trum_ros.io.published_log import trajectory_column
 from trum_ros.model.trajectory import Trajectory
 
 #: Lowest frequency of the "other peaks" search: below it a record of a few tens of ms
@@ -27,36 +28,43 @@ OTHER_PEAKS_FLOOR = 1e-6
 
 @dataclass(frozen=True)
 class Channel:
-    """One analysed signal: name, display unit, unit scale and how to take it from a trajectory."""
+    """One analysed signal: name, display unit, unit scale, the trajectory column it is
+    (``name[k]`` as :func:`~trum_ros.io.sample_log.sample_columns` names it) and what is
+    taken of that column (the column itself, or θz less its mean spin)."""
 
     name: str
     group: str
     unit: str
     scale: float
-    extract: Callable[[Trajectory], np.ndarray]
+    column: str
+    prepare: Callable[[np.ndarray], np.ndarray] = lambda values: values
+
+    def extract(self, traj: Trajectory) -> np.ndarray:
+        """The channel's signal (SI units) of a trajectory."""
+        return self.prepare(trajectory_column(traj, self.column))
 
 
-def _detrended_theta_z(traj: Trajectory) -> np.ndarray:
+def _detrended_theta_z(theta_z_rad: np.ndarray) -> np.ndarray:
     """θz less its quadratic fit over the sample index: the rotation's vibration about the
     mean spin and its mean acceleration (a rotor still settling to its no-load speed).
     (The index, not ``t_s``: a log's stamps are rounded to whole ns, which against a spin
     of 100 rad/s would read as 0.05 µrad of jitter.)"""
-    k = np.linspace(-1.0, 1.0, traj.theta_z_rad.size)
-    return traj.theta_z_rad - np.polyval(np.polyfit(k, traj.theta_z_rad, 2), k)
+    k = np.linspace(-1.0, 1.0, theta_z_rad.size)
+    return theta_z_rad - np.polyval(np.polyfit(k, theta_z_rad, 2), k)
 
 
 #: Rotor DOFs (stator frame; θx, θy the tilt angles) and arm-tip vibration axes
 #: (``trum_arm_tip``: x across tracks, y along the arm, z axial).
 CHANNELS: tuple[Channel, ...] = (
-    Channel("theta_x", "rotor", "µrad", 1e6, lambda tr: tr.tilt_rad[:, 0]),
-    Channel("theta_y", "rotor", "µrad", 1e6, lambda tr: tr.tilt_rad[:, 1]),
-    Channel("theta_z", "rotor", "µrad", 1e6, _detrended_theta_z),
-    Channel("x", "rotor", "nm", 1e9, lambda tr: tr.position_m[:, 0]),
-    Channel("y", "rotor", "nm", 1e9, lambda tr: tr.position_m[:, 1]),
-    Channel("z", "rotor", "nm", 1e9, lambda tr: tr.position_m[:, 2]),
-    Channel("tip_x", "arm tip", "nm", 1e9, lambda tr: tr.arm_tip_vibration_m[:, 0]),
-    Channel("tip_y", "arm tip", "nm", 1e9, lambda tr: tr.arm_tip_vibration_m[:, 1]),
-    Channel("tip_z", "arm tip", "nm", 1e9, lambda tr: tr.arm_tip_vibration_m[:, 2]),
+    Channel("theta_x", "rotor", "µrad", 1e6, "tilt_rad[0]"),
+    Channel("theta_y", "rotor", "µrad", 1e6, "tilt_rad[1]"),
+    Channel("theta_z", "rotor", "µrad", 1e6, "theta_z_rad", _detrended_theta_z),
+    Channel("x", "rotor", "nm", 1e9, "position_m[0]"),
+    Channel("y", "rotor", "nm", 1e9, "position_m[1]"),
+    Channel("z", "rotor", "nm", 1e9, "position_m[2]"),
+    Channel("tip_x", "arm tip", "nm", 1e9, "arm_tip_vibration_m[0]"),
+    Channel("tip_y", "arm tip", "nm", 1e9, "arm_tip_vibration_m[1]"),
+    Channel("tip_z", "arm tip", "nm", 1e9, "arm_tip_vibration_m[2]"),
 )
 
 CHANNEL_BY_NAME = {c.name: c for c in CHANNELS}
@@ -119,18 +127,31 @@ def spectral_peaks(signal: np.ndarray, sample_rate_Hz: float, count: int, min_Hz
     return [peak_in_band(signal, sample_rate_Hz, (freq[k] - 1.5 * df, freq[k] + 1.5 * df)) for k in keep[:count]]
 
 
-def channel_peaks(traj: Trajectory, channel: Channel, drive_frequency_Hz: float, others: int = 4,
-                  signal: np.ndarray | None = None, sample_rate_Hz: float | None = None) -> ChannelPeaks:
-    """Peak summary of one channel of ``traj`` (or of ``signal`` sampled at ``sample_rate_Hz``),
-    linearly detrended first so a settling drift does not leak into the rippling band."""
-    x = detrend(channel.scale * (channel.extract(traj) if signal is None else signal))
-    fs = traj.sample_rate_Hz if sample_rate_Hz is None else sample_rate_Hz
+def signal_peaks(channel: Channel, values: np.ndarray, sample_rate_Hz: float, drive_frequency_Hz: float | None,
+                 others: int = 4) -> ChannelPeaks:
+    """Peak summary of one channel from its column's uniformly sampled ``values`` (SI units),
+    linearly detrended first so a settling drift does not leak into the rippling band.
+    Without a drive frequency, or with it above Nyquist, the drive line is NaN."""
+    x = detrend(channel.scale * channel.prepare(values))
+    fs = sample_rate_Hz
     ripple = peak_in_band(x, fs, RIPPLE_BAND_HZ)
-    drive = line_amplitude(x, fs, drive_frequency_Hz) if drive_frequency_Hz < 0.5 * fs else math.nan
-    resolution = 4.0 * fs / x.size
-    exclude = (RIPPLE_BAND_HZ, (drive_frequency_Hz - resolution, drive_frequency_Hz + resolution))
+    shown = drive_frequency_Hz is not None and drive_frequency_Hz < 0.5 * fs
+    drive = line_amplitude(x, fs, drive_frequency_Hz) if shown else math.nan
+    exclude: tuple[tuple[float, float], ...] = (RIPPLE_BAND_HZ,)
+    if drive_frequency_Hz is not None:
+        resolution = 4.0 * fs / x.size
+        exclude += ((drive_frequency_Hz - resolution, drive_frequency_Hz + resolution),)
     return ChannelPeaks(channel.name, channel.unit, ripple, drive, spectral_peaks(x, fs, others, exclude_Hz=exclude),
                         at_band_edge(ripple, fs, x.size))
+
+
+def channel_peaks(traj: Trajectory, channel: Channel, drive_frequency_Hz: float, others: int = 4,
+                  signal: np.ndarray | None = None, sample_rate_Hz: float | None = None) -> ChannelPeaks:
+    """Peak summary of one channel of ``traj`` (or of its column ``signal`` sampled at
+    ``sample_rate_Hz``); see :func:`signal_peaks`."""
+    values = trajectory_column(traj, channel.column) if signal is None else signal
+    fs = traj.sample_rate_Hz if sample_rate_Hz is None else sample_rate_Hz
+    return signal_peaks(channel, values, fs, drive_frequency_Hz, others)
 
 
 def peak_table(traj: Trajectory, drive_frequency_Hz: float | None = None, others: int = 4,
@@ -165,12 +186,12 @@ def _frequency(f_Hz: float) -> str:
     return f"{f_Hz / 1e3:.2f} kHz" if f_Hz >= 1e4 else f"{f_Hz:.1f} Hz"
 
 
-def format_peak_table(rows: list[ChannelPeaks], drive_frequency_Hz: float) -> str:
+def format_peak_table(rows: list[ChannelPeaks], drive_frequency_Hz: float | None) -> str:
     """Plain-text table: one line per channel, frequency and amplitude of each peak; a
     ripple entry marked ``*`` is a band-edge maximum, not a rippling line."""
     lo, hi = RIPPLE_BAND_HZ
     header = (f"{'channel':<8} {'unit':<5} {f'ripple ({lo:.0f}-{hi:.0f} Hz)':<24} "
-              f"{f'drive line {_frequency(drive_frequency_Hz)}':<22} other peaks (frequency amplitude)")
+              f"{'drive line ' + ('-' if drive_frequency_Hz is None else _frequency(drive_frequency_Hz)):<22} other peaks (frequency amplitude)")
     lines = [header, "-" * len(header)]
     for row in rows:
         mark = "*" if row.ripple_at_edge else ""

@@ -17,6 +17,7 @@ from matplotlib.figure import Figure
 
 from trum_ros.analysis.peaks import CHANNELS, Channel
 from trum_ros.analysis.spectrum import RIPPLE_BAND_HZ, amplitude_spectrum
+from trum_ros.io.published_log import trajectory_column
 from trum_ros.model.trajectory import Trajectory
 
 #: Most points drawn per time-signal line (longer records are strided).
@@ -37,24 +38,35 @@ def _save(fig: Figure, path: Path) -> Path:
     return path
 
 
-def plot_channel(traj: Trajectory, channel: Channel, drive_frequency_Hz: float, path: Path) -> Path:
-    """Time signal (top) and amplitude spectrum (bottom) of one channel."""
-    x = channel.scale * channel.extract(traj)
+def plot_signal(channel: Channel, start_s: float, values: np.ndarray, sample_rate_Hz: float,
+                drive_frequency_Hz: float | None, path: Path) -> Path:
+    """Time signal (top) and amplitude spectrum (bottom) of one channel's column ``values``
+    (SI units), sampled uniformly at ``sample_rate_Hz`` from ``start_s``."""
+    x = channel.scale * channel.prepare(values)
+    t = start_s + np.arange(x.size) / sample_rate_Hz
     s = _stride(x.size)
     fig = Figure(figsize=(8, 6))
     top, bottom = fig.subplots(2, 1)
-    top.plot(traj.t_s[::s] * 1e3, x[::s], lw=0.6)
+    top.plot(t[::s] * 1e3, x[::s], lw=0.6)
     top.set(xlabel="time (ms)", ylabel=f"{channel.name} ({channel.unit})", title=f"{channel.group}: {channel.name}")
-    freq, spec = amplitude_spectrum(x, traj.sample_rate_Hz)
+    freq, spec = amplitude_spectrum(x, sample_rate_Hz)
     bottom.loglog(freq[1:], np.maximum(spec[1:], 1e-30), lw=0.6)
     bottom.axvspan(*RIPPLE_BAND_HZ, color="tab:orange", alpha=0.15, label="rippling band")
-    bottom.axvline(drive_frequency_Hz, color="tab:red", ls="--", lw=0.8, label=f"drive {drive_frequency_Hz / 1e3:.1f} kHz")
+    if drive_frequency_Hz is not None:
+        bottom.axvline(drive_frequency_Hz, color="tab:red", ls="--", lw=0.8,
+                       label=f"drive {drive_frequency_Hz / 1e3:.1f} kHz")
     positive = spec[1:][spec[1:] > 0]
     if positive.size:
         bottom.set_ylim(max(positive.max() * 1e-9, positive.min()), positive.max() * 3)
     bottom.set(xlabel="frequency (Hz)", ylabel=f"amplitude ({channel.unit})")
     bottom.legend(loc="upper right", fontsize=8)
     return _save(fig, path)
+
+
+def plot_channel(traj: Trajectory, channel: Channel, drive_frequency_Hz: float, path: Path) -> Path:
+    """:func:`plot_signal` of one channel of a trajectory."""
+    return plot_signal(channel, float(traj.t_s[0]), trajectory_column(traj, channel.column), traj.sample_rate_Hz,
+                       drive_frequency_Hz, path)
 
 
 def plot_xy(traj: Trajectory, path: Path) -> Path:

@@ -1,126 +1,122 @@
-"""`trum analyze`: spectral peak tables, mean speed, power and efficiency of a log."""
+"""`trum analyze`: spectral peak tables, drive line, mean speed, power and efficiency of a log
+(of `trum simulate`, the sim node, the record node or `ros2 bag record`: whatever topics it holds)."""
 
 from __future__ import annotations
 
 import argparse
 import json
-import math
+import sys
 from pathlib import Path
 
-import numpy as np
-
-from trum_ros.analysis.peaks import format_peak_table, peak_table, peaks_to_dict
-from trum_ros.cli.arguments import UsageError, existing_file, nonnegative_float, nonnegative_int
+from trum_ros.analysis.log_analysis import DEFAULT_START_S, NothingToAnalyse, analyze_record
+from trum_ros.analysis.peaks import CHANNEL_BY_NAME
+from trum_ros.analysis.report import json_safe
+from trum_ros.cli.arguments import UsageError, existing_file, nonnegative_float, nonnegative_int, positive_float
 from trum_ros.cli.examples import Example, render_epilog
 from trum_ros.cli.simulate import CASE1_RUN
-from trum_ros.model.trajectory import Trajectory
+from trum_ros.io.published_log import LogContentError, LogRecord, read_log_record
 
-HELP = "spectral peak tables (thesis Tables 6.2-6.5), speed, power and efficiency of an MCAP log"
+HELP = ("spectral peak tables (thesis Tables 6.2-6.5), drive line, speed, power and efficiency of an MCAP log "
+        "(any subset of the run's topics)")
 EXAMPLES = (
     CASE1_RUN,
     Example("trum analyze runs/case1.mcap --start 0.005 --plots runs/case1_plots", needs=(CASE1_RUN,)),
     Example("trum analyze runs/case1.mcap --json > runs/case1_peaks.json", needs=(CASE1_RUN,)),
+    Example("ros2 bag record -s mcap -o runs/bag /trum/rotor/pose /trum/joint_states /trum/arm_tip/waveform",
+            "a few of the sim node's topics", requires="ros2cli"),
+    Example("trum analyze runs/bag/bag_0.mcap --drive-frequency 121e3", "what is missing is named",
+            requires="ros2cli"),
 )
-EPILOG = render_epilog(EXAMPLES)
-
-#: Default settling time skipped before the analysed window (capped at half the record).
-DEFAULT_START_S = 5e-3
+EPILOG = render_epilog(EXAMPLES) + (
+    "\nWhat the log lacks is named, one line each, on stderr (and under 'missing' in --json): the rotor's\n"
+    "channels need NS/rotor/pose (and joint_states for θz), the arm tip NS/arm_tip/vibration or\n"
+    "NS/arm_tip/waveform, the means twist or joint_states, electrical and stator/modal. A topic at fs\n"
+    "shows lines up to fs/2: the drive line (~121 kHz) needs the waveform or NS/samples.\n")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("log", type=existing_file, metavar="LOG.mcap", help="log written by `trum simulate` or the recorder")
+    parser.add_argument("log", type=existing_file, metavar="LOG.mcap",
+                        help="log written by `trum simulate`, the sim node, the record node or `ros2 bag record`")
     parser.add_argument("--start", type=nonnegative_float, default=None, metavar="SECONDS",
-                        help=f"start of the analysed window (default {DEFAULT_START_S * 1e3:g} ms, "
-                             "at most half the record)")
+                        help=f"start of the analysed window (default {DEFAULT_START_S * 1e3:g} ms after the first "
+                             "sample, at most half the record)")
     parser.add_argument("--stop", type=nonnegative_float, default=None, metavar="SECONDS", help="end of the window (default: end)")
     parser.add_argument("--peaks", type=nonnegative_int, default=4, metavar="N", help="other peaks listed per channel (default 4)")
-    parser.add_argument("--namespace", default="/trum", help="topic namespace (default /trum)")
+    parser.add_argument("--namespace", default=None,
+                        help="topic namespace (default /trum, else the only one the log has)")
+    parser.add_argument("--drive-frequency", type=positive_float, default=None, metavar="HZ",
+                        help="drive frequency (default: from the log's electrical, samples or cmd/drive topic)")
     parser.add_argument("--json", action="store_true", help="print one JSON object instead of the tables")
     parser.add_argument("--plots", type=Path, default=None, metavar="DIR", help="write PNG figures into DIR")
 
 
-def run_means(traj: Trajectory) -> dict:
-    """Mean speed, torque, powers, efficiency and stator amplitude over a window."""
-    omega = float(traj.angular_velocity_rad_s[:, 2].mean())
-    p_in = float(traj.input_power_W.mean())
-    p_out = float(traj.output_power_W.mean())
-    return {"omega_z_rad_s": omega, "speed_rpm": omega * 60 / (2 * math.pi),
-            "motor_torque_Nm": float(traj.motor_torque_Nm.mean()), "input_power_W": p_in,
-            "output_power_W": p_out, "efficiency": p_out / p_in if p_in > 0 else None,
-            "stator_amplitude_m": float(np.hypot(traj.modal_m[:, 0], traj.modal_m[:, 1]).mean())}
-
-
-def _tip_waveform(path: Path, namespace: str, start_s: float, stop_s: float) -> tuple[np.ndarray, np.ndarray] | None:
-    """Full-rate arm-tip record of the window, or None when the log has no waveform topic."""
-    from trum_ros.io.trajectory_log import read_waveform
-
-    try:
-        t, vib = read_waveform(path, namespace)
-    except (KeyError, ValueError):
-        return None
-    keep = (t >= start_s) & (t < stop_s)
-    return (t[keep], vib[keep]) if keep.sum() > 16 else None
-
-
 def analyze(path: Path, start_s: float | None = None, stop_s: float | None = None, others: int = 4,
-            namespace: str = "/trum") -> tuple[Trajectory, dict]:
-    """Read a log and return its window and the analysis as a JSON-ready dict.
-
-    The arm-tip channels use the full-rate waveform topic when the other topics are
-    decimated below 2.5 samples per drive period (the drive line needs it).
+            namespace: str | None = None, drive_frequency_Hz: float | None = None) -> tuple[LogRecord, dict, dict]:
+    """Read a log and return what it holds, the analysis as a JSON-ready dict (see
+    :func:`~trum_ros.analysis.log_analysis.analyze_record`) and each channel's samples.
 
     Raises
     ------
     UsageError
-        The file is no MCAP log, or the window holds too few samples.
+        The file is no MCAP log, holds nothing to analyse, or its namespace is ambiguous.
     """
     from mcap.exceptions import McapError
 
-    from trum_ros.io.trajectory_log import read_trajectory
-
     try:
-        full = read_trajectory(path, namespace)
+        record = read_log_record(path, namespace)
+        result, sampled = analyze_record(record, start_s, stop_s, others, drive_frequency_Hz)
     except McapError as exc:
         raise UsageError(f"{path} is not a readable MCAP log ({exc})") from None
-    if len(full) < 16:
-        raise UsageError(f"{path} holds {len(full)} samples; too few to analyse")
-    t0, t1 = float(full.t_s[0]), float(full.t_s[-1])
-    start = min(t0 + DEFAULT_START_S, t0 + 0.5 * (t1 - t0)) if start_s is None else start_s
-    stop = t1 + 1.0 if stop_s is None else stop_s
-    traj = full.window(start, stop)
-    if len(traj) < 16:
-        raise UsageError(f"window [{start}, {stop}) s of {path} holds {len(traj)} samples")
-    f_drive = float(np.median(traj.drive_frequency_Hz))
-    waveform = _tip_waveform(path, namespace, start, stop) if traj.sample_rate_Hz < 2.5 * f_drive else None
-    rows = peak_table(traj, f_drive, others, waveform)
-    result = {"log": str(path), "window_s": [float(traj.t_s[0]), float(traj.t_s[-1])],
-              "samples": len(traj), "sample_rate_Hz": traj.sample_rate_Hz,
-              "tip_from_waveform": waveform is not None, "drive_frequency_Hz": f_drive,
-              "ripple_band_Hz": [100.0, 3000.0], "means": run_means(traj), "peaks": peaks_to_dict(rows),
-              "table": format_peak_table(rows, f_drive)}
-    return traj, result
+    except (LogContentError, NothingToAnalyse) as exc:
+        raise UsageError(str(exc)) from None
+    return record, result, sampled
+
+
+def _plots(record: LogRecord, result: dict, sampled: dict, out_dir: Path) -> list[Path]:
+    """The run's figures: all of them when the log holds every trajectory field, else the
+    channels' (their time signal and spectrum)."""
+    from trum_ros.analysis.plots import plot_signal, write_run_plots
+
+    f_drive = result["drive_frequency_Hz"]
+    traj = record.trajectory() if f_drive is not None else None
+    if traj is not None:
+        traj = traj.window(result["window_s"][0], result["window_s"][1] + 1e-12)
+        if len(traj) >= 16:
+            return write_run_plots(traj, f_drive, out_dir)
+    result["notes"].append("plots: the X-Y and speed figures need every topic of `trum simulate`; "
+                           "the channels' figures only")
+    return [plot_signal(CHANNEL_BY_NAME[name], float(data.series.t_s[0]), data.columns[CHANNEL_BY_NAME[name].column],
+                        data.sample_rate_Hz, f_drive, out_dir / f"{name}.png") for name, data in sampled.items()]
+
+
+def _value(value: float | None, scale: float, form: str, unit: str) -> str:
+    return "-" if value is None else f"{value * scale:{form}}{unit}"
 
 
 def run(args: argparse.Namespace) -> int:
-    from trum_ros.analysis.plots import write_run_plots
-
-    traj, result = analyze(args.log, args.start, args.stop, args.peaks, args.namespace)
+    record, result, sampled = analyze(args.log, args.start, args.stop, args.peaks, args.namespace,
+                                      args.drive_frequency)
     if args.plots is not None:
-        result["plots"] = [str(p) for p in write_run_plots(traj, result["drive_frequency_Hz"], args.plots)]
+        result["plots"] = [str(p) for p in _plots(record, result, sampled, args.plots)]
+    for line in result["missing"] + result["notes"]:
+        print(line, file=sys.stderr)
     if args.json:
         result.pop("table")
-        print(json.dumps(result, indent=2))
+        print(json.dumps(json_safe(result), indent=2, allow_nan=False))
         return 0
     m = result["means"]
     w = result["window_s"]
-    efficiency = "-" if m["efficiency"] is None else f"{100 * m['efficiency']:.2f} %"
+    f_drive = result["drive_frequency_Hz"]
+    rate = result["sample_rate_Hz"]
     print(f"{args.log}: window {w[0] * 1e3:.2f}-{w[1] * 1e3:.2f} ms, {result['samples']} samples at "
-          f"{result['sample_rate_Hz'] / 1e3:.1f} kHz, drive {result['drive_frequency_Hz'] / 1e3:.2f} kHz")
-    print(f"mean speed {m['omega_z_rad_s']:.3f} rad/s ({m['speed_rpm']:.1f} rpm), torque "
-          f"{m['motor_torque_Nm'] * 1e3:.4f} mN·m, P_in {m['input_power_W']:.4f} W, "
-          f"P_out {m['output_power_W']:.5f} W, efficiency {efficiency}, stator amplitude "
-          f"{m['stator_amplitude_m'] * 1e9:.1f} nm")
-    print(result["table"])
+          f"{_value(rate, 1e-3, '.1f', ' kHz')}, drive {_value(f_drive, 1e-3, '.2f', ' kHz')}")
+    print(f"mean speed {_value(m['omega_z_rad_s'], 1, '.3f', ' rad/s')} ({_value(m['speed_rpm'], 1, '.1f', ' rpm')}), "
+          f"torque {_value(m['motor_torque_Nm'], 1e3, '.4f', ' mN·m')}, "
+          f"P_in {_value(m['input_power_W'], 1, '.4f', ' W')}, P_out {_value(m['output_power_W'], 1, '.5f', ' W')}, "
+          f"efficiency {_value(m['efficiency'], 100, '.2f', ' %')}, "
+          f"stator amplitude {_value(m['stator_amplitude_m'], 1e9, '.1f', ' nm')}")
+    if result["table"]:
+        print(result["table"])
     if args.plots is not None:
         print(f"wrote {len(result['plots'])} figures to {args.plots}")
     return 0

@@ -106,7 +106,8 @@ class _Topic:
         return stamped_template(self.msgtype, self.frame_id)
 
 
-_TOPICS = (
+#: The logged topics, in table order.
+TOPICS = (
     _Topic("rotor/pose", "geometry_msgs/msg/PoseStamped",
            (_Field("position_m", 3), _Field("quaternion_xyzw", 4)), STATOR_FRAME),
     _Topic("rotor/twist", "geometry_msgs/msg/TwistStamped",
@@ -131,7 +132,7 @@ _TOPICS = (
          _Field("contact_moment_Nm", 3)), label="channels"),
 )
 
-_WIDTHS = {field.name: field.width for topic in _TOPICS for field in topic.fields
+_WIDTHS = {field.name: field.width for topic in TOPICS for field in topic.fields
            if field.column is None}
 """Columns of every logged trajectory field (1: an (n,) array)."""
 
@@ -265,7 +266,7 @@ def write_trajectory(
     with Ros2McapWriter(path) as writer:
         writer.add_metadata(METADATA_NAME, entries)
         channels = [(writer.add_channel(_topic_name(namespace, topic.suffix), topic.msgtype),
-                     topic, topic.template()) for topic in _TOPICS]
+                     topic, topic.template()) for topic in TOPICS]
         waveform = None
         if waveform_batch:
             waveform = (
@@ -366,7 +367,7 @@ def read_trajectory(path: PathLike, namespace: str = "/trum") -> Trajectory:
     ValueError
         If a topic is missing or its messages do not have the layout written.
     """
-    _, series = _read_series(path, namespace, _TOPICS)
+    _, series = _read_series(path, namespace, TOPICS)
     common = reduce(np.intersect1d, [stamps for stamps, _ in series.values()])
     fields: dict[str, np.ndarray] = {}
     for topic, (stamps, runs) in series.items():
