@@ -193,13 +193,14 @@ def analyze_record(record: LogRecord, start_s: float | None = None, stop_s: floa
     missing = []
     rows: list[ChannelPeaks] = []
     sampled: dict[str, Sampled] = {}
+    unanalysed: dict[str, list[str]] = {}
     for channel in CHANNELS:
         data = _channel_source(record, channel, start, stop, f_drive)
         if data is None:
-            where = " or ".join(providers(record.namespace, channel.column))
             held = record.source(channel.column)
-            missing.append(f"no {where} in {record.path}: {channel.name} not analysed" if held is None else
-                           f"{held.source} has under {MIN_SAMPLES} samples in the window: {channel.name} not analysed")
+            why = (f"no {' or '.join(providers(record.namespace, channel.column))} in {record.path}" if held is None
+                   else f"{held.source} has under {MIN_SAMPLES} samples in the window")
+            unanalysed.setdefault(why, []).append(channel.name)
             continue
         try:
             rows.append(signal_peaks(channel, data.columns[channel.column], data.sample_rate_Hz, f_drive, others))
@@ -207,6 +208,7 @@ def analyze_record(record: LogRecord, start_s: float | None = None, stop_s: floa
             notes.append(f"{channel.name} not analysed: {exc}")
             continue
         sampled[channel.name] = data
+    missing += [f"{why}: {', '.join(names)} not analysed" for why, names in unanalysed.items()]
     means, missing_means = run_means(record, start, stop)
     if not rows and all(v is None for v in means.values()):
         raise NothingToAnalyse(f"{record.path} holds nothing to analyse in the window [{start:g}, {stop:g}) s: "

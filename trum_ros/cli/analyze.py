@@ -110,7 +110,8 @@ def run(args: argparse.Namespace) -> int:
     rate = result["sample_rate_Hz"]
     print(f"{args.log}: window {w[0] * 1e3:.2f}-{w[1] * 1e3:.2f} ms, {result['samples']} samples at "
           f"{_value(rate, 1e-3, '.1f', ' kHz')}, drive {_value(f_drive, 1e-3, '.2f', ' kHz')}")
-    print(f"mean speed {_value(m['omega_z_rad_s'], 1, '.3f', ' rad/s')} ({_value(m['speed_rpm'], 1, '.1f', ' rpm')}), "
+    rpm = "" if m["speed_rpm"] is None else f" ({m['speed_rpm']:.1f} rpm)"
+    print(f"mean speed {_value(m['omega_z_rad_s'], 1, '.3f', ' rad/s')}{rpm}, "
           f"torque {_value(m['motor_torque_Nm'], 1e3, '.4f', ' mN·m')}, "
           f"P_in {_value(m['input_power_W'], 1, '.4f', ' W')}, P_out {_value(m['output_power_W'], 1, '.5f', ' W')}, "
           f"efficiency {_value(m['efficiency'], 100, '.2f', ' %')}, "

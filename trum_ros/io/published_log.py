@@ -337,8 +337,10 @@ def read_log_record(path: PathLike, namespace: str | None = None) -> LogRecord:
     """
     log = open_log(path)
     topics = log.topics()
-    namespace = choose_namespace(topics, namespace, path)
     notes: list[str] = []
+    if namespace is None and "/trum" not in namespaces(topics):
+        notes.append(f"{path}: no topics below /trum; read those below {choose_namespace(topics, None, path)}")
+    namespace = choose_namespace(topics, namespace, path)
     expected = {topic_name(namespace, t.suffix): t for t in TOPICS}
     waveform_name = topic_name(namespace, WAVEFORM_TOPIC)
     drive_name = topic_name(namespace, DRIVE_COMMAND_TOPIC)
