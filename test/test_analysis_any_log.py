@@ -143,7 +143,7 @@ def test_another_namespace_is_found_and_several_are_named(tmp_path, capsys):
     assert any("no /robot1/trum/arm_tip/vibration or /robot1/trum/arm_tip/waveform or /robot1/trum/samples in "
                in line and "tip_x, tip_y, tip_z not analysed" in line for line in err), err
     assert main(["analyze", str(one), "--namespace", "/trum"]) == 2
-    assert "has no known topic below /trum; it has them below /robot1/trum" in capsys.readouterr().err
+    assert "has no topic of the run below /trum; it has them below /robot1/trum" in capsys.readouterr().err
 
     two = tmp_path / "two.mcap"
     with Ros2McapWriter(two) as log:

@@ -162,7 +162,7 @@ def choose_namespace(topics: dict[str, str], namespace: str | None, path: PathLi
         if (namespace.rstrip("/") or "/") in found:
             return namespace
         where = f"; it has them below {', '.join(found)}" if found else ""
-        raise LogContentError(f"{path} has no known topic below {namespace}{where}")
+        raise LogContentError(f"{path} has no topic of the run below {namespace}{where}")
     if not found:
         listed = ", ".join(f"{t} ({m})" for t, m in sorted(topics.items())) or "no topics"
         known = ", ".join(f"NS/{s}" for s in KNOWN_SUFFIXES)

@@ -48,11 +48,10 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
-from functools import reduce
 
 import numpy as np
 
-from trum_ros.io.mcap_log import PathLike, Ros2McapWriter, open_log
+from trum_ros.io.mcap_log import PathLike, Ros2McapWriter
 from trum_ros.io.ros2_messages import (
     FLOAT64_MULTI_ARRAY,
     JOINT_STATE,
@@ -276,56 +275,6 @@ def write_trajectory(
                        waveform)
 
 
-def _decode(msgtype: str, datas: list[bytes]) -> list[tuple[CdrTemplate, np.ndarray]]:
-    """Decode messages run by run of equal layout; (template, values) per run."""
-    runs: list[tuple[CdrTemplate, np.ndarray]] = []
-    begin = 0
-    while begin < len(datas):
-        length = len(datas[begin])
-        end = begin
-        while end < len(datas) and len(datas[end]) == length:
-            end += 1
-        template = CdrTemplate.from_message(msgtype, datas[begin])
-        runs.append((template, template.decode_many(datas[begin:end])))
-        begin = end
-    return runs
-
-
-def _joint_columns(template: CdrTemplate, values: np.ndarray) -> np.ndarray:
-    """Position, velocity and effort of the arm joint from JointState values."""
-    names = template.strings[1:]
-    if ARM_JOINT not in names or template.width != 3 * len(names):
-        raise ValueError(f"joint states lack position, velocity and effort of {ARM_JOINT}")
-    index = names.index(ARM_JOINT)
-    return values[:, [index, len(names) + index, 2 * len(names) + index]]
-
-
-def _read_series(
-    path: PathLike, namespace: str, topics: tuple[_Topic, ...],
-) -> tuple[dict[str, str], dict[_Topic, tuple[np.ndarray, list[np.ndarray]]]]:
-    """Log metadata; per topic the log times (ns, sorted) and the values, run by run."""
-    log = open_log(path)
-    names = {_topic_name(namespace, topic.suffix): topic for topic in topics}
-    available = log.topics()
-    for name, topic in names.items():
-        if available.get(name) != topic.msgtype:
-            raise ValueError(f"log has no topic {name} of type {topic.msgtype}")
-    raw: dict[str, tuple[list[int], list[bytes]]] = {name: ([], []) for name in names}
-    for name, stamp, data in log.raw_messages(names, log_time_order=False):
-        raw[name][0].append(stamp)
-        raw[name][1].append(data)
-    series = {}
-    for name, (stamps, datas) in raw.items():
-        topic = names[name]
-        times = np.asarray(stamps, dtype=np.int64)
-        order = np.argsort(times, kind="stable")
-        runs = _decode(topic.msgtype, [datas[k] for k in order])
-        if topic.msgtype == JOINT_STATE:
-            runs = [(template, _joint_columns(template, values)) for template, values in runs]
-        series[topic] = (times[order], [values for _, values in runs])
-    return log.metadata().get(METADATA_NAME, {}), series
-
-
 def tilt_from_quaternion(quaternion_xyzw: np.ndarray) -> np.ndarray:
     """Tilt angles of orientations in the ``R = Rx(a) Ry(b) Rz(c)`` parametrisation.
 
@@ -365,24 +314,18 @@ def read_trajectory(path: PathLike, namespace: str = "/trum") -> Trajectory:
     Raises
     ------
     ValueError
-        If a topic is missing or its messages do not have the layout written.
+        If a topic is missing or its messages do not have the layout written (see
+        :func:`~trum_ros.io.published_log.read_log_record`, which reads any subset).
     """
-    _, series = _read_series(path, namespace, TOPICS)
-    common = reduce(np.intersect1d, [stamps for stamps, _ in series.values()])
-    fields: dict[str, np.ndarray] = {}
-    for topic, (stamps, runs) in series.items():
-        if any(values.shape[1] != topic.width for values in runs):
-            raise ValueError(f"{topic.suffix} messages do not carry {topic.width} values")
-        values = np.concatenate(runs) if runs else np.empty((0, topic.width))
-        selected = values[np.searchsorted(stamps, common)]
-        column = 0
-        for field in topic.fields:
-            if field.column is None:
-                part = selected[:, column:column + field.width]
-                fields[field.name] = part[:, 0] if field.width == 1 else part
-            column += field.width
-    return Trajectory(
-        t_s=common * 1e-9, tilt_rad=tilt_from_quaternion(fields["quaternion_xyzw"]), **fields)
+    from trum_ros.io.published_log import read_log_record  # (it reads the topics of this module)
+
+    record = read_log_record(path, namespace)
+    traj = record.trajectory()
+    if traj is None:
+        absent = [name for name in (_topic_name(namespace, topic.suffix) for topic in TOPICS)
+                  if all(s.source != name for s in record.series)]
+        raise ValueError(f"log has no topic {', '.join(absent)}" + "".join(f"; {note}" for note in record.notes))
+    return traj
 
 
 def read_waveform(path: PathLike, namespace: str = "/trum") -> tuple[np.ndarray, np.ndarray]:
@@ -391,7 +334,7 @@ def read_waveform(path: PathLike, namespace: str = "/trum") -> tuple[np.ndarray,
     Parameters
     ----------
     path : str or os.PathLike
-        Log file written with ``waveform_batch > 0``.
+        Log file written with ``waveform_batch > 0`` (or by the sim node).
     namespace : str, optional
         Topic namespace.
 
@@ -401,15 +344,16 @@ def read_waveform(path: PathLike, namespace: str = "/trum") -> tuple[np.ndarray,
         Sample times.
     vibration_m : numpy.ndarray, shape (m, 3)
         ``arm_tip_vibration_m`` at those times.
+
+    Raises
+    ------
+    ValueError
+        The log has no readable waveform topic.
     """
-    topic = _Topic(WAVEFORM_TOPIC, FLOAT64_MULTI_ARRAY, ())
-    metadata, series = _read_series(path, namespace, (topic,))
-    period_s = float(metadata["waveform_sample_period_s"])
-    stamps, runs = series[topic]
-    if any(values.shape[1] % 3 for values in runs):
-        raise ValueError("waveform messages do not hold xyz triples")
-    samples = [values.shape[1] // 3 for values in runs for _ in range(len(values))]
-    offsets = np.concatenate([np.arange(count) for count in samples] or [np.empty(0)])
-    t_s = np.repeat(stamps, samples) * 1e-9 + np.where(offsets > 0, offsets * period_s, 0.0)
-    vibration = np.concatenate([values.reshape(-1, 3) for values in runs] or [np.empty((0, 3))])
-    return t_s, vibration
+    from trum_ros.io.published_log import TIP_COLUMNS, read_log_record
+
+    record = read_log_record(path, namespace)
+    if record.waveform is None:
+        raise ValueError(f"log has no topic {_topic_name(namespace, WAVEFORM_TOPIC)}"
+                         + "".join(f"; {note}" for note in record.notes))
+    return record.waveform.t_s, np.column_stack([record.waveform.columns[c] for c in TIP_COLUMNS])
