@@ -22,16 +22,17 @@ EXAMPLES = (
     CASE1_RUN,
     Example("trum analyze runs/case1.mcap --start 0.005 --plots runs/case1_plots", needs=(CASE1_RUN,)),
     Example("trum analyze runs/case1.mcap --json > runs/case1_peaks.json", needs=(CASE1_RUN,)),
+    "a log of some of the sim node's topics (the record node's, the sim's own, ros2 bag record's)",
     Example("ros2 bag record -s mcap -o runs/bag /trum/rotor/pose /trum/joint_states /trum/arm_tip/waveform",
-            "a few of the sim node's topics", requires="ros2cli"),
-    Example("trum analyze runs/bag/bag_0.mcap --drive-frequency 121e3", "what is missing is named",
             requires="ros2cli"),
+    Example("trum analyze runs/bag/bag_0.mcap --drive-frequency 121e3", requires="ros2cli"),
 )
-EPILOG = render_epilog(EXAMPLES) + (
+EPILOG = render_epilog(EXAMPLES, (
     "\nWhat the log lacks is named, one line each, on stderr (and under 'missing' in --json): the rotor's\n"
-    "channels need NS/rotor/pose (and joint_states for θz), the arm tip NS/arm_tip/vibration or\n"
-    "NS/arm_tip/waveform, the means twist or joint_states, electrical and stator/modal. A topic at fs\n"
-    "shows lines up to fs/2: the drive line (~121 kHz) needs the waveform or NS/samples.\n")
+    "channels need NS/rotor/pose (θz NS/joint_states), the arm tip NS/arm_tip/vibration or\n"
+    "NS/arm_tip/waveform, the means NS/rotor/twist or NS/joint_states, NS/electrical and NS/stator/modal\n"
+    "(NS/samples holds them all). A topic sampled at fs shows lines up to fs/2 only: the drive line\n"
+    "(~121 kHz) needs the waveform or NS/samples. See docs/analysis.md."))
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
