@@ -207,3 +207,25 @@ def test_plots_of_a_partial_log_are_the_channels_figures(tmp_path, capsys):
     assert sorted(p.name for p in (tmp_path / "plots").iterdir()) == sorted(
         f"{c}.png" for c in ("theta_x", "theta_y", "x", "y", "z"))
     assert "the X-Y and speed figures need every topic" in captured.err
+
+
+def test_joint_states_of_a_prefixed_joint_without_effort_and_a_topic_of_another_type(tmp_path):
+    """A JointState of ``robot1/trum_arm_joint`` with position and velocity only gives θz and
+    the speed, no torque; a known topic name of another type is noted and skipped."""
+    from trum_ros.io.ros2_messages import encode_joint_state, encode_point_stamped
+
+    path = tmp_path / "joints.mcap"
+    with Ros2McapWriter(path) as log:
+        joints = log.add_channel("/trum/joint_states", "sensor_msgs/msg/JointState")
+        pose = log.add_channel("/trum/rotor/pose", "geometry_msgs/msg/PointStamped")
+        for k in range(100):
+            stamp = 1_000_000 * k
+            log.write(joints, stamp, encode_joint_state(stamp, ["robot1/trum_arm_joint", "other"],
+                                                        [-0.1 * k, 5.0], [-100.0, 0.0], []))
+            log.write(pose, stamp, encode_point_stamped(stamp, "trum_stator", [0.0, 0.0, 0.0]))
+    record = read_log_record(path)
+    (joint_states,) = record.series
+    assert sorted(joint_states.columns) == ["angular_velocity_rad_s[2]", "theta_z_rad"]
+    assert np.all(joint_states.columns["angular_velocity_rad_s[2]"] == -100.0)
+    assert record.notes == ("/trum/rotor/pose is geometry_msgs/msg/PointStamped, not geometry_msgs/msg/PoseStamped: "
+                            "not read",)

@@ -28,12 +28,14 @@ from trum_ros.io.mcap_log import LogReader, PathLike, open_log
 from trum_ros.io.ros2_messages import FLOAT64_MULTI_ARRAY, JOINT_STATE, CdrTemplate
 from trum_ros.io.ros2_messages.cdr import CdrReader
 from trum_ros.io.sample_log import SAMPLES_TOPIC, read_samples, rows_trajectory, sample_columns, trajectory_rows
-from trum_ros.io.trajectory_log import ARM_JOINT, METADATA_NAME, TOPICS, WAVEFORM_TOPIC, tilt_from_quaternion
+from trum_ros.io.trajectory_log import (ARM_JOINT, METADATA_NAME, TOPICS, WAVEFORM_TOPIC, LoggedTopic,
+                                       tilt_from_quaternion)
 from trum_ros.model.trajectory import Trajectory
 
 DRIVE_COMMAND_TOPIC = "cmd/drive"
-#: Topics below a namespace that this reader understands (their suffixes).
-KNOWN_SUFFIXES = tuple(topic.suffix for topic in TOPICS) + (WAVEFORM_TOPIC, SAMPLES_TOPIC)
+#: Topics below a namespace that this reader understands: suffix -> type.
+KNOWN_TOPICS = {**{topic.suffix: topic.msgtype for topic in TOPICS},
+                WAVEFORM_TOPIC: FLOAT64_MULTI_ARRAY, SAMPLES_TOPIC: FLOAT64_MULTI_ARRAY}
 TIP_COLUMNS = ("arm_tip_vibration_m[0]", "arm_tip_vibration_m[1]", "arm_tip_vibration_m[2]")
 
 
@@ -139,11 +141,11 @@ def trajectory_column(traj: Trajectory, column: str) -> np.ndarray:
 
 
 def namespaces(topics: dict[str, str]) -> list[str]:
-    """The namespaces below which a log holds a known topic, sorted."""
+    """The namespaces below which a log holds a known topic of its type, sorted."""
     found = set()
-    for topic in topics:
-        for suffix in KNOWN_SUFFIXES:
-            if topic.endswith("/" + suffix):
+    for topic, msgtype in topics.items():
+        for suffix, known in KNOWN_TOPICS.items():
+            if topic.endswith("/" + suffix) and msgtype == known:
                 found.add(topic[:-len(suffix) - 1] or "/")
     return sorted(found)
 
@@ -165,7 +167,7 @@ def choose_namespace(topics: dict[str, str], namespace: str | None, path: PathLi
         raise LogContentError(f"{path} has no topic of the run below {namespace}{where}")
     if not found:
         listed = ", ".join(f"{t} ({m})" for t, m in sorted(topics.items())) or "no topics"
-        known = ", ".join(f"NS/{s}" for s in KNOWN_SUFFIXES)
+        known = ", ".join(f"NS/{s}" for s in KNOWN_TOPICS)
         raise LogContentError(f"{path} holds nothing to analyse: {listed}; analysable are {known}")
     if "/trum" in found:
         return "/trum"
@@ -242,7 +244,7 @@ def _multi_array_offset(data: bytes) -> int:
     return reader.uint32()
 
 
-def _topic_series(name: str, topic, stamps: np.ndarray, datas: list[bytes]) -> Series:
+def _topic_series(name: str, topic: LoggedTopic, stamps: np.ndarray, datas: list[bytes]) -> Series:
     """The columns a ``trum simulate`` topic carries (its fields of the trajectory)."""
     if topic.msgtype == JOINT_STATE:
         values = _joint_values(datas)
@@ -263,11 +265,12 @@ def _topic_series(name: str, topic, stamps: np.ndarray, datas: list[bytes]) -> S
     if "quaternion_xyzw[0]" in columns:
         tilt = tilt_from_quaternion(np.column_stack([columns[f"quaternion_xyzw[{k}]"] for k in range(4)]))
         columns.update({"tilt_rad[0]": tilt[:, 0], "tilt_rad[1]": tilt[:, 1]})
+    # (a JointState may leave velocity or effort empty: such a column is dropped)
     order = np.argsort(stamps, kind="stable")
-    keep = {k: v[order] for k, v in columns.items()}
-    finite = np.all(np.isfinite(np.column_stack(list(keep.values()))), axis=1)
-    if not finite.any():
+    keep = {k: v[order] for k, v in columns.items() if np.isfinite(v).any()}
+    if not keep:
         raise ValueError("no message carries the values")
+    finite = np.all(np.isfinite(np.column_stack(list(keep.values()))), axis=1)
     return Series(name, stamps[order][finite] * 1e-9, {k: v[finite] for k, v in keep.items()})
 
 

@@ -83,7 +83,7 @@ class _Field:
 
 
 @dataclass(frozen=True)
-class _Topic:
+class LoggedTopic:
     """One logged topic: name below the namespace, type, fields and constant layout."""
 
     suffix: str
@@ -107,25 +107,25 @@ class _Topic:
 
 #: The logged topics, in table order.
 TOPICS = (
-    _Topic("rotor/pose", "geometry_msgs/msg/PoseStamped",
+    LoggedTopic("rotor/pose", "geometry_msgs/msg/PoseStamped",
            (_Field("position_m", 3), _Field("quaternion_xyzw", 4)), STATOR_FRAME),
-    _Topic("rotor/twist", "geometry_msgs/msg/TwistStamped",
+    LoggedTopic("rotor/twist", "geometry_msgs/msg/TwistStamped",
            (_Field("velocity_m_s", 3), _Field("angular_velocity_rad_s", 3)), STATOR_FRAME),
-    _Topic(
+    LoggedTopic(
         "joint_states", JOINT_STATE,
         (_Field("theta_z_rad", 1), _Field("angular_velocity_rad_s", 1, column=2),
          _Field("motor_torque_Nm", 1))),
-    _Topic("arm_tip/position", "geometry_msgs/msg/PointStamped",
+    LoggedTopic("arm_tip/position", "geometry_msgs/msg/PointStamped",
            (_Field("arm_tip_position_m", 3),), STATOR_FRAME),
-    _Topic("arm_tip/vibration", "geometry_msgs/msg/Vector3Stamped",
+    LoggedTopic("arm_tip/vibration", "geometry_msgs/msg/Vector3Stamped",
            (_Field("arm_tip_vibration_m", 3),), ARM_TIP_FRAME),
-    _Topic("stator/modal", FLOAT64_MULTI_ARRAY,
+    LoggedTopic("stator/modal", FLOAT64_MULTI_ARRAY,
            (_Field("modal_m", 2), _Field("modal_velocity_m_s", 2)), label="modal"),
-    _Topic(
+    LoggedTopic(
         "electrical", FLOAT64_MULTI_ARRAY,
         (_Field("voltage_V", 2), _Field("current_A", 2), _Field("input_power_W", 1),
          _Field("output_power_W", 1), _Field("drive_frequency_Hz", 1)), label="channels"),
-    _Topic(
+    LoggedTopic(
         "contact", FLOAT64_MULTI_ARRAY,
         (_Field("contact_fraction", 1), _Field("contact_force_N", 3),
          _Field("contact_moment_Nm", 3)), label="channels"),
@@ -158,7 +158,7 @@ def _checked_fields(traj: Trajectory) -> dict[str, np.ndarray]:
     return arrays
 
 
-def _columns(arrays: dict[str, np.ndarray], topic: _Topic, rows: np.ndarray) -> np.ndarray:
+def _columns(arrays: dict[str, np.ndarray], topic: LoggedTopic, rows: np.ndarray) -> np.ndarray:
     parts = []
     for field in topic.fields:
         array = arrays[field.name][rows]
@@ -202,7 +202,7 @@ def _waveform_messages(
 
 
 def _write_samples(
-    writer: Ros2McapWriter, channels: list[tuple[int, _Topic, CdrTemplate]],
+    writer: Ros2McapWriter, channels: list[tuple[int, LoggedTopic, CdrTemplate]],
     arrays: dict[str, np.ndarray], times_ns: np.ndarray, rows: np.ndarray,
     waveform: tuple[int, list[tuple[int, int, bytes]]] | None,
 ) -> None:
