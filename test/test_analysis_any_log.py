@@ -107,6 +107,8 @@ def test_published_topics_give_the_ripple_and_drive_lines(tmp_path, capsys):
     assert peaks["tip_x"]["drive_line_amplitude"] == pytest.approx(1.184, rel=0.02)
     assert peaks["x"]["drive_line_amplitude"] is None  # 121 kHz lies above the pose's 12.1 kHz Nyquist
     assert result["means"]["omega_z_rad_s"] == pytest.approx(SPIN)  # from joint_states
+    # x: 54.72 nm at 1165.5 Hz and 3.0 nm at 60 kHz (aliased to 11.6 kHz), RMS of the raw samples
+    assert result["rms"]["x"] == pytest.approx(np.sqrt((54.72 ** 2 + 3.0 ** 2) / 2), rel=0.02)
     assert result["means"]["motor_torque_Nm"] == pytest.approx(-1.2e-3)
     assert result["means"]["input_power_W"] is None and result["means"]["efficiency"] is None
     assert any(line.startswith("no /trum/electrical or /trum/samples in ") and "efficiency not computed" in line

@@ -85,7 +85,7 @@ def test_the_recorded_topics_analyse_like_the_sims_own_log(logs, capsys):
     """Same run: rippling-band maxima within 1 % in frequency, and lines inside the band (not
     a band-edge maximum, which is leakage from a line outside it) within 5 % in amplitude (the
     pose at 20 kHz against the full-rate samples); the arm tip's drive line within 1 % (both
-    full rate); the mean speed within 0.1 %."""
+    full rate); RMS about the mean within 5 %; the mean speed within 0.1 %."""
     recorded, _ = _analyze(capsys, logs[0])
     own, _ = _analyze(capsys, logs[1])
     for name, row in own["peaks"].items():
@@ -94,6 +94,9 @@ def test_the_recorded_topics_analyse_like_the_sims_own_log(logs, capsys):
         assert other["ripple"]["at_band_edge"] == row["ripple"]["at_band_edge"], name
         if not row["ripple"]["at_band_edge"]:
             assert other["ripple"]["amplitude"] == pytest.approx(row["ripple"]["amplitude"], rel=0.05), name
+    assert own["peaks"]["tip_z"]["drive_line_amplitude"] is not None, own["sources"]["tip_z"]
     assert recorded["peaks"]["tip_z"]["drive_line_amplitude"] == pytest.approx(
         own["peaks"]["tip_z"]["drive_line_amplitude"], rel=0.01)
+    for name, value in own["rms"].items():
+        assert recorded["rms"][name] == pytest.approx(value, rel=0.05, abs=1e-12), name
     assert recorded["means"]["omega_z_rad_s"] == pytest.approx(own["means"]["omega_z_rad_s"], rel=5e-3)

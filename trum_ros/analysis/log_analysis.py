@@ -73,6 +73,12 @@ def uniform(series: Series) -> Sampled:
                    why)
 
 
+def rms_about_mean(values: np.ndarray) -> float:
+    """Root mean square about the mean of raw samples (point samples of a signal not locked
+    to the sampling give its RMS without bias, whatever lines alias)."""
+    return float(np.sqrt(np.mean((values - values.mean()) ** 2)))
+
+
 def _span(record: LogRecord) -> tuple[float, float]:
     """First and last time of the state series (of the waveform when it is all there is)."""
     series = [s for s in record.series if len(s)] or ([record.waveform] if record.waveform else [])
@@ -176,6 +182,7 @@ def analyze_record(record: LogRecord, start_s: float | None = None, stop_s: floa
     result : ``log``, ``namespace``, ``window_s``, ``samples`` and ``sample_rate_Hz`` (of
         the first channel's source), ``tip_from_waveform``, ``drive_frequency_Hz`` (None when
         unknown) and its ``drive_frequency_source``, ``ripple_band_Hz``, ``means``, ``peaks``,
+        ``rms`` (channel -> RMS about the mean of its raw samples, in the channel's unit),
         ``sources`` (channel -> topic, sample rate, whether resampled), ``missing`` and
         ``notes`` (one line each), ``table``.
     sampled : channel name -> the samples it was analysed on.
@@ -194,6 +201,7 @@ def analyze_record(record: LogRecord, start_s: float | None = None, stop_s: floa
     rows: list[ChannelPeaks] = []
     sampled: dict[str, Sampled] = {}
     unanalysed: dict[str, list[str]] = {}
+    rms: dict[str, float] = {}
     for channel in CHANNELS:
         data = _channel_source(record, channel, start, stop, f_drive)
         if data is None:
@@ -208,6 +216,7 @@ def analyze_record(record: LogRecord, start_s: float | None = None, stop_s: floa
             notes.append(f"{channel.name} not analysed: {exc}")
             continue
         sampled[channel.name] = data
+        rms[channel.name] = rms_about_mean(channel.scale * channel.prepare(data.series.columns[channel.column]))
     missing += [f"{why}: {', '.join(names)} not analysed" for why, names in unanalysed.items()]
     means, missing_means = run_means(record, start, stop)
     if not rows and all(v is None for v in means.values()):
@@ -241,7 +250,7 @@ def analyze_record(record: LogRecord, start_s: float | None = None, stop_s: floa
               "tip_from_waveform": any(d.series is not None and record.waveform is not None
                                        and d.series.source == record.waveform.source for d in sampled.values()),
               "drive_frequency_Hz": f_drive, "drive_frequency_source": f_source,
-              "ripple_band_Hz": list(RIPPLE_BAND_HZ), "means": means, "peaks": peaks_to_dict(rows),
+              "ripple_band_Hz": list(RIPPLE_BAND_HZ), "means": means, "peaks": peaks_to_dict(rows), "rms": rms,
               "sources": sources, "missing": missing, "notes": notes,
               "table": format_peak_table(rows, f_drive) if rows else ""}
     return result, sampled

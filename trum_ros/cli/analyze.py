@@ -119,6 +119,8 @@ def run(args: argparse.Namespace) -> int:
           f"stator amplitude {_value(m['stator_amplitude_m'], 1e9, '.1f', ' nm')}")
     if result["table"]:
         print(result["table"])
+        print("RMS about the mean: " + ", ".join(f"{name} {value:.4g} {result['peaks'][name]['unit']}"
+                                                 for name, value in result["rms"].items()))
     if args.plots is not None:
         print(f"wrote {len(result['plots'])} figures to {args.plots}")
     return 0
