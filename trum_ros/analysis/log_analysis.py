@@ -58,10 +58,18 @@ class Sampled:
 def uniform(series: Series) -> Sampled:
     """The series on a uniform grid: its own samples when every interval lies within
     :data:`INTERVAL_TOLERANCE` of the median, else linearly interpolated onto a grid of
-    about the median interval over the same span."""
+    about the median interval over the same span.
+
+    Raises
+    ------
+    ValueError
+        Most sample times repeat.
+    """
     dt = np.diff(series.t_s)
     median = float(np.median(dt))
-    deviation = float(np.max(np.abs(dt - median))) / median if median > 0 else math.inf
+    if median <= 0:
+        raise ValueError(f"{series.source}: most sample times repeat")
+    deviation = float(np.max(np.abs(dt - median))) / median
     if deviation <= INTERVAL_TOLERANCE:
         return Sampled(series, series.sample_rate_Hz, series.columns, None)
     span = float(series.t_s[-1] - series.t_s[0])
@@ -165,6 +173,21 @@ def run_means(record: LogRecord, start_s: float, stop_s: float) -> tuple[dict, l
             "stator_amplitude_m": amplitude}, missing
 
 
+def _sampling_notes(record: LogRecord, sampled: dict[str, Sampled], f_drive: float | None) -> list[str]:
+    """A line per interpolated topic and per topic too slow for the drive line or the band."""
+    notes = [f"{topic}: {why}; interpolated linearly onto a uniform grid for the spectra"
+             for topic, why in sorted({(d.series.source, d.resampled) for d in sampled.values() if d.resampled})]
+    for topic, rate in sorted({(d.series.source, d.sample_rate_Hz) for d in sampled.values()}):
+        if f_drive is not None and rate < 2.0 * f_drive:
+            full_rate = (f"{record.topic('arm_tip/waveform')} or {record.topic('samples')}"
+                         if topic.endswith("/arm_tip/vibration") else record.topic("samples"))
+            notes.append(f"{topic} at {rate / 1e3:.4g} kHz shows lines up to {rate / 2e3:.4g} kHz (higher ones alias): "
+                         f"the drive line ({f_drive / 1e3:.4g} kHz) of its channels needs {full_rate}")
+        if rate < 2.0 * RIPPLE_BAND_HZ[1]:
+            notes.append(f"{topic} at {rate:.4g} Hz covers the rippling band only up to {rate / 2:.4g} Hz")
+    return notes
+
+
 def analyze_record(record: LogRecord, start_s: float | None = None, stop_s: float | None = None,
                    others: int = 4, drive_frequency_Hz: float | None = None) -> tuple[dict, dict[str, Sampled]]:
     """The analysis of a log's window as a JSON-ready dict, and the samples of each channel.
@@ -203,17 +226,18 @@ def analyze_record(record: LogRecord, start_s: float | None = None, stop_s: floa
     unanalysed: dict[str, list[str]] = {}
     rms: dict[str, float] = {}
     for channel in CHANNELS:
-        data = _channel_source(record, channel, start, stop, f_drive)
+        try:
+            data = _channel_source(record, channel, start, stop, f_drive)
+            if data is not None:
+                rows.append(signal_peaks(channel, data.columns[channel.column], data.sample_rate_Hz, f_drive, others))
+        except ValueError as exc:  # sample times that do not advance, a rate below the rippling band
+            notes.append(f"{channel.name} not analysed: {exc}")
+            continue
         if data is None:
             held = record.source(channel.column)
             why = (f"no {' or '.join(providers(record.namespace, channel.column))} in {record.path}" if held is None
                    else f"{held.source} has under {MIN_SAMPLES} samples in the window")
             unanalysed.setdefault(why, []).append(channel.name)
-            continue
-        try:
-            rows.append(signal_peaks(channel, data.columns[channel.column], data.sample_rate_Hz, f_drive, others))
-        except ValueError as exc:  # a rate below the rippling band
-            notes.append(f"{channel.name} not analysed: {exc}")
             continue
         sampled[channel.name] = data
         rms[channel.name] = rms_about_mean(channel.scale * channel.prepare(data.series.columns[channel.column]))
@@ -226,31 +250,20 @@ def analyze_record(record: LogRecord, start_s: float | None = None, stop_s: floa
     if f_drive is None:
         missing.append(f"no {record.topic('electrical')}, {record.topic('samples')} or {record.topic('cmd/drive')} "
                        f"in {record.path}: no drive frequency, drive line not computed (give it with --drive-frequency)")
-    sources = {}
-    for name, data in sampled.items():
-        nyquist = 0.5 * data.sample_rate_Hz
-        sources[name] = {"topic": data.series.source, "sample_rate_Hz": data.sample_rate_Hz,
-                         "shows_up_to_Hz": nyquist, "resampled": data.resampled is not None}
-    for topic, why in sorted({(d.series.source, d.resampled) for d in sampled.values() if d.resampled}):
-        notes.append(f"{topic}: {why}; interpolated linearly onto a uniform grid for the spectra")
-    for topic, rate in sorted({(d.series.source, d.sample_rate_Hz) for d in sampled.values()}):
-        if f_drive is not None and rate < 2.0 * f_drive:
-            full_rate = (f"{record.topic('arm_tip/waveform')} or {record.topic('samples')}"
-                         if topic.endswith("/arm_tip/vibration") else record.topic("samples"))
-            notes.append(f"{topic} at {rate / 1e3:.4g} kHz shows lines up to {rate / 2e3:.4g} kHz (higher ones alias): "
-                         f"the drive line ({f_drive / 1e3:.4g} kHz) of its channels needs {full_rate}")
-        if rate < 2.0 * RIPPLE_BAND_HZ[1]:
-            notes.append(f"{topic} at {rate:.4g} Hz covers the rippling band only up to {rate / 2:.4g} Hz")
+    notes += _sampling_notes(record, sampled, f_drive)
     first = next(iter(sampled.values()), None)
     window = first.series if first is not None else None
     result = {"log": record.path, "namespace": record.namespace,
               "window_s": [float(window.t_s[0]), float(window.t_s[-1])] if window is not None else [start, stop],
               "samples": len(window) if window is not None else 0,
               "sample_rate_Hz": first.sample_rate_Hz if first is not None else None,
-              "tip_from_waveform": any(d.series is not None and record.waveform is not None
-                                       and d.series.source == record.waveform.source for d in sampled.values()),
+              "tip_from_waveform": record.waveform is not None and any(
+                  d.series.source == record.waveform.source for d in sampled.values()),
               "drive_frequency_Hz": f_drive, "drive_frequency_source": f_source,
               "ripple_band_Hz": list(RIPPLE_BAND_HZ), "means": means, "peaks": peaks_to_dict(rows), "rms": rms,
-              "sources": sources, "missing": missing, "notes": notes,
+              "sources": {name: {"topic": d.series.source, "sample_rate_Hz": d.sample_rate_Hz,
+                                 "shows_up_to_Hz": 0.5 * d.sample_rate_Hz, "resampled": d.resampled is not None}
+                          for name, d in sampled.items()},
+              "missing": missing, "notes": notes,
               "table": format_peak_table(rows, f_drive) if rows else ""}
     return result, sampled

@@ -98,8 +98,8 @@ class LogRecord:
     notes: tuple[str, ...]
 
     def source(self, column: str) -> Series | None:
-        """The best series holding ``column``, or None."""
-        return next((s for s in self.series if column in s.columns), None)
+        """The best series holding samples of ``column``, or None."""
+        return next((s for s in self.series if column in s.columns and len(s)), None)
 
     def topic(self, suffix: str) -> str:
         """The full name of a topic below the namespace."""
@@ -341,9 +341,10 @@ def read_log_record(path: PathLike, namespace: str | None = None) -> LogRecord:
     log = open_log(path)
     topics = log.topics()
     notes: list[str] = []
-    if namespace is None and "/trum" not in namespaces(topics):
-        notes.append(f"{path}: no topics below /trum; read those below {choose_namespace(topics, None, path)}")
-    namespace = choose_namespace(topics, namespace, path)
+    chosen = choose_namespace(topics, namespace, path)
+    if namespace is None and chosen != "/trum":
+        notes.append(f"{path}: no topics below /trum; read those below {chosen}")
+    namespace = chosen
     expected = {topic_name(namespace, t.suffix): t for t in TOPICS}
     waveform_name = topic_name(namespace, WAVEFORM_TOPIC)
     drive_name = topic_name(namespace, DRIVE_COMMAND_TOPIC)
