@@ -23,11 +23,13 @@ STATE_STEP = 45
 WAVEFORM_BATCH = 1089
 
 
-def _published(traj, namespace: str, topics: tuple[str, ...]) -> list[tuple[str, str, list[tuple[int, bytes]]]]:
+def _published(traj, namespace: str, topics: tuple[str, ...],
+               clock_ns: int = 0) -> list[tuple[str, str, list[tuple[int, bytes]]]]:
     """(topic, type, [(log time, data)]) of the state topics at the state rate and the waveform
-    in the sim node's layout ([sec, nanosec, period, x, y, z, ...], data_offset 3)."""
+    in the sim node's layout ([sec, nanosec, period, x, y, z, ...], data_offset 3), stamped
+    ``clock_ns`` + sim time."""
     rows = np.arange(0, len(traj), STATE_STEP)
-    stamps = np.rint(traj.t_s[rows] * 1e9).astype(np.int64)
+    stamps = clock_ns + np.rint(traj.t_s[rows] * 1e9).astype(np.int64)
     state = {
         "rotor/pose": ("geometry_msgs/msg/PoseStamped", stamped_template("geometry_msgs/msg/PoseStamped", STATOR_FRAME),
                        np.hstack([traj.position_m[rows], traj.quaternion_xyzw[rows]])),
@@ -49,23 +51,25 @@ def _published(traj, namespace: str, topics: tuple[str, ...]) -> list[tuple[str,
             messages = []
             for begin in range(0, len(traj), WAVEFORM_BATCH):
                 tip = traj.arm_tip_vibration_m[begin:begin + WAVEFORM_BATCH]
-                sec, nanosec = divmod(int(round(traj.t_s[begin] * 1e9)), 1_000_000_000)
+                stamp = clock_ns + int(round(traj.t_s[begin] * 1e9))
+                sec, nanosec = divmod(stamp, 1_000_000_000)
                 data = encode_float64_multi_array(np.concatenate([[sec, nanosec, 1.0 / RATE], tip.ravel()]),
                                                   [("samples", len(tip), 3 * len(tip)), ("xyz", 3, 3)], data_offset=3)
-                messages.append((int(round(traj.t_s[begin] * 1e9)) + 5_000_000, data))
+                messages.append((stamp + 5_000_000, data))
             out.append((name, "std_msgs/msg/Float64MultiArray", messages))
         elif suffix == "cmd/drive":
             out.append((name, "std_msgs/msg/Float64MultiArray",
-                        [(0, encode_float64_multi_array([50.0, 50.0, np.pi / 2, F_DRIVE], [("command", 4, 4)]))]))
+                        [(clock_ns, encode_float64_multi_array([50.0, 50.0, np.pi / 2, F_DRIVE], [("command", 4, 4)]))]))
     return out
 
 
-def write_published_log(path, topics, namespace: str = "/trum", close: bool = True) -> None:
+def write_published_log(path, topics, namespace: str = "/trum", close: bool = True, clock_ns: int = 0) -> None:
     """A log as a recorder writes the sim node's topics: messages in log-time order, each
-    channel with its QoS metadata; ``close=False`` leaves it as a killed recorder does."""
+    channel with its QoS metadata; ``close=False`` leaves it as a killed recorder does;
+    ``clock_ns`` is the stamp of sim time 0 (a realtime sim stamps by the wall clock)."""
     log = Ros2McapWriter(path, chunk_size=1 << 14)
     messages = []
-    for name, msgtype, items in _published(synthetic_trajectory(), namespace, topics):
+    for name, msgtype, items in _published(synthetic_trajectory(), namespace, topics, clock_ns):
         channel = log.add_channel(name, msgtype, reliability="best_effort")
         messages += [(stamp, channel, data) for stamp, data in items]
     for stamp, channel, data in sorted(messages, key=lambda m: m[0]):
@@ -231,3 +235,18 @@ def test_joint_states_of_a_prefixed_joint_without_effort_and_a_topic_of_another_
     assert np.all(joint_states.columns["angular_velocity_rad_s[2]"] == -100.0)
     assert record.notes == ("/trum/rotor/pose is geometry_msgs/msg/PointStamped, not geometry_msgs/msg/PoseStamped: "
                             "not read",)
+
+
+def test_wall_clock_stamps_keep_the_waveforms_sample_times(tmp_path, capsys):
+    """Stamps of 2026 (1.8e18 ns) as float seconds would round the 0.92 µs waveform intervals
+    by 0.24 µs; the record counts from a whole second before the first stamp instead."""
+    path = tmp_path / "realtime.mcap"
+    clock_ns = 1_797_000_000_123_456_789
+    write_published_log(path, SOME_TOPICS, clock_ns=clock_ns)
+    result, err = _analyze_json(capsys, str(path), "--start", "0.123")
+    assert result["time_origin_s"] == 1_797_000_000
+    assert any("wall-clock stamps; times are counted from 1797000000 s since the epoch" in line for line in err), err
+    assert not result["sources"]["tip_z"]["resampled"] and not result["sources"]["x"]["resampled"]
+    assert result["sources"]["tip_z"]["sample_rate_Hz"] == pytest.approx(RATE, rel=1e-6)
+    assert result["peaks"]["tip_z"]["drive_line_amplitude"] == pytest.approx(6.58, rel=0.02)
+    assert result["peaks"]["x"]["ripple"]["amplitude"] == pytest.approx(54.72, rel=0.03)

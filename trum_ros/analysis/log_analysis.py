@@ -202,7 +202,8 @@ def analyze_record(record: LogRecord, start_s: float | None = None, stop_s: floa
 
     Returns
     -------
-    result : ``log``, ``namespace``, ``window_s``, ``samples`` and ``sample_rate_Hz`` (of
+    result : ``log``, ``namespace``, ``time_origin_s`` (see
+        :class:`~trum_ros.io.published_log.LogRecord`), ``window_s``, ``samples`` and ``sample_rate_Hz`` (of
         the first channel's source), ``tip_from_waveform``, ``drive_frequency_Hz`` (None when
         unknown) and its ``drive_frequency_source``, ``ripple_band_Hz``, ``means``, ``peaks``,
         ``rms`` (channel -> RMS about the mean of its raw samples, in the channel's unit),
@@ -253,7 +254,7 @@ def analyze_record(record: LogRecord, start_s: float | None = None, stop_s: floa
     notes += _sampling_notes(record, sampled, f_drive)
     first = next(iter(sampled.values()), None)
     window = first.series if first is not None else None
-    result = {"log": record.path, "namespace": record.namespace,
+    result = {"log": record.path, "namespace": record.namespace, "time_origin_s": record.time_origin_s,
               "window_s": [float(window.t_s[0]), float(window.t_s[-1])] if window is not None else [start, stop],
               "samples": len(window) if window is not None else 0,
               "sample_rate_Hz": first.sample_rate_Hz if first is not None else None,

@@ -36,6 +36,9 @@ DRIVE_COMMAND_TOPIC = "cmd/drive"
 #: Topics below a namespace that this reader understands: suffix -> type.
 KNOWN_TOPICS = {**{topic.suffix: topic.msgtype for topic in TOPICS},
                 WAVEFORM_TOPIC: FLOAT64_MULTI_ARRAY, SAMPLES_TOPIC: FLOAT64_MULTI_ARRAY}
+#: Stamps below this (~11.6 days) are of a sim-time clock, kept as they are; larger ones are
+#: of the wall clock, and the record's times are taken from a whole second before the first.
+SIM_CLOCK_LIMIT_NS = 10**15
 TIP_COLUMNS = ("arm_tip_vibration_m[0]", "arm_tip_vibration_m[1]", "arm_tip_vibration_m[2]")
 
 
@@ -87,6 +90,8 @@ class LogRecord:
     waveform : the full-rate arm-tip vibration (columns :data:`TIP_COLUMNS`), or None.
     drive_commands_Hz : drive frequencies of the ``cmd/drive`` messages, in log order.
     notes : one line per topic that was there but could not be read, and why.
+    time_origin_s : the stamp (s since the epoch) the series' times count from when the log
+        is stamped by the wall clock; 0 for sim time.
     """
 
     path: str
@@ -96,6 +101,7 @@ class LogRecord:
     waveform: Series | None
     drive_commands_Hz: np.ndarray
     notes: tuple[str, ...]
+    time_origin_s: float = 0.0
 
     def source(self, column: str) -> Series | None:
         """The best series holding samples of ``column``, or None."""
@@ -244,8 +250,9 @@ def _multi_array_offset(data: bytes) -> int:
     return reader.uint32()
 
 
-def _topic_series(name: str, topic: LoggedTopic, stamps: np.ndarray, datas: list[bytes]) -> Series:
-    """The columns a ``trum simulate`` topic carries (its fields of the trajectory)."""
+def _topic_series(name: str, topic: LoggedTopic, stamps: np.ndarray, datas: list[bytes], origin_ns: int) -> Series:
+    """The columns a ``trum simulate`` topic carries (its fields of the trajectory), at its
+    header stamps (its log times for a type without header) less ``origin_ns``."""
     if topic.msgtype == JOINT_STATE:
         values = _joint_values(datas)
     else:
@@ -271,22 +278,29 @@ def _topic_series(name: str, topic: LoggedTopic, stamps: np.ndarray, datas: list
     if not keep:
         raise ValueError("no message carries the values")
     finite = np.all(np.isfinite(np.column_stack(list(keep.values()))), axis=1)
-    return Series(name, stamps[order][finite] * 1e-9, {k: v[finite] for k, v in keep.items()})
+    return Series(name, (stamps[order][finite] - origin_ns) * 1e-9, {k: v[finite] for k, v in keep.items()})
 
 
-def _waveform_series(name: str, stamps: np.ndarray, datas: list[bytes], period_s: float | None) -> Series:
-    """The full-rate arm-tip vibration of the waveform messages (either layout)."""
+def _waveform_first_ns(block: np.ndarray) -> np.ndarray:
+    """Stamps (ns) of the first samples of sim-node waveform messages ([sec, nanosec, ...])."""
+    return block[:, 0].astype(np.int64) * 1_000_000_000 + block[:, 1].astype(np.int64)
+
+
+def _waveform_series(name: str, stamps: np.ndarray, datas: list[bytes], period_s: float | None,
+                     origin_ns: int) -> Series:
+    """The full-rate arm-tip vibration of the waveform messages (either layout), at times
+    less ``origin_ns``."""
     times, values = [], []
     for begin, end, _, block in _decode_runs(FLOAT64_MULTI_ARRAY, datas):
         offset = _multi_array_offset(datas[begin])
         if offset == 3:  # the sim node: [sec, nanosec, period, xyz ...]
-            first = block[:, 0] + block[:, 1] * 1e-9
+            first = (_waveform_first_ns(block) - origin_ns) * 1e-9
             period = block[:, 2]
         elif offset == 0:
             if period_s is None:
                 raise ValueError(f"its layout (data_offset 0) needs waveform_sample_period_s in the "
                                  f"{METADATA_NAME} metadata")
-            first = stamps[begin:end] * 1e-9
+            first = (stamps[begin:end] - origin_ns) * 1e-9
             period = np.full(end - begin, period_s)
         else:
             raise ValueError(f"unknown layout (data_offset {offset})")
@@ -300,6 +314,25 @@ def _waveform_series(name: str, stamps: np.ndarray, datas: list[bytes], period_s
     vib = np.concatenate(values)
     order = np.argsort(t, kind="stable")
     return Series(name, t[order], {c: vib[order, k] for k, c in enumerate(TIP_COLUMNS)})
+
+
+def _time_origin_ns(raw: dict[str, tuple[np.ndarray, list[bytes]]], types: dict[str, str],
+                    waveform_name: str) -> int:
+    """0 for stamps of a sim-time clock; else the earliest first stamp of the topics, in whole
+    seconds (float64 seconds since 1970 would round the waveform's sub-µs sample times)."""
+    firsts = []
+    for name, (stamps, datas) in raw.items():
+        if not datas:
+            continue
+        if types[name] != FLOAT64_MULTI_ARRAY:
+            firsts.append(int(_header_stamps_ns(datas[:1])[0]))
+        elif name == waveform_name and _multi_array_offset(datas[0]) == 3:
+            values = CdrTemplate.from_message(FLOAT64_MULTI_ARRAY, datas[0]).decode_many(datas[:1])
+            firsts.append(int(_waveform_first_ns(values)[0]))
+        else:
+            firsts.append(int(stamps[0]))
+    first = min(firsts, default=0)
+    return 0 if first < SIM_CLOCK_LIMIT_NS else first - first % 1_000_000_000
 
 
 def _raw(log: LogReader, names: list[str]) -> dict[str, tuple[np.ndarray, list[bytes]]]:
@@ -357,6 +390,10 @@ def read_log_record(path: PathLike, namespace: str | None = None) -> LogRecord:
         elif name in topics and log.count(name):
             present.append(name)
     raw = _raw(log, present)
+    try:
+        origin_ns = _time_origin_ns(raw, types, waveform_name)
+    except (ValueError, struct.error):  # (the topic's own reading names what is wrong with it)
+        origin_ns = 0
     series: list[Series] = []
     samples_name = topic_name(namespace, SAMPLES_TOPIC)
     if samples_name in topics:
@@ -372,15 +409,19 @@ def read_log_record(path: PathLike, namespace: str | None = None) -> LogRecord:
         try:
             if name == waveform_name:
                 period = metadata.get("waveform_sample_period_s")
-                waveform = _waveform_series(name, stamps, datas, None if period is None else float(period))
+                waveform = _waveform_series(name, stamps, datas, None if period is None else float(period),
+                                            origin_ns)
             elif name == drive_name:
                 runs = _decode_runs(FLOAT64_MULTI_ARRAY, datas)
                 commands = np.concatenate([v[:, 3] for *_, v in runs if v.shape[1] == 4] or [np.empty(0)])
             else:
-                series.append(_topic_series(name, expected[name], stamps, datas))
+                series.append(_topic_series(name, expected[name], stamps, datas, origin_ns))
         except (ValueError, struct.error) as exc:
             notes.append(f"{name} not read: {exc}")
-    return LogRecord(str(path), namespace, topics, tuple(series), waveform, commands, tuple(notes))
+    if origin_ns:
+        notes.append(f"{path}: wall-clock stamps; times are counted from {origin_ns // 1_000_000_000} s "
+                     "since the epoch")
+    return LogRecord(str(path), namespace, topics, tuple(series), waveform, commands, tuple(notes), origin_ns * 1e-9)
 
 
 def providers(namespace: str, column: str) -> list[str]:
