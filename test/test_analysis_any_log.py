@@ -250,3 +250,13 @@ def test_wall_clock_stamps_keep_the_waveforms_sample_times(tmp_path, capsys):
     assert result["sources"]["tip_z"]["sample_rate_Hz"] == pytest.approx(RATE, rel=1e-6)
     assert result["peaks"]["tip_z"]["drive_line_amplitude"] == pytest.approx(6.58, rel=0.02)
     assert result["peaks"]["x"]["ripple"]["amplitude"] == pytest.approx(54.72, rel=0.03)
+
+
+def test_a_log_whose_run_topics_hold_no_message_is_a_one_line_error(tmp_path, capsys):
+    path = tmp_path / "empty.mcap"
+    with Ros2McapWriter(path) as log:
+        log.add_channel("/trum/rotor/pose", "geometry_msgs/msg/PoseStamped")
+    assert main(["analyze", str(path), "--json"]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    assert captured.err.strip().splitlines() == [f"trum analyze: {path} holds no message of the run's topics below /trum"]
