@@ -145,37 +145,25 @@ def signal_peaks(channel: Channel, values: np.ndarray, sample_rate_Hz: float, dr
                         at_band_edge(ripple, fs, x.size))
 
 
-def channel_peaks(traj: Trajectory, channel: Channel, drive_frequency_Hz: float, others: int = 4,
-                  signal: np.ndarray | None = None, sample_rate_Hz: float | None = None) -> ChannelPeaks:
-    """Peak summary of one channel of ``traj`` (or of its column ``signal`` sampled at
-    ``sample_rate_Hz``); see :func:`signal_peaks`."""
-    values = trajectory_column(traj, channel.column) if signal is None else signal
-    fs = traj.sample_rate_Hz if sample_rate_Hz is None else sample_rate_Hz
-    return signal_peaks(channel, values, fs, drive_frequency_Hz, others)
+def channel_peaks(traj: Trajectory, channel: Channel, drive_frequency_Hz: float | None,
+                  others: int = 4) -> ChannelPeaks:
+    """Peak summary of one channel of ``traj``; see :func:`signal_peaks`."""
+    return signal_peaks(channel, trajectory_column(traj, channel.column), traj.sample_rate_Hz, drive_frequency_Hz,
+                        others)
 
 
-def peak_table(traj: Trajectory, drive_frequency_Hz: float | None = None, others: int = 4,
-               tip_waveform: tuple[np.ndarray, np.ndarray] | None = None) -> list[ChannelPeaks]:
-    """Peak summaries of every channel in :data:`CHANNELS`.
+def peak_table(traj: Trajectory, drive_frequency_Hz: float | None = None, others: int = 4) -> list[ChannelPeaks]:
+    """Peak summaries of every channel in :data:`CHANNELS` of an in-memory trajectory (a log's
+    channels, each from the topic that carries it: :mod:`~trum_ros.analysis.log_analysis`).
 
     Parameters
     ----------
     traj : the record to analyse (a window of a run).
-    drive_frequency_Hz : the drive line's frequency (default: the median logged one).
+    drive_frequency_Hz : the drive line's frequency (default: the median of ``traj``'s).
     others : other peaks listed per channel.
-    tip_waveform : optional full-rate arm-tip record ``(t_s, vibration_m)`` used for the
-        tip channels instead of ``traj``'s (a decimated log keeps its drive line there).
     """
     f_drive = float(np.median(traj.drive_frequency_Hz)) if drive_frequency_Hz is None else drive_frequency_Hz
-    rows = []
-    for channel in CHANNELS:
-        if tip_waveform is not None and channel.group == "arm tip":
-            t, vib = tip_waveform
-            fs = (t.size - 1) / (t[-1] - t[0])
-            rows.append(channel_peaks(traj, channel, f_drive, others, vib[:, "xyz".index(channel.name[-1])], fs))
-        else:
-            rows.append(channel_peaks(traj, channel, f_drive, others))
-    return rows
+    return [channel_peaks(traj, channel, f_drive, others) for channel in CHANNELS]
 
 
 def _amount(value: float) -> str:
