@@ -338,7 +338,13 @@ class TrackServo:
         s.head_track = (angle - s.origin_rad) * p.track_per_rad
         speed = meas.omega_z_rad_s * p.track_per_rad
         s.pes_track = s.head_track - s.target_track
-        error = -s.pes_track
+        return self.drive_map(self.effort(-s.pes_track, speed))
+
+    def effort(self, error_track: float, speed_track_s: float) -> float:
+        """The effort u for the error target − head and the head's speed (tracks, tracks/s);
+        keeps the mode, the integral and the lead's memory in :attr:`state`."""
+        p, s = self.params, self.state
+        error, speed = error_track, speed_track_s
         stop_error = abs(error - speed * p.coast_time_s)
         if s.mode == "hold" and stop_error > p.release_band_track:
             s.mode = "seek"
@@ -350,7 +356,7 @@ class TrackServo:
             s.effort = self._push_effort(error, speed)
         else:
             s.effort = self._speed_effort(error, speed)
-        return self.drive_map(s.effort)
+        return s.effort
 
     def _push_effort(self, error: float, speed: float) -> float:
         """Phase mode: the effort accelerates the floating rotor (PTOS, speed integral, lead)."""

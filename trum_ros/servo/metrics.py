@@ -3,9 +3,10 @@
 * **seek**: time from the seek command until the PES enters a band around the target track
   and stays there (±10 % of a track for a write, ±15 % for a read), and the overshoot past
   the target in the direction of the seek.
-* **track following**: the PES 3σ over whole spindle revolutions, split as in the IEEJ HDD
-  servo benchmark into the repeatable part (RRO: the PES averaged over the revolutions at
-  each spindle angle) and the non-repeatable part (NRRO: what is left).
+* **track following**: the PES 3σ over the spindle revolutions, split as in the IEEJ/NSS HDD
+  servo benchmark into the repeatable part (RPE: the PES averaged over the revolutions at
+  each servo sector) and the non-repeatable part (NRPE: what is left), on the raw samples
+  (:mod:`trum_ros.servo.pes_metric`).
 """
 
 from __future__ import annotations
@@ -14,6 +15,8 @@ import math
 from dataclasses import asdict, dataclass
 
 import numpy as np
+
+from trum_ros.servo.pes_metric import FollowingMetrics, pes_metrics, sectors_of_times
 
 #: settle bands (fraction of a track): write and read
 WRITE_BAND_TRACK = 0.10
@@ -81,57 +84,25 @@ def seek_metrics(t_s: np.ndarray, pes_track: np.ndarray, target_track: np.ndarra
     return out
 
 
-@dataclass
-class FollowingMetrics:
-    """Track following over whole revolutions.
-
-    Attributes
-    ----------
-    revolutions : number of whole revolutions used.
-    pes_3sigma_track : 3σ of the PES (about its mean).
-    rro_3sigma_track : 3σ of the repeatable part (the revolution-averaged PES).
-    nrro_3sigma_track : 3σ of the non-repeatable part.
-    pes_mean_track : mean PES (a static offset, not in the 3σ figures).
-    pes_max_track : largest |PES|.
-    """
-
-    revolutions: int
-    pes_3sigma_track: float
-    rro_3sigma_track: float
-    nrro_3sigma_track: float
-    pes_mean_track: float
-    pes_max_track: float
-
-
 def following_metrics(t_s: np.ndarray, pes_track: np.ndarray, revolution_s: float,
                       samples_per_revolution: int) -> FollowingMetrics:
-    """RRO / NRRO split of the PES over the whole revolutions in ``t_s``.
-
-    The PES is interpolated onto ``samples_per_revolution`` spindle angles per revolution
-    (the servo rate need not be a whole multiple of the spindle's), the RRO is the mean
-    over the revolutions at each angle, the NRRO the remainder.
+    """The NSS figures (:func:`~trum_ros.servo.pes_metric.pes_metrics`) of samples at times
+    ``t_s``: each raw sample counts at its nearest of ``samples_per_revolution`` spindle
+    angles (the servo rate need not be a whole multiple of the spindle's).
 
     Parameters
     ----------
     t_s, pes_track : track-following samples (one target).
     revolution_s : spindle period.
-    samples_per_revolution : spindle angles per revolution.
+    samples_per_revolution : spindle angles (sectors) per revolution.
 
     Raises
     ------
     ValueError
         Fewer than two whole revolutions.
     """
-    revolutions = int(math.floor((t_s[-1] - t_s[0]) / revolution_s + 1e-6))
-    if revolutions < 2:
-        raise ValueError(f"track following needs two whole revolutions; got {(t_s[-1] - t_s[0]) / revolution_s:.2f}")
-    grid = t_s[0] + np.arange(revolutions * samples_per_revolution) * (revolution_s / samples_per_revolution)
-    pes = np.interp(grid, t_s, pes_track).reshape(revolutions, samples_per_revolution)
-    centred = pes - pes.mean()
-    rro = centred.mean(axis=0)
-    nrro = centred - rro
-    return FollowingMetrics(revolutions, 3.0 * float(centred.std()), 3.0 * float(rro.std()),
-                            3.0 * float(nrro.std()), float(pes.mean()), float(np.max(np.abs(pes_track))))
+    return pes_metrics(pes_track, sectors_of_times(t_s, revolution_s, samples_per_revolution),
+                       samples_per_revolution)
 
 
 def realtime_timing(received: np.ndarray, period_s: float) -> dict[str, float]:
@@ -180,8 +151,10 @@ def format_metrics(metrics: dict) -> str:
     f = metrics["following"]
     if f:
         lines.append(f"track following over {f['revolutions']} revolutions: PES 3σ {f['pes_3sigma_track']:.4f} track "
-                     f"(RRO {f['rro_3sigma_track']:.4f}, NRRO {f['nrro_3sigma_track']:.4f}), mean "
-                     f"{f['pes_mean_track']:+.4f}, max |PES| {f['pes_max_track']:.4f}")
+                     f"(RRO {f['rro_3sigma_track']:.4f}, NRRO {f['nrro_3sigma_track']:.4f}), RPEpp "
+                     f"{f['rpe_pp_track']:.4f}, mean {f['pes_mean_track']:+.4f}, max |PES| {f['pes_max_track']:.4f}"
+                     + ("" if f["rro_significant"] else "; the RRO is not above the NRRO's average (no repeatable "
+                        "content)"))
     r = metrics.get("realtime")
     if r:
         lines.append(f"realtime: {r['samples']} samples, interval mean {r['interval_mean_s'] * 1e3:.3f} ms, max "

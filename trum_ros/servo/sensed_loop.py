@@ -1,0 +1,217 @@
+"""The servo loop as a drive runs it: the controller sees only the sensed PES.
+
+Each sample k (sector k mod S) the head's position relative to the track is read: the
+actuator's head position minus the target, plus the runout and the flutter (they add to the
+PES as in the NSS benchmark's model, ``SimTrackFollowing.mdl``); the sensed PES adds the
+sensor noise (and is optionally quantised). The controller gets the sensed PES and the
+sector and returns u, held over the sample (or each half of it); the force disturbance
+adds to u at the actuator's input. The true head error is recorded beside the PES.
+
+Two actuators take u: :class:`VcmActuator`, the NSS benchmark's VCM
+(:mod:`trum_ros.servo.vcm_plant`), u in ampere; and :class:`TrumActuator`, the TRUM
+model (an averaged or resolved stepper), u the effort that
+:class:`~trum_ros.servo.controller.DriveMap` turns into its drive, the force disturbance
+the torque Kf·i·arm on its load input (``LoadCommand.torque_z_Nm``). Both honour the
+timing's computation delay: the previous output acts for the first ``computation_delay_s``
+of each hold period (on the VCM inside its sampled plant).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import control
+import numpy as np
+
+from trum_ros.model.api import LoadCommand
+from trum_ros.servo.controller import DriveMap, head_angle_rad
+from trum_ros.servo.disturbances import Disturbances, force_torque_Nm
+from trum_ros.servo.loop import seek_script
+from trum_ros.servo.metrics import SeekMetrics, seek_metrics
+from trum_ros.servo.pes_metric import FollowingMetrics, pes_metrics
+from trum_ros.servo.plugins import Controller
+from trum_ros.servo.sectors import SectorTiming
+
+#: the NSS benchmark drops the first 10 ms of each run (evperf.m); here also after each seek
+SETTLE_S = 10e-3
+
+
+class VcmActuator:
+    """The sampled VCM (:func:`~trum_ros.servo.vcm_plant.vcm_plant`): coil current in,
+    head position (m) out."""
+
+    def __init__(self, plant: control.StateSpace) -> None:
+        self.a, self.b = np.asarray(plant.A), np.asarray(plant.B)[:, 0]
+        self.c = np.asarray(plant.C)[0]
+        self.hold_s = float(plant.dt)
+        self.reset()
+
+    def reset(self) -> None:
+        """At rest on track 0."""
+        self.x = np.zeros(self.a.shape[0])
+
+    def position_m(self) -> float:
+        """Head position now."""
+        return float(self.c @ self.x)
+
+    def advance(self, u: np.ndarray, force_A: np.ndarray) -> None:
+        """One sample: each output value (plus the force disturbance) over a hold period."""
+        for value in np.asarray(u, dtype=float) + force_A:
+            self.x = self.a @ self.x + self.b * value
+
+
+class TrumActuator:
+    """The TRUM model as the actuator: u is the effort, the drive is ``drive_map(u)``.
+
+    Parameters
+    ----------
+    stepper : averaged or resolved stepper, at rest.
+    drive_map : effort to drive command.
+    timing : hold period and computation delay.
+    force_constant_N_A, arm_length_m : make the force disturbance (A) a torque on the rotor
+        (:func:`~trum_ros.servo.disturbances.force_torque_Nm`).
+    """
+
+    def __init__(self, stepper, drive_map: DriveMap, timing: SectorTiming, force_constant_N_A: float,
+                 arm_length_m: float) -> None:
+        self.stepper, self.drive_map, self.timing = stepper, drive_map, timing
+        self.force_constant_N_A, self.arm_length_m = force_constant_N_A, arm_length_m
+        self.reset()
+
+    def reset(self) -> None:
+        """Back to rest with the drive off; the head's position now is track 0."""
+        self.stepper.reset()
+        self.drive = self.drive_map(0.0)
+        self.stepper.set_drive(self.drive)
+        self._read(self.stepper.advance(self.timing.hold_period_s))
+        self.origin_rad = self.angle_rad
+
+    def _read(self, traj) -> None:
+        tip = traj.arm_tip_position_m[-1]
+        self.angle_rad = head_angle_rad(float(traj.theta_z_rad[-1]), float(tip[0]), float(tip[1]))
+
+    def position_m(self) -> float:
+        """Head position (arc length from the start) now."""
+        return (self.angle_rad - self.origin_rad) * self.arm_length_m
+
+    def advance(self, u: np.ndarray, force_A: np.ndarray) -> None:
+        """One sample: each effort over a hold period, the previous one still acting for the
+        computation delay; the force disturbance as a torque over the same period."""
+        hold, delay = self.timing.hold_period_s, self.timing.computation_delay_s
+        torque = force_torque_Nm(force_A, self.force_constant_N_A, self.arm_length_m)
+        for effort, torque_Nm in zip(np.asarray(u, dtype=float), torque):
+            self.stepper.set_load(LoadCommand(torque_z_Nm=float(torque_Nm)))
+            if delay > 0.0:
+                self.stepper.advance(delay)
+            self.drive = self.drive_map(float(effort))
+            self.stepper.set_drive(self.drive)
+            self._read(self.stepper.advance(hold - delay))
+
+
+@dataclass
+class SensedRecord:
+    """One row per sample: time, sector, target (tracks), sensed PES and true head error
+    (tracks), and the output values u (n, outputs per sample)."""
+
+    t_s: np.ndarray
+    sector: np.ndarray
+    target_track: np.ndarray
+    pes_track: np.ndarray
+    true_error_track: np.ndarray
+    u: np.ndarray
+
+
+def script_targets(lengths: Sequence[float], timing: SectorTiming, dwell_s: float, revolutions: int,
+                   lead_s: float = SETTLE_S) -> tuple[np.ndarray, int]:
+    """Target of every sample: ``lead_s`` on track 0, each seek followed for ``dwell_s``,
+    then :data:`SETTLE_S` and ``revolutions`` whole revolutions on the last target; and
+    the index of the first of those revolutions' samples."""
+    steps = seek_script(lengths, timing, dwell_s, 0, lead_s)
+    follow = int(round(SETTLE_S * timing.sample_rate_Hz)) + revolutions * timing.sectors_per_revolution
+    targets = np.repeat([s.target_track for s in steps] + [steps[-1].target_track],
+                        [s.samples for s in steps] + [follow])
+    return targets, targets.size - revolutions * timing.sectors_per_revolution
+
+
+def run_sensed(actuator, controller: Controller, timing: SectorTiming, disturbances: Disturbances,
+               targets: np.ndarray, pes_quantum_track: float = 0.0) -> SensedRecord:
+    """Run the loop over ``targets`` (tracks, one per sample).
+
+    Parameters
+    ----------
+    actuator : :class:`VcmActuator` or :class:`TrumActuator`.
+    controller : a :class:`~trum_ros.servo.plugins.Controller`.
+    timing : sectors, rates, track pitch.
+    disturbances : at least ``targets.size`` samples of each source.
+    pes_quantum_track : the sensed PES is rounded to this (0: not quantised).
+
+    Raises
+    ------
+    ValueError
+        The controller's sample period is not the timing's, or it gives more output values
+        than the timing holds.
+    """
+    period = getattr(controller, "sample_period_s", timing.sample_period_s)
+    if not math.isclose(period, timing.sample_period_s, rel_tol=1e-9):
+        raise ValueError(f"the controller runs at {period:g} s, the servo at {timing.sample_period_s:g} s")
+    n, outputs, pitch = targets.size, timing.outputs_per_sample, timing.track_pitch_m
+    actuator.reset()
+    controller.reset()
+    sector = np.arange(n) % timing.sectors_per_revolution
+    pes, true_error, u_all = np.empty(n), np.empty(n), np.empty((n, outputs))
+    seek = getattr(controller, "seek", None)
+    for k in range(n):
+        if k and targets[k] != targets[k - 1] and seek is not None:
+            seek(float(targets[k] - targets[k - 1]))
+        error_m = actuator.position_m() - targets[k] * pitch + disturbances.runout_m[k] + disturbances.flutter_m[k]
+        sensed = (error_m + disturbances.noise_m[k]) / pitch
+        if pes_quantum_track > 0.0:
+            sensed = pes_quantum_track * round(sensed / pes_quantum_track)
+        u = np.asarray(controller.step(sensed, int(sector[k])), dtype=float)
+        if u.size not in (1, outputs):
+            raise ValueError(f"the controller gave {u.size} output values; the timing holds {outputs} per sample")
+        u_all[k] = u
+        actuator.advance(u_all[k], disturbances.force_A[k])
+        pes[k], true_error[k] = sensed, error_m / pitch
+    return SensedRecord(np.arange(n) * timing.sample_period_s, sector, targets.astype(float), pes, true_error, u_all)
+
+
+@dataclass
+class SensedMetrics:
+    """Figures of a sensed run: the NSS figures of the sensed PES over the following
+    revolutions, the true error's 3σ over the same samples, and every seek (settling of
+    the true error)."""
+
+    following: FollowingMetrics
+    true_error_3sigma_track: float
+    seeks: list[SeekMetrics]
+
+
+def evaluate_sensed(record: SensedRecord, timing: SectorTiming, follow_start: int) -> SensedMetrics:
+    """The figures of ``record``'s samples from ``follow_start`` on (whole revolutions) and
+    of its seeks."""
+    window = slice(follow_start, None)
+    following = pes_metrics(record.pes_track[window], record.sector[window], timing.sectors_per_revolution)
+    true_3sigma = 3.0 * float(np.std(record.true_error_track[window]))
+    seeks = seek_metrics(record.t_s, record.true_error_track, record.target_track)
+    return SensedMetrics(following, true_3sigma, seeks)
+
+
+def summary(metrics: SensedMetrics, timing: SectorTiming) -> dict:
+    """The run's figures as one flat mapping: % of track and nm (for ``--json``)."""
+    f, pitch_nm = metrics.following, timing.track_pitch_m * 1e9
+    out = {"track_pitch_m": timing.track_pitch_m, "sample_rate_Hz": timing.sample_rate_Hz,
+           "sectors_per_revolution": timing.sectors_per_revolution, "revolutions": f.revolutions}
+    for name, track in (("nrpe_3sigma", f.nrro_3sigma_track), ("rpe_pp", f.rpe_pp_track),
+                        ("rpe_3sigma", f.rro_3sigma_track), ("pes_3sigma", f.pes_3sigma_track),
+                        ("true_error_3sigma", metrics.true_error_3sigma_track)):
+        out[f"{name}_percent"] = 100.0 * track
+        out[f"{name}_nm"] = pitch_nm * track
+    out.update(rro_f_statistic=f.rro_f_statistic, rro_p_value=f.rro_p_value, rro_significant=f.rro_significant,
+               seeks=[{"distance_track": s.distance_track,
+                       "settle_write_s": None if math.isnan(s.settle_write_s) else s.settle_write_s,
+                       "settle_read_s": None if math.isnan(s.settle_read_s) else s.settle_read_s,
+                       "overshoot_track": s.overshoot_track} for s in metrics.seeks])
+    return out
