@@ -10,11 +10,16 @@ import sys
 import time
 from pathlib import Path
 
-from trum_ros.cli.arguments import nonnegative_float, revolutions
+from trum_ros.cli.arguments import nonnegative_float, positive_float, revolutions
 from trum_ros.cli.examples import Example, render_epilog
 from trum_ros.model.parameter import ParameterError
 from trum_ros.servo.controller import ServoParams
+from trum_ros.servo.benchmark_run import PLANTS
+from trum_ros.servo.disturbances import SOURCES
 from trum_ros.servo.loop import BENCHMARK_SEEKS, SCRIPT_TIMING, TIMINGS
+from trum_ros.servo.plugins import BUILTINS
+from trum_ros.servo.sensed_loop import format_summary
+from trum_ros.servo.vcm_plant import VcmParams
 
 HELP = "closed-loop HDD servo: scripted seeks and track following, with metrics (in-process or as a ROS 2 node)"
 #: The test's short scripts: one or two seeks, the two revolutions track following needs.
@@ -30,6 +35,17 @@ EXAMPLES = (
     Example("trum servo --in-process --timing realtime --seeks 10,100", "what realtime should give, offline",
             replace=_ONE_SEEK, quick=("--revolutions", "2")),
     Example("trum servo --report docs", "docs/servo_report.md and plots", quick=_SHORT),
+    "the NSS benchmark: the controller sees only the sensed PES, under the benchmark's disturbances:",
+    Example("trum servo --plant vcm-nss --revolutions 1000 --json", "nss-pid on the benchmark's VCM",
+            replace={"--revolutions": "3"}),
+    Example("trum servo --plant vcm-nss --vcm-set variant=3 --vcm-set loop_gain=0.9",
+            "a perturbed VCM of the benchmark", quick=("--revolutions", "3")),
+    Example("trum servo --plant trum --seeks 10 --revolutions 20", "the PTOS seek on the TRUM, disturbed",
+            replace={"--revolutions": "2"}),
+    Example("trum servo --plant trum --seeks 10 --disturbance-gain rro=0,noise=2 --seed 7",
+            "no runout, twice the sensor noise", quick=("--revolutions", "2")),
+    Example("trum servo --plant vcm-nss --controller nss-pid --disturbances none", "the loop undisturbed",
+            quick=("--revolutions", "3")),
     "against a sim started on its own (in lockstep, one servo period per command):",
     Example("ros2 run trum_ros sim --timing lockstep --ros-args -p control_period_s:=4e-05 -p publish_rate_Hz:=25000.0",
             requires="ros2cli"),
@@ -60,13 +76,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--servo-set", dest="servo_overrides", action="append", default=[], metavar="KEY=VALUE",
                         help="override one servo parameter, e.g. --servo-set track_pitch_m=1e-7 "
                              f"(keys: {', '.join(f.name for f in dataclasses.fields(ServoParams))})")
-    parser.add_argument("--seeks", type=_floats, default=list(BENCHMARK_SEEKS), metavar="N,N,...",
-                        help="successive seek lengths in tracks (default 1,10,100,1000)")
+    parser.add_argument("--seeks", type=_floats, default=None, metavar="N,N,...",
+                        help="successive seek lengths in tracks (default 1,10,100,1000; with --plant vcm-nss "
+                             "none: track following only)")
     parser.add_argument("--dwell", type=nonnegative_float, default=None, metavar="S",
                         help="time on each target before the next seek (default 5 ms in lockstep, 120 ms in "
                              "realtime; doubled for ≥ 1000 tracks)")
-    parser.add_argument("--revolutions", type=revolutions, default=3, metavar="N",
-                        help="spindle revolutions of track following at the end (default 3; 0: none)")
+    parser.add_argument("--revolutions", type=revolutions, default=None, metavar="N",
+                        help="spindle revolutions of track following at the end (default 3, with --plant 100; "
+                             "the NSS benchmark evaluates 1000; 0: none)")
     where = parser.add_mutually_exclusive_group()
     where.add_argument("--in-process", action="store_true",
                        help="run the controller in-process with the averaged model (no ROS), with the "
@@ -85,31 +103,71 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", type=Path, default=None, metavar="FILE.mcap",
                         help="write the PES (topic servo/pes) and the metrics to an MCAP log")
     parser.add_argument("--json", action="store_true", help="print the metrics as JSON")
+    sensed = parser.add_argument_group(
+        "sensed benchmark loop (the controller sees only the sensed PES; in-process; NSS benchmark timing: "
+        "220 sectors at 7200 rpm, 254 nm tracks)")
+    sensed.add_argument("--plant", choices=PLANTS, default=None,
+                        help="run the sensed loop on the TRUM model or on the NSS benchmark's VCM")
+    sensed.add_argument("--controller", default=None, metavar="NAME|MODULE:ATTR",
+                        help=f"built-in ({', '.join(BUILTINS)}; default ptos on trum, nss-pid on vcm-nss) or "
+                             "an importable controller, LTI system or factory")
+    sensed.add_argument("--disturbances", choices=("nss", "none"), default="nss",
+                        help="the NSS benchmark's runout, flutter, sensor noise and force disturbance (default), "
+                             "or none")
+    sensed.add_argument("--disturbance-gain", type=_gains, default={}, metavar="SRC=G,...",
+                        help=f"gain per source ({', '.join(SOURCES)}), e.g. rro=1,flutter=1,noise=1,force=1")
+    sensed.add_argument("--seed", type=int, default=1, help="seed of the disturbances (default 1)")
+    sensed.add_argument("--track-pitch", type=positive_float, default=None, metavar="M",
+                        help="track pitch of the PES (default the benchmark's 254 nm)")
+    sensed.add_argument("--vcm-set", dest="vcm_overrides", action="append", default=[], metavar="KEY=VALUE",
+                        help="VCM parameter, e.g. variant=3 or loop_gain=1.1 (keys: "
+                             f"{', '.join(f.name for f in dataclasses.fields(VcmParams))})")
 
 
-def servo_params(args: argparse.Namespace, arm_length_m: float) -> ServoParams:
-    """Servo parameters from the defaults, the motor's arm length and ``--servo-set``."""
+def _gains(text: str) -> dict[str, float]:
+    gains = {}
+    for item in text.split(","):
+        key, sep, value = item.partition("=")
+        if not sep or key.strip() not in SOURCES:
+            raise argparse.ArgumentTypeError(f"{item!r}: SOURCE=GAIN with SOURCE one of {', '.join(SOURCES)}")
+        try:
+            gains[key.strip()] = float(value)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{item!r}: the gain must be a number") from None
+    return gains
+
+
+def dataclass_overrides(cls, defaults, texts: list[str], option: str):
+    """``cls`` from ``defaults`` (a mapping) with the ``KEY=VALUE`` texts of ``option`` over them."""
     import yaml
 
-    from trum_ros.servo.loop import default_servo_params
-
-    defaults = default_servo_params(args.timing)
-    fields = {f.name for f in dataclasses.fields(ServoParams)}
-    values: dict = {**dataclasses.asdict(defaults), "arm_length_m": arm_length_m}
-    for text in args.servo_overrides:
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    values = dict(defaults)
+    for text in texts:
         key, sep, raw = text.partition("=")
         if not sep or key not in fields:
-            raise ParameterError(f"--servo-set {text!r}: key must be one of {', '.join(sorted(fields))}")
+            raise ParameterError(f"{option} {text!r}: key must be one of {', '.join(sorted(fields))}")
         value = yaml.safe_load(raw)
-        if isinstance(getattr(defaults, key), float) and not isinstance(value, bool):
+        if isinstance(values.get(key), float) and not isinstance(value, bool):
             # 1000 is a float where the parameter is one (ROS parameters are typed), and so is
             # 1e8 (a string to YAML 1.1, which wants 1.0e8)
             try:
                 value = float(value)
             except (TypeError, ValueError):
-                raise ParameterError(f"--servo-set {text!r}: {key} must be a number") from None
+                raise ParameterError(f"{option} {text!r}: {key} must be a number") from None
         values[key] = value
-    return ServoParams(**values)
+    return cls(**values)
+
+
+def servo_params(args: argparse.Namespace, arm_length_m: float) -> ServoParams:
+    """Servo parameters from the defaults (the sensed loop's with ``--plant``), the motor's
+    arm length and ``--servo-set``."""
+    from trum_ros.servo.loop import default_servo_params
+    from trum_ros.servo.plugins import sensed_servo_params
+
+    defaults = sensed_servo_params() if args.plant else default_servo_params(args.timing)
+    return dataclass_overrides(ServoParams, {**dataclasses.asdict(defaults), "arm_length_m": arm_length_m},
+                               args.servo_overrides, "--servo-set")
 
 
 def _print(metrics: dict, as_json: bool) -> None:
@@ -125,6 +183,14 @@ def run(args: argparse.Namespace, ros_args: list[str] | None = None) -> int:
     sp = servo_params(args, params.rotor.arm_length_m)
     if args.dwell is None:
         args.dwell = SCRIPT_TIMING[args.timing]["dwell_s"]
+    if args.seeks is None:
+        args.seeks = [] if args.plant == "vcm-nss" else list(BENCHMARK_SEEKS)
+    if args.plant is not None:
+        if args.with_sim or args.report is not None or args.timing != "lockstep":
+            raise ParameterError("--plant runs the sensed loop in-process: no --with-sim, --report or --timing")
+        return _run_sensed(args, params, sp)
+    if args.revolutions is None:
+        args.revolutions = 3
     if args.report is not None:
         from trum_ros.servo.report import write_report
         path = write_report(args.report, sp, args.seeks, args.dwell, max(args.revolutions, 2))
@@ -153,6 +219,32 @@ def _run_in_process(args, params, sp: ServoParams) -> int:
     if not args.json:
         print(f"{record.t_s[-1] * 1e3:.1f} ms simulated (averaged model, in-process, {args.timing} timing) in "
               f"{time.perf_counter() - started:.1f} s wall" + (f"; log {args.out}" if args.out else ""))
+    return 0
+
+
+def _run_sensed(args, params, sp: ServoParams) -> int:
+    from trum_ros.servo.benchmark_run import BenchmarkSetup, run_benchmark
+    from trum_ros.servo.disturbances import NssDisturbanceParams
+    from trum_ros.servo.sectors import SectorTiming
+
+    started = time.perf_counter()
+    timing = SectorTiming(**({} if args.track_pitch is None else {"track_pitch_m": args.track_pitch}))
+    revolutions = 100 if args.revolutions is None else args.revolutions
+    if revolutions < 2:
+        raise ParameterError("--plant needs --revolutions of 2 or more (the RPE is a mean over revolutions)")
+    setup = BenchmarkSetup(
+        plant=args.plant, controller=args.controller, disturbances=args.disturbances == "nss", timing=timing,
+        disturbance_params=NssDisturbanceParams(**{f"{k}_gain": v for k, v in args.disturbance_gain.items()}),
+        vcm=dataclass_overrides(VcmParams, {}, args.vcm_overrides, "--vcm-set"), servo_params=sp, motor=params,
+        seeks=args.seeks, dwell_s=args.dwell,
+        revolutions=revolutions, seed=args.seed)
+    result = run_benchmark(setup)
+    if args.json:
+        print(json.dumps(result.summary, indent=2, allow_nan=False))
+        return 0
+    print(format_summary(result.summary))
+    print(f"{result.record.t_s[-1] * 1e3:.1f} ms simulated ({args.plant}, sensed PES, in-process) in "
+          f"{time.perf_counter() - started:.1f} s wall")
     return 0
 
 

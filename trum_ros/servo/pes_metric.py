@@ -37,7 +37,8 @@ class FollowingMetrics:
     rpe_pp_track : max − min of the RPE.
     pes_mean_track : mean PES (a static offset, not in the 3σ figures).
     pes_max_track : largest |PES|.
-    rro_f_statistic : the RPE's variance over the NRPE's per-sector variance / N (≈ 1: no RRO).
+    rro_f_statistic : the RPE's variance over the NRPE's per-sector variance / N (≈ 1: no RRO;
+        infinite for a PES that repeats exactly).
     rro_p_value : probability of an F this large without repeatable content.
     rro_significant : ``rro_p_value`` < :data:`RRO_SIGNIFICANCE_LEVEL`.
     """
@@ -78,7 +79,8 @@ def pes_metrics(pes_track: np.ndarray, sector: np.ndarray, sectors_per_revolutio
     variance = np.bincount(sector, nrpe * nrpe, sectors_per_revolution) / (count - 1)
     within = float(np.sum(variance * (count - 1)) / (pes.size - sectors_per_revolution))
     between = float(np.sum(count * (rpe - pes.mean()) ** 2) / (sectors_per_revolution - 1))
-    f_statistic = between / within if within > 0.0 else math.inf
+    # a PES with no spread at all has no repeatable content either
+    f_statistic = between / within if within > 0.0 else (math.inf if between > 0.0 else 0.0)
     p_value = float(stats.f.sf(f_statistic, sectors_per_revolution - 1, pes.size - sectors_per_revolution))
     return FollowingMetrics(
         revolutions=int(round(pes.size / sectors_per_revolution)),

@@ -22,6 +22,7 @@ object, an LTI system or a factory taking a :class:`ControllerContext`.
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -131,17 +132,31 @@ def nss_pid(context: ControllerContext) -> LtiController:
     return LtiController(pid, notch)
 
 
+#: the PTOS gains on the sensed PES, over :class:`ServoParams`' defaults: measured on a
+#: 10-track seek (254 nm tracks, NSS disturbances, estimate at 4 kHz): speed feedback 4
+#: overshoots by 0.1 track but the ±10 % band is not held (PES 3σ 10 %); 0 overshoots by
+#: 2 tracks; 1 settles in 1.1 ms (overshoot 1 track) and follows at 7 % 3σ
+SENSED_GAINS = {"source_speed_feedback": 1.0}
+
+
+def sensed_servo_params(**overrides) -> ServoParams:
+    """:class:`ServoParams` for the PTOS on the sensed PES: :data:`SENSED_GAINS`, then ``overrides``."""
+    return ServoParams(**{**SENSED_GAINS, **overrides})
+
+
 class PtosController:
     """The project's PTOS seek / track-following law (:class:`TrackServo`) on the sensed
     PES: the speed it needs comes from the PES (:class:`AlphaBetaSpeed`), the position is
     the PES plus the targets it was told of; u is the TRUM's effort.
 
     The servo's tracks are its ``track_pitch_m``'s (the speed maps' 75 nm): the PES, in the
-    run's tracks, is rescaled to them.
+    run's tracks, is rescaled to them. Its rate is the timing's. Give it
+    :data:`SENSED_GAINS` (:func:`sensed_servo_params`): the speed feedback of 4 that the
+    true speed allows rings on the estimate.
     """
 
     def __init__(self, context: ControllerContext, estimator: SpeedEstimatorParams | None = None) -> None:
-        self.servo_params = context.servo_params
+        self.servo_params = dataclasses.replace(context.servo_params, sample_rate_Hz=context.timing.sample_rate_Hz)
         self.scale = context.timing.track_pitch_m / context.servo_params.track_pitch_m
         self.drive_frequency_Hz = context.drive_frequency_Hz
         self.estimator = AlphaBetaSpeed(estimator or SpeedEstimatorParams(), context.timing.sample_period_s)

@@ -209,9 +209,29 @@ def summary(metrics: SensedMetrics, timing: SectorTiming) -> dict:
                         ("true_error_3sigma", metrics.true_error_3sigma_track)):
         out[f"{name}_percent"] = 100.0 * track
         out[f"{name}_nm"] = pitch_nm * track
-    out.update(rro_f_statistic=f.rro_f_statistic, rro_p_value=f.rro_p_value, rro_significant=f.rro_significant,
+    out.update(rro_f_statistic=f.rro_f_statistic if math.isfinite(f.rro_f_statistic) else None, rro_p_value=f.rro_p_value, rro_significant=f.rro_significant,
                seeks=[{"distance_track": s.distance_track,
                        "settle_write_s": None if math.isnan(s.settle_write_s) else s.settle_write_s,
                        "settle_read_s": None if math.isnan(s.settle_read_s) else s.settle_read_s,
                        "overshoot_track": s.overshoot_track} for s in metrics.seeks])
     return out
+
+
+def format_summary(out: dict) -> str:
+    """:func:`summary` as text (what ``trum servo --plant`` prints)."""
+    def ms(value: float | None) -> str:
+        return "not settled" if value is None else f"{value * 1e3:.3f} ms"
+
+    lines = [f"{'seek':>8}  {'settle ±10 % (write)':>20}  {'settle ±15 % (read)':>20}  {'overshoot':>12}"
+             ] if out["seeks"] else []
+    lines += [f"{s['distance_track']:>+8g}  {ms(s['settle_write_s']):>20}  {ms(s['settle_read_s']):>20}  "
+              f"{s['overshoot_track']:>9.3f} tr" for s in out["seeks"]]
+    lines.append(f"track following over {out['revolutions']} revolutions ({out['sectors_per_revolution']} sectors, "
+                 f"{out['sample_rate_Hz'] / 1e3:g} kHz, {out['track_pitch_m'] * 1e9:g} nm tracks), in % of track (nm):")
+    for key, name in (("nrpe_3sigma", "NRPE 3σ"), ("rpe_pp", "RPEpp"), ("rpe_3sigma", "RPE 3σ"),
+                      ("pes_3sigma", "PES 3σ (sensed)"), ("true_error_3sigma", "true error 3σ")):
+        lines.append(f"  {name:<18} {out[key + '_percent']:8.3f} %  ({out[key + '_nm']:.2f} nm)")
+    lines.append("  repeatable part: " + (f"significant (F = {out['rro_f_statistic'] or math.inf:.3g})" if out["rro_significant"]
+                                          else f"not above the NRPE's average (F = {out['rro_f_statistic']:.3g}, "
+                                               f"p = {out['rro_p_value']:.2g}): no repeatable content"))
+    return "\n".join(lines)

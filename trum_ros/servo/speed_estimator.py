@@ -19,9 +19,9 @@ class SpeedEstimatorParams:
     """Bandwidth of the PES speed estimate."""
 
     bandwidth_Hz: float = param(
-        1500.0, 1.0, 1e6, description="tracking bandwidth of the α-β speed estimate",
-        source="measured on the TRUM at 26.4 kHz with the NSS disturbances: 1.5 kHz passes the seek's speed "
-               "(the PTOS speed-source loop closes at ≈ 800 Hz) and averages the PES noise over ≈ 5 samples")
+        4000.0, 1.0, 1e6, description="tracking bandwidth of the α-β speed estimate",
+        source="measured with the PTOS law on the TRUM at 26.4 kHz (10-track seek, NSS disturbances): 1.5 kHz "
+               "lags enough to make the loop ring (PES 3σ > 100 % of track), 4 and 8 kHz settle it alike")
 
     def __post_init__(self) -> None:
         validate(self)

@@ -1,0 +1,91 @@
+"""One sensed benchmark run, end to end: a plant, a controller, the disturbances, the script
+and the NSS figures (what ``trum servo --plant`` runs).
+
+The plant is the TRUM model (``trum``: the averaged model with the motor's parameters, u the
+effort) or the NSS benchmark's VCM (``vcm-nss``, u the coil current); the default
+controller is the one designed for it (``ptos`` and ``nss-pid``); the disturbances are the
+NSS benchmark's (:mod:`trum_ros.servo.disturbances`) or none.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+from trum_ros.model.params import ModelParams
+from trum_ros.servo.controller import DriveMap, ServoParams
+from trum_ros.servo.disturbances import Disturbances, NssDisturbanceParams
+from trum_ros.servo.plugins import ControllerContext, load_controller, sensed_servo_params
+from trum_ros.servo.sectors import SectorTiming
+from trum_ros.servo.sensed_loop import (SETTLE_S, SensedMetrics, SensedRecord, TrumActuator, VcmActuator,
+                                        evaluate_sensed, run_sensed, script_targets, summary)
+from trum_ros.servo.vcm_plant import VcmParams, vcm_plant
+
+PLANTS = ("trum", "vcm-nss")
+#: the controller each plant gets unless one is named
+DEFAULT_CONTROLLER = {"trum": "ptos", "vcm-nss": "nss-pid"}
+#: time on track 0 before the first seek, per plant: the TRUM's seek script starts at once
+#: (as the true-state loop's), the benchmark drops its first 10 ms
+LEAD_S = {"trum": 0.5e-3, "vcm-nss": SETTLE_S}
+
+
+@dataclass
+class BenchmarkSetup:
+    """Everything a sensed run is made of."""
+
+    plant: str = "vcm-nss"
+    controller: str | None = None
+    disturbances: bool = True
+    timing: SectorTiming = field(default_factory=SectorTiming)
+    disturbance_params: NssDisturbanceParams = field(default_factory=NssDisturbanceParams)
+    vcm: VcmParams = field(default_factory=VcmParams)
+    servo_params: ServoParams = field(default_factory=sensed_servo_params)
+    motor: ModelParams | None = None
+    seeks: Sequence[float] = ()
+    dwell_s: float = 5e-3
+    revolutions: int = 100
+    seed: int = 1
+
+
+@dataclass
+class BenchmarkRun:
+    """A run's samples, figures and flat summary."""
+
+    record: SensedRecord
+    metrics: SensedMetrics
+    summary: dict
+
+
+def _actuator(setup: BenchmarkSetup):
+    if setup.plant == "vcm-nss":
+        return VcmActuator(vcm_plant(setup.vcm, setup.timing))
+    from trum_ros.model.averaged import AveragedStepper
+
+    motor = setup.motor or ModelParams()
+    drive_map = DriveMap(setup.servo_params, motor.drive.frequency_Hz)
+    return TrumActuator(AveragedStepper(motor), drive_map, setup.timing, setup.vcm.force_constant_N_A,
+                        motor.rotor.arm_length_m)
+
+
+def run_benchmark(setup: BenchmarkSetup) -> BenchmarkRun:
+    """Build the plant, controller and disturbances of ``setup``, run it, evaluate it.
+
+    Raises
+    ------
+    ParameterError
+        An unknown plant or controller.
+    """
+    from trum_ros.model.parameter import ParameterError
+
+    if setup.plant not in PLANTS:
+        raise ParameterError(f"plant {setup.plant!r} is not one of {', '.join(PLANTS)}")
+    motor = setup.motor or ModelParams()
+    context = ControllerContext(setup.timing, setup.servo_params, motor.drive.frequency_Hz)
+    controller = load_controller(setup.controller or DEFAULT_CONTROLLER[setup.plant], context)
+    targets, follow_start = script_targets(setup.seeks, setup.timing, setup.dwell_s, setup.revolutions,
+                                           LEAD_S[setup.plant])
+    disturbances = (Disturbances.nss(setup.disturbance_params, setup.timing, targets.size, setup.seed)
+                    if setup.disturbances else Disturbances.none(setup.timing, targets.size))
+    record = run_sensed(_actuator(setup), controller, setup.timing, disturbances, targets)
+    metrics = evaluate_sensed(record, setup.timing, follow_start)
+    return BenchmarkRun(record, metrics, summary(metrics, setup.timing))
