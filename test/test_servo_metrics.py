@@ -124,7 +124,9 @@ def test_following_splits_repeatable_and_non_repeatable_parts():
     assert f.revolutions == revs
     assert f.pes_mean_track == pytest.approx(0.3, abs=0.003)
     assert f.rro_3sigma_track == pytest.approx(3 * np.sqrt(0.05 ** 2 / 2 + 0.02 ** 2 / 2), rel=0.05)
-    assert f.nrro_3sigma_track == pytest.approx(0.03 * np.sqrt(1 - 1 / revs), rel=0.1)
+    # the NSS NRPE: the per-sector variance about the sector's mean, unbiased (N − 1)
+    assert f.nrro_3sigma_track == pytest.approx(0.03, rel=0.1)
+    assert f.rro_significant
     with pytest.raises(ValueError, match="two whole revolutions"):
         following_metrics(t[:per_rev], rro[:per_rev], rev, per_rev)
 

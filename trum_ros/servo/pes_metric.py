@@ -9,7 +9,10 @@ counted at its own sector.
 
 Whether the RPE is more than the NRPE's average over N revolutions (σ/√N per sector) is a
 one-way analysis of variance across the sectors: the RPE's variance against the
-per-sector variance over N, an F statistic ≈ 1 for a PES with no repeatable content.
+per-sector variance over N, an F statistic ≈ 1 for a PES with no repeatable content. The test
+takes the NRPE as independent from one revolution to the next: over a few revolutions a
+narrow-band NRPE (the benchmark's ζ = 0.01 flutter modes ring for ≈ 2 revolutions) can
+pass for repeatable; at 20 revolutions and more it does not.
 """
 
 from __future__ import annotations
