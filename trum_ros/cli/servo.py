@@ -165,7 +165,7 @@ def servo_params(args: argparse.Namespace, arm_length_m: float) -> ServoParams:
     from trum_ros.servo.loop import default_servo_params
     from trum_ros.servo.plugins import sensed_servo_params
 
-    defaults = sensed_servo_params() if args.plant else default_servo_params(args.timing)
+    defaults = sensed_servo_params() if getattr(args, "plant", None) else default_servo_params(args.timing)
     return dataclass_overrides(ServoParams, {**dataclasses.asdict(defaults), "arm_length_m": arm_length_m},
                                args.servo_overrides, "--servo-set")
 
