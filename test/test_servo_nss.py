@@ -18,9 +18,9 @@ from trum_ros.servo.benchmark_run import BenchmarkSetup, run_benchmark
 from trum_ros.servo.disturbances import (NSS_PITCH_M, Disturbances, NssDisturbanceParams, force_sigma_A,
                                          rro_sequence_track)
 from trum_ros.servo.pes_metric import pes_metrics
-from trum_ros.servo.plugins import ControllerContext, LtiController, load_controller, nss_pid, sensed_servo_params
+from trum_ros.servo.plugins import ControllerContext, LtiController, load_controller, sensed_servo_params
 from trum_ros.servo.sectors import SectorTiming
-from trum_ros.servo.sensed_loop import VcmActuator, run_sensed, script_targets
+from trum_ros.servo.sensed_loop import VcmActuator, run_sensed
 from trum_ros.servo.vcm_plant import VcmParams, continuous_plant, sampled_plant, vcm_plant
 
 TIMING = SectorTiming()

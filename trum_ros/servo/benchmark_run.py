@@ -12,6 +12,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
+from trum_ros.model.parameter import ParameterError
 from trum_ros.model.params import ModelParams
 from trum_ros.servo.controller import DriveMap, ServoParams
 from trum_ros.servo.disturbances import Disturbances, NssDisturbanceParams
@@ -75,8 +76,6 @@ def run_benchmark(setup: BenchmarkSetup) -> BenchmarkRun:
     ParameterError
         An unknown plant or controller.
     """
-    from trum_ros.model.parameter import ParameterError
-
     if setup.plant not in PLANTS:
         raise ParameterError(f"plant {setup.plant!r} is not one of {', '.join(PLANTS)}")
     motor = setup.motor or ModelParams()

@@ -21,6 +21,7 @@ from trum_ros.model.api import DriveCommand
 from trum_ros.model.trajectory import Trajectory
 from trum_ros.servo.controller import Measurement, ServoParams, TrackServo, realtime_params
 from trum_ros.servo.metrics import FollowingMetrics, SeekMetrics, following_metrics, seek_metrics
+from trum_ros.servo.sectors import SectorTiming
 
 #: the seek lengths the benchmark reports (tracks)
 BENCHMARK_SEEKS = (1, 10, 100, 1000)
@@ -51,7 +52,7 @@ class ScriptStep:
     samples: int
 
 
-def seek_script(lengths: Sequence[float], params: ServoParams, dwell_s: float = 5e-3,
+def seek_script(lengths: Sequence[float], params: ServoParams | SectorTiming, dwell_s: float = 5e-3,
                 follow_revolutions: int = 0, lead_s: float = 0.4e-3) -> list[ScriptStep]:
     """Track 0 for ``lead_s``, then successive seeks of ``lengths`` tracks (signed), each
     followed for ``dwell_s``, and then ``follow_revolutions`` spindle revolutions on the
@@ -69,7 +70,7 @@ def seek_script(lengths: Sequence[float], params: ServoParams, dwell_s: float = 
     return steps
 
 
-def follow_samples(revolutions: int, params: ServoParams) -> int:
+def follow_samples(revolutions: int, params: ServoParams | SectorTiming) -> int:
     """Servo samples that span ``revolutions`` whole spindle revolutions."""
     return int(math.ceil(revolutions * params.samples_per_revolution - 1e-9)) + 1
 

@@ -32,6 +32,7 @@ import control
 import numpy as np
 
 from trum_ros.model.parameter import ParameterError
+from trum_ros.model.params import ModelParams
 from trum_ros.servo.controller import ServoParams, TrackServo
 from trum_ros.servo.sectors import SectorTiming
 from trum_ros.servo.speed_estimator import AlphaBetaSpeed, SpeedEstimatorParams
@@ -55,7 +56,7 @@ class ControllerContext:
 
     timing: SectorTiming
     servo_params: ServoParams = field(default_factory=ServoParams)
-    drive_frequency_Hz: float = 121e3
+    drive_frequency_Hz: float = field(default_factory=lambda: ModelParams().drive.frequency_Hz)
 
 
 class _Discrete:

@@ -18,6 +18,7 @@ of each hold period (on the VCM inside its sampled plant).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -78,13 +79,15 @@ class TrumActuator:
                  arm_length_m: float) -> None:
         self.stepper, self.drive_map, self.timing = stepper, drive_map, timing
         self.force_constant_N_A, self.arm_length_m = force_constant_N_A, arm_length_m
+        self.base_load = LoadCommand.of_params(stepper.params)  # the config's load and imperfections stay
         self.reset()
 
     def reset(self) -> None:
         """Back to rest with the drive off; the head's position now is track 0."""
         self.stepper.reset()
-        self.drive = self.drive_map(0.0)
+        self.drive, self.torque_Nm = self.drive_map(0.0), 0.0
         self.stepper.set_drive(self.drive)
+        self.stepper.set_load(self.base_load)
         self._read(self.stepper.advance(self.timing.hold_period_s))
         self.origin_rad = self.angle_rad
 
@@ -102,7 +105,10 @@ class TrumActuator:
         hold, delay = self.timing.hold_period_s, self.timing.computation_delay_s
         torque = force_torque_Nm(force_A, self.force_constant_N_A, self.arm_length_m)
         for effort, torque_Nm in zip(np.asarray(u, dtype=float), torque):
-            self.stepper.set_load(LoadCommand(torque_z_Nm=float(torque_Nm)))
+            if torque_Nm != self.torque_Nm:  # a new load costs the stepper a full evaluation
+                self.torque_Nm = float(torque_Nm)
+                self.stepper.set_load(dataclasses.replace(
+                    self.base_load, torque_z_Nm=self.base_load.torque_z_Nm + self.torque_Nm))
             if delay > 0.0:
                 self.stepper.advance(delay)
             self.drive = self.drive_map(float(effort))
@@ -209,7 +215,9 @@ def summary(metrics: SensedMetrics, timing: SectorTiming) -> dict:
                         ("true_error_3sigma", metrics.true_error_3sigma_track)):
         out[f"{name}_percent"] = 100.0 * track
         out[f"{name}_nm"] = pitch_nm * track
-    out.update(rro_f_statistic=f.rro_f_statistic if math.isfinite(f.rro_f_statistic) else None, rro_p_value=f.rro_p_value, rro_significant=f.rro_significant,
+    # strict JSON: an exactly repeating PES's infinite F is null
+    out.update(rro_f_statistic=f.rro_f_statistic if math.isfinite(f.rro_f_statistic) else None,
+               rro_p_value=f.rro_p_value, rro_significant=f.rro_significant,
                seeks=[{"distance_track": s.distance_track,
                        "settle_write_s": None if math.isnan(s.settle_write_s) else s.settle_write_s,
                        "settle_read_s": None if math.isnan(s.settle_read_s) else s.settle_read_s,
@@ -231,7 +239,8 @@ def format_summary(out: dict) -> str:
     for key, name in (("nrpe_3sigma", "NRPE 3σ"), ("rpe_pp", "RPEpp"), ("rpe_3sigma", "RPE 3σ"),
                       ("pes_3sigma", "PES 3σ (sensed)"), ("true_error_3sigma", "true error 3σ")):
         lines.append(f"  {name:<18} {out[key + '_percent']:8.3f} %  ({out[key + '_nm']:.2f} nm)")
-    lines.append("  repeatable part: " + (f"significant (F = {out['rro_f_statistic'] or math.inf:.3g})" if out["rro_significant"]
-                                          else f"not above the NRPE's average (F = {out['rro_f_statistic']:.3g}, "
-                                               f"p = {out['rro_p_value']:.2g}): no repeatable content"))
+    f_text = "∞" if out["rro_f_statistic"] is None else f"{out['rro_f_statistic']:.3g}"
+    lines.append(f"  repeatable part: significant (F = {f_text})" if out["rro_significant"] else
+                 f"  repeatable part: not above the NRPE's average (F = {f_text}, p = {out['rro_p_value']:.2g}): "
+                 "no repeatable content")
     return "\n".join(lines)
