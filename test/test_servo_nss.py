@@ -130,6 +130,16 @@ def test_an_lti_controller_comes_as_a_transfer_function_a_state_space_or_a_tuple
         load_controller("no-such", ControllerContext(TIMING))
 
 
+def test_module_attr_names_a_factory_a_class_or_an_lti_system():
+    context = ControllerContext(TIMING, sensed_servo_params())
+    assert isinstance(load_controller("trum_ros.servo.plugins:nss_pid", context), LtiController)
+    ptos = load_controller("trum_ros.servo.plugins:PtosController", context)
+    assert ptos.servo.params.sample_rate_Hz == TIMING.sample_rate_Hz
+    assert ptos.step(-0.5, 0) > 0.0  # head below the track: drive it up
+    with pytest.raises(ParameterError, match="reset"):
+        load_controller("trum_ros.servo.sectors:NSS", context)
+
+
 def test_a_controller_at_another_rate_is_refused():
     slow = LtiController(control.tf([1e-4], [1], 2 * TIMING.sample_period_s))
     targets = np.zeros(10)

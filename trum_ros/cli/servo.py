@@ -38,7 +38,7 @@ EXAMPLES = (
     "the NSS benchmark: the controller sees only the sensed PES, under the benchmark's disturbances:",
     Example("trum servo --plant vcm-nss --revolutions 1000 --json", "nss-pid on the benchmark's VCM",
             replace={"--revolutions": "3"}),
-    Example("trum servo --plant vcm-nss --vcm-set variant=3 --vcm-set loop_gain=0.9",
+    Example("trum servo --plant vcm-nss --vcm-set variant=3 --vcm-set loop_gain=0.9 --out runs/nss.mcap",
             "a perturbed VCM of the benchmark", quick=("--revolutions", "3")),
     Example("trum servo --plant trum --seeks 10 --revolutions 20", "the PTOS seek on the TRUM, disturbed",
             replace={"--revolutions": "2"}),
@@ -235,10 +235,16 @@ def _run_sensed(args, params, sp: ServoParams) -> int:
     setup = BenchmarkSetup(
         plant=args.plant, controller=args.controller, disturbances=args.disturbances == "nss", timing=timing,
         disturbance_params=NssDisturbanceParams(**{f"{k}_gain": v for k, v in args.disturbance_gain.items()}),
-        vcm=dataclass_overrides(VcmParams, {}, args.vcm_overrides, "--vcm-set"), servo_params=sp, motor=params,
+        vcm=dataclass_overrides(VcmParams, dataclasses.asdict(VcmParams()), args.vcm_overrides, "--vcm-set"),
+        servo_params=sp, motor=params,
         seeks=args.seeks, dwell_s=args.dwell,
         revolutions=revolutions, seed=args.seed)
     result = run_benchmark(setup)
+    if args.out is not None:
+        from trum_ros.servo.log import write_servo_log
+        write_servo_log(args.out, result.record.log_arrays(), result.summary, "/" + args.namespace.strip("/"),
+                        {"plant": args.plant, "controller": args.controller or "default",
+                         "disturbances": args.disturbances, "seed": str(args.seed)})
     if args.json:
         print(json.dumps(result.summary, indent=2, allow_nan=False))
         return 0

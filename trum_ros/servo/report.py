@@ -169,9 +169,10 @@ spindle revolutions of track following on the last track; in each of the three w
 TRUM is driven.
 Settle: from the seek command until the PES is within ±10 % (write) or ±15 % (read) of a
 track and stays there until the next seek (— : not within the dwell). Overshoot: past the
-target in the seek's direction. PES 3σ over the whole revolutions, split as in the IEEJ HDD
-servo benchmark into the repeatable part (the PES averaged over the revolutions at each
-spindle angle) and the non-repeatable rest.
+target in the seek's direction. PES 3σ over the whole revolutions, split as in the IEEJ/NSS
+HDD servo benchmark into the repeatable part (RRO 3σ: of the PES averaged over the
+revolutions at each spindle angle) and the non-repeatable rest (NRRO 3σ: 3·√ of the mean
+per-angle variance), on the raw samples, each at its nearest angle.
 
 {chr(10).join(rows)}
 
@@ -232,7 +233,8 @@ lead cancels part of the lag and the loop closes at ωn = {omega_n:.0f} rad/s
   `arm_tip/position`, so it carries the rotor's lateral motion and the arm's vibration)
   times the arm length. No head-disk runout, no PES sensor noise: the RRO and NRRO here
   are the motor's own (the rotor's rippling and the residual wave push); a disk adds its
-  own runout on top.
+  own runout on top (`trum servo --plant trum`: the sensed loop under the NSS benchmark's
+  disturbances, [servo.md](servo.md#the-nss-benchmark-sensed-pes-disturbances-vcm)).
 * Servo rate {p.sample_rate_Hz / 1e3:g} kHz ({p.samples_per_revolution:.0f} servo sectors
   at {p.spindle_rpm:g} rpm), zero computation delay, the state read at each sample.
 * Drives: amplitude mode, both phases at the speed map's voltage (up to {p.max_voltage_V:g} V)

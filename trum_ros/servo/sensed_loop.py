@@ -128,6 +128,13 @@ class SensedRecord:
     true_error_track: np.ndarray
     u: np.ndarray
 
+    def log_arrays(self) -> dict[str, np.ndarray]:
+        """The columns of the ``servo/pes`` log (:data:`~trum_ros.servo.log.PES_FIELDS`): the
+        sensed PES, the head as target + true error, u (its first value per sample) as the effort."""
+        return {"t_s": self.t_s, "pes_track": self.pes_track, "target_track": self.target_track,
+                "head_track": self.target_track + self.true_error_track, "effort": self.u[:, 0],
+                "hold": np.zeros(self.t_s.size, dtype=bool)}
+
 
 def script_targets(lengths: Sequence[float], timing: SectorTiming, dwell_s: float, revolutions: int,
                    lead_s: float = SETTLE_S) -> tuple[np.ndarray, int]:
