@@ -18,7 +18,7 @@ from trum_ros.servo.benchmark_run import BenchmarkSetup, run_benchmark
 from trum_ros.servo.disturbances import (NSS_PITCH_M, Disturbances, NssDisturbanceParams, force_sigma_A,
                                          rro_sequence_track)
 from trum_ros.servo.pes_metric import pes_metrics
-from trum_ros.servo.plugins import ControllerContext, LtiController, load_controller, sensed_servo_params
+from trum_ros.servo.plugins import ControllerContext, LtiController, load_controller, nss_pid, sensed_servo_params
 from trum_ros.servo.sectors import SectorTiming
 from trum_ros.servo.sensed_loop import VcmActuator, run_sensed
 from trum_ros.servo.vcm_plant import VcmParams, continuous_plant, sampled_plant, vcm_plant
@@ -138,6 +138,15 @@ def test_module_attr_names_a_factory_a_class_or_an_lti_system():
     assert ptos.step(-0.5, 0) > 0.0  # head below the track: drive it up
     with pytest.raises(ParameterError, match="reset"):
         load_controller("trum_ros.servo.sectors:NSS", context)
+
+
+def test_the_sensed_pes_may_be_quantised():
+    targets = np.zeros(3 * SECTORS)
+    d = Disturbances.nss(NssDisturbanceParams(), TIMING, targets.size, 1)
+    r = run_sensed(VcmActuator(vcm_plant(VcmParams(), TIMING)), nss_pid(ControllerContext(TIMING)), TIMING, d,
+                   targets, pes_quantum_track=1 / 64)
+    np.testing.assert_allclose(r.pes_track * 64, np.round(r.pes_track * 64), atol=1e-9)
+    assert np.max(np.abs(r.pes_track - r.true_error_track - d.noise_m / NSS_PITCH_M)) <= 1 / 128 + 1e-12
 
 
 def test_a_controller_at_another_rate_is_refused():

@@ -26,8 +26,9 @@ PLANTS = ("trum", "vcm-nss")
 #: the controller each plant gets unless one is named
 DEFAULT_CONTROLLER = {"trum": "ptos", "vcm-nss": "nss-pid"}
 #: time on track 0 before the first seek, per plant: the TRUM's seek script starts at once
-#: (as the true-state loop's), the benchmark drops its first 10 ms
-LEAD_S = {"trum": 0.5e-3, "vcm-nss": SETTLE_S}
+#: (as the true-state loop's); the benchmark's runs follow from the start, and the
+#: :data:`SETTLE_S` before the evaluated revolutions are its dropped first 10 ms
+LEAD_S = {"trum": 0.5e-3, "vcm-nss": 0.0}
 
 
 @dataclass
