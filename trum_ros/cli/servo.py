@@ -9,6 +9,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 from trum_ros.cli.arguments import nonnegative_float, positive_float, revolutions
 from trum_ros.cli.examples import Example, render_epilog
@@ -137,7 +138,7 @@ def _gains(text: str) -> dict[str, float]:
     return gains
 
 
-def dataclass_overrides(cls, defaults, texts: list[str], option: str):
+def dataclass_overrides(cls: type, defaults: dict, texts: list[str], option: str) -> Any:
     """``cls`` from ``defaults`` (a mapping) with the ``KEY=VALUE`` texts of ``option`` over them."""
     import yaml
 
