@@ -25,7 +25,8 @@
   <!--
     numba (JIT for the model's inner loops), mcap / mcap-ros2-support
     (MCAP log writing and reading), rosbags (the Jazzy message definitions the
-    logs embed) and dask (parallel sweeps) have no well-known rosdep keys.  They are
+    logs embed), dask (parallel sweeps) and control (python-control: the servo
+    benchmark's plant and controllers) have no well-known rosdep keys.  They are
     not declared here so that `rosdep install` does not fail; instead they
     are installed by pip from requirements.txt (setup.py reads that file as
     install_requires, and tools/setup.sh runs `pip install -e '.[test,ros]'`).
