@@ -8,6 +8,8 @@ import shutil
 import subprocess
 import sys
 import textwrap
+import threading
+import time
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -16,7 +18,7 @@ import pytest
 import yaml
 from mcap.exceptions import EndOfFile
 from mcap.reader import NonSeekingReader, make_reader
-from mcap.records import Chunk
+from mcap.records import Channel, Chunk, Message, Schema
 from mcap.stream_reader import StreamReader
 from mcap_ros2.decoder import DecoderFactory
 from rosbags.highlevel import AnyReader
@@ -24,7 +26,9 @@ from rosbags.typesys import Stores, get_typestore
 
 import trum_ros
 from trum_ros.io import ros2_messages as rm
+from trum_ros.io.background_writer import BackgroundWriter
 from trum_ros.io.mcap_log import LIBRARY, Ros2McapWriter, offered_qos_profiles, open_log
+from trum_ros.io.recover import NotMcapError, recover
 
 # Keys rosbag2's YAML decoder of BagMetadata (version 9) requires.
 BAG_INFO_KEYS = {"version", "storage_identifier", "duration", "starting_time", "message_count",
@@ -234,8 +238,7 @@ def test_open_file_copy_is_readable(tmp_path: Path) -> None:
             pass
     log.close()
     assert _chunk_count(copy) > 1
-    assert 1500 < len(stamps) < 2000  # all but the chunk in progress
-    assert stamps == list(range(len(stamps)))
+    assert stamps == list(range(1990))  # flush() finished the chunk in progress
     assert open_log(copy).count("/clock") == len(stamps)
 
 
@@ -264,3 +267,113 @@ def test_killed_writer_leaves_a_readable_log(tmp_path: Path) -> None:
     assert 4000 < count < 5000
     decoded = [(t, m.clock.nanosec) for _, t, m in log.messages()]
     assert decoded == [(k, k) for k in range(count)]
+    with pytest.raises(Exception):  # what `trum log recover` is for
+        with open(path, "rb") as stream:
+            make_reader(stream).get_summary()
+    assert recover(path).messages == count
+    with open(path, "rb") as stream:
+        assert make_reader(stream).get_summary().statistics.message_count == count
+    with AnyReader([path]) as reader:
+        assert [c.msgcount for c in reader.connections] == [count]
+    assert open_log(path).metadata()["trum_ros"] == {"config": "test"}
+
+
+def first_records(path: Path) -> tuple[dict[str, int], dict[str, int], dict[str, int]]:
+    """Stream order of a file: the position of each topic's Channel record, of its Schema
+    record and of its first Message (the stream reader, chunks opened)."""
+    channel_at, schema_at, first_message = {}, {}, {}
+    schema_ids, topics = {}, {}
+    with open(path, "rb") as stream:
+        try:
+            for k, record in enumerate(StreamReader(stream).records):
+                if isinstance(record, Schema):
+                    schema_ids.setdefault(record.id, k)
+                elif isinstance(record, Channel) and record.topic not in channel_at:
+                    channel_at[record.topic] = k
+                    schema_at[record.topic] = schema_ids.get(record.schema_id, 1 << 60)
+                    topics[record.id] = record.topic
+                elif isinstance(record, Message):
+                    first_message.setdefault(topics.get(record.channel_id, f"unknown {record.channel_id}"), k)
+        except EndOfFile:  # an unfinished file
+            pass
+    return channel_at, schema_at, first_message
+
+
+def assert_channels_precede_messages(path: Path) -> None:
+    channel_at, schema_at, first_message = first_records(path)
+    assert first_message and set(first_message) <= set(channel_at), first_message
+    for topic, k in first_message.items():
+        assert schema_at[topic] < channel_at[topic] < k, topic
+
+
+def test_background_writer_registers_in_queue_order(tmp_path: Path) -> None:
+    """A topic registered from another thread while messages stream has its Schema and
+    Channel in the data section before its first message; a chunk reaches the file every
+    flush period, without close."""
+    path = tmp_path / "threads.mcap"
+    writer = BackgroundWriter(Ros2McapWriter(path, chunk_size=1 << 20), flush_period_s=0.05)
+    clock = writer.add_channel("/clock", "rosgraph_msgs/msg/Clock")
+    late: list[int] = []
+    for k in range(3000):
+        writer.write(clock, k, rm.encode_clock(k))
+        if k == 1500:
+            thread = threading.Thread(target=lambda: late.append(
+                writer.add_channel("/late", "geometry_msgs/msg/PointStamped")))
+            thread.start()
+            thread.join()
+        if late:
+            writer.write(late[0], k, rm.encode_point_stamped(k, "f", [k, 0, 0]))
+    deadline = time.monotonic() + 30
+    while _chunk_count(path) == 0 and time.monotonic() < deadline:
+        time.sleep(0.02)
+    assert _chunk_count(path) >= 1, "no chunk reached the file before close"
+    writer.close()
+    assert writer.error is None and writer.written == 3000 + 1500
+    assert_channels_precede_messages(path)
+    with AnyReader([path]) as reader:
+        assert {c.topic: c.msgcount for c in reader.connections} == {"/clock": 3000, "/late": 1500}
+
+
+def _log_content(path: Path) -> tuple:
+    """Everything a reader sees of a log: channels with schemas and metadata, messages in
+    file order, metadata records but the rosbag2 one."""
+    with open(path, "rb") as stream:
+        reader = make_reader(stream)
+        summary = reader.get_summary()
+        channels = sorted((c.topic, summary.schemas[c.schema_id].name, summary.schemas[c.schema_id].data,
+                           tuple(sorted(c.metadata.items()))) for c in summary.channels.values())
+        messages = [(channel.topic, m.log_time, m.publish_time, m.data)
+                    for _, channel, m in reader.iter_messages(log_time_order=False)]
+        metadata = sorted((m.name, tuple(sorted(m.metadata.items())))
+                          for m in reader.iter_metadata() if m.name != "rosbag2")
+    return channels, messages, metadata
+
+
+def test_recover_a_finished_log_rewrites_the_same_content(tmp_path: Path) -> None:
+    path, out = tmp_path / "small.mcap", tmp_path / "again.mcap"
+    _write_small_log(path)
+    with Ros2McapWriter(tmp_path / "meta.mcap") as log:  # (a metadata record too)
+        log.add_metadata("trum_ros", {"config": "x"})
+        log.write(log.add_channel("/clock", "rosgraph_msgs/msg/Clock"), 7, rm.encode_clock(7))
+    result = recover(path, out)
+    assert (result.messages, result.topics, result.dropped_bytes) == (125, 3, 0)
+    assert _log_content(out) == _log_content(path)
+    recover(tmp_path / "meta.mcap")  # in place
+    assert _log_content(tmp_path / "meta.mcap")[2] == [("trum_ros", (("config", "x"),))]
+    assert not list(tmp_path.glob("*.recovering"))
+    bag_info = open_log(out).metadata()["rosbag2"]["serialized_metadata"]
+    assert yaml.safe_load(bag_info)["message_count"] == 125
+
+
+def test_recover_refuses_what_is_not_mcap(tmp_path: Path) -> None:
+    text = tmp_path / "notes.mcap"
+    text.write_text("not a log\n")
+    with pytest.raises(NotMcapError):
+        recover(text)
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(
+        filter(None, [str(Path(trum_ros.__file__).resolve().parent.parent), os.environ.get("PYTHONPATH")]))}
+    proc = subprocess.run([sys.executable, "-m", "trum_ros.cli", "log", "recover", str(text)],
+                          env=env, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2
+    assert proc.stderr.strip().count("\n") == 0 and "not an MCAP file" in proc.stderr
+    assert text.read_text() == "not a log\n"

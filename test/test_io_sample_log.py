@@ -43,7 +43,7 @@ def test_cut_short_log_reads_to_its_last_chunk(tmp_path, chunks):
     for chunk in chunks:
         log.append(chunk)
     log.append(chunks[0].window(0.0, 2e-4))  # stays in the chunk in progress
-    log._log.flush()
+    log._log._file.flush()  # the completed chunks, not the one in progress (as a kill leaves it)
     cut = tmp_path / "cut.mcap"
     cut.write_bytes(path.read_bytes())
     log.close()

@@ -14,7 +14,7 @@ from trum_ros.model.params import ParameterError
 
 #: subcommand name -> module in trum_ros.cli
 COMMANDS = {"simulate": "simulate", "bench": "bench", "analyze": "analyze", "sweep": "sweep",
-            "sim": "sim", "record": "record", "replay": "replay", "servo": "servo"}
+            "sim": "sim", "record": "record", "replay": "replay", "servo": "servo", "log": "log"}
 
 EXAMPLES = (simulate.DEFAULT_RUN, bench.RESOLVED)
 EPILOG = render_epilog(EXAMPLES, "Run `trum COMMAND --help` for each command's options and examples.")

@@ -14,9 +14,10 @@ so ``ros2 bag play``/``ros2 bag info``, Foxglove and the ``rosbags`` library rea
 * on :meth:`~Ros2McapWriter.close`, the metadata record ``rosbag2`` whose
   ``serialized_metadata`` is the bag information rosbag2 writes (format version 9).
 
-A chunk reaches the file as soon as it is full, so a log whose writer never closed it (the
-process was killed) stays readable up to its last complete chunk; :func:`open_log` reads
-such a log by scanning it.
+A chunk reaches the file as soon as it is full or :meth:`~Ros2McapWriter.flush` is called,
+so a log whose writer never closed it (the process was killed) stays readable up to its last
+complete chunk; :func:`open_log` reads such a log by scanning it, and
+:func:`trum_ros.io.recover.recover` rewrites it as a finished, indexed log.
 """
 
 from __future__ import annotations
@@ -45,7 +46,8 @@ ROS_DISTRO = "jazzy"
 BAG_INFO_VERSION = 9
 """rosbag2 metadata format version of ROS 2 Jazzy (QoS policies as strings)."""
 
-_MAGIC = b"\x89MCAP0\r\n"
+MAGIC = b"\x89MCAP0\r\n"
+"""The bytes an MCAP file starts and ends with."""
 _COMPRESSION = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4,
                 "none": CompressionType.NONE}
 _RELIABILITY = ("reliable", "best_effort")
@@ -148,6 +150,7 @@ class Ros2McapWriter:
     def add_channel(
         self, topic: str, msgtype: str, qos_depth: int = 10, reliability: str = "reliable",
         *, durability: str = "volatile", schema: str | None = None, type_hash: str | None = None,
+        offered_qos: str | None = None,
     ) -> int:
         """Register a topic; its type's schema is registered on first use.
 
@@ -168,6 +171,9 @@ class Ros2McapWriter:
             (as :func:`~trum_ros.io.ros2_messages.schema_text` lays it out).
         type_hash : str, optional
             Its ``RIHS01_...`` type hash (with ``schema``).
+        offered_qos : str, optional
+            The ``offered_qos_profiles`` text as another log holds it, in place of the one
+            made of ``qos_depth``, ``reliability`` and ``durability``.
 
         Returns
         -------
@@ -177,7 +183,7 @@ class Ros2McapWriter:
         if topic in self._topics:
             raise ValueError(f"topic {topic!r} is already registered")
         msgtype = full_name(msgtype)
-        qos = offered_qos_profiles(qos_depth, reliability, durability)
+        qos = offered_qos_profiles(qos_depth, reliability, durability) if offered_qos is None else offered_qos
         type_hash = TYPE_HASHES[msgtype] if schema is None else (type_hash or "")
         if msgtype not in self._schemas:
             self._schemas[msgtype] = self._writer.register_schema(
@@ -230,12 +236,12 @@ class Ros2McapWriter:
         self._writer.add_metadata(name, _check_str_mapping(data, "metadata"))
 
     def flush(self) -> None:
-        """Hand the completed chunks to the operating system.
+        """Finish the chunk in progress and hand the file's data to the operating system.
 
-        The chunk in progress stays in memory until it fills (``chunk_size``) or the log is
-        closed; it is all a crash of the process can lose.
+        Between two flushes a chunk stays in memory until it fills (``chunk_size``); it is
+        all a killed process loses.
         """
-        self._file.flush()
+        self._writer.flush()
 
     def close(self) -> None:
         """Write the ``rosbag2`` metadata, the indexes and the summary; close the file.
@@ -288,7 +294,7 @@ class Ros2McapWriter:
         return "\n".join(lines)
 
 
-class _Prefix(io.RawIOBase):
+class Prefix(io.RawIOBase):
     """Read-only view of the first ``end`` bytes of a binary file."""
 
     def __init__(self, raw: io.BufferedReader, end: int) -> None:
@@ -306,19 +312,19 @@ class _Prefix(io.RawIOBase):
         return len(data)
 
 
-def _is_finished(stream: io.BufferedReader) -> bool:
+def is_finished(stream: io.BufferedReader) -> bool:
     """Whether the file ends with the MCAP magic, i.e. its writer finished it."""
     size = stream.seek(0, io.SEEK_END)
-    if size < 2 * len(_MAGIC):
+    if size < 2 * len(MAGIC):
         return False
-    stream.seek(size - len(_MAGIC))
-    return stream.read(len(_MAGIC)) == _MAGIC
+    stream.seek(size - len(MAGIC))
+    return stream.read(len(MAGIC)) == MAGIC
 
 
-def _complete_length(stream: io.BufferedReader) -> int:
+def complete_length(stream: io.BufferedReader) -> int:
     """Length of the prefix made of the magic and complete top-level records."""
     size = stream.seek(0, io.SEEK_END)
-    end = len(_MAGIC)
+    end = len(MAGIC)
     while end + 9 <= size:
         stream.seek(end + 1)
         record_end = end + 9 + int.from_bytes(stream.read(8), "little")
@@ -349,7 +355,7 @@ class LogReader:
         self._counts: dict[int, int] = {}
         self._metadata: dict[str, dict[str, str]] = {}
         with open(self._path, "rb") as stream:
-            self._indexed = _is_finished(stream) and self._read_summary(stream)
+            self._indexed = is_finished(stream) and self._read_summary(stream)
         if not self._indexed:
             self._scan()
 
@@ -373,7 +379,7 @@ class LogReader:
 
     def _records(self) -> Iterator[Any]:
         with open(self._path, "rb") as stream:
-            source = stream if self._indexed else _Prefix(stream, _complete_length(stream))
+            source = stream if self._indexed else Prefix(stream, complete_length(stream))
             stream.seek(0)
             try:
                 yield from StreamReader(source).records

@@ -80,6 +80,43 @@ def rows_trajectory(rows: np.ndarray) -> Trajectory:
     return Trajectory(**values)
 
 
+class SampleEncoder:
+    """The ``samples`` messages of trajectory chunks (their CDR layouts cached).
+
+    The columns are :func:`sample_columns`.
+    """
+
+    def __init__(self) -> None:
+        self.columns = sample_columns()
+        self._label = ",".join(self.columns)
+        self._templates: dict[int, CdrTemplate] = {}
+
+    def messages(self, traj: Trajectory) -> list[tuple[int, bytes]]:
+        """The messages of every sample of a chunk (one per :data:`MAX_BATCH` samples).
+
+        Returns
+        -------
+        list of (int, bytes)
+            Log time (the first sample's time, ns) and CDR data of each message.
+        """
+        rows = trajectory_rows(traj)
+        width = len(self.columns)
+        out = []
+        for begin in range(0, len(rows), MAX_BATCH):
+            block = rows[begin:begin + MAX_BATCH]
+            count = len(block)
+            template = self._templates.get(count)
+            if template is None:
+                dims = [("samples", count, count * width), (self._label, width, width)]
+                data = encode_float64_multi_array(block, dims)
+                if count in (MAX_BATCH, len(rows)):
+                    self._templates[count] = CdrTemplate.from_message(FLOAT64_MULTI_ARRAY, data)
+            else:
+                data = template.encode_many(block.reshape(1, -1))[0]
+            out.append((int(round(block[0, 0] * 1e9)), data))
+        return out
+
+
 class SampleLogWriter:
     """Streaming writer of the lossless sample log.
 
@@ -99,14 +136,13 @@ class SampleLogWriter:
     def __init__(self, path: PathLike, *, namespace: str = "/trum",
                  metadata: Mapping[str, str] | None = None, compression: str = "zstd") -> None:
         self._namespace = namespace.rstrip("/")
-        self._columns = sample_columns()
+        self._encoder = SampleEncoder()
         self._log = Ros2McapWriter(path, compression=compression)
         self._log.add_metadata(METADATA_NAME, {**dict(metadata or {}),
-                                               "columns": ",".join(self._columns)})
+                                               "columns": ",".join(self._encoder.columns)})
         self._samples = self._log.add_channel(
             f"{self._namespace}/{SAMPLES_TOPIC}", FLOAT64_MULTI_ARRAY, qos_depth=100)
         self._channels: dict[str, int] = {}
-        self._templates: dict[int, CdrTemplate] = {}
         self.sample_count = 0
         self.message_count = 0
 
@@ -118,24 +154,10 @@ class SampleLogWriter:
 
     def append(self, traj: Trajectory) -> None:
         """Write every sample of a chunk (one message per :data:`MAX_BATCH` samples)."""
-        rows = trajectory_rows(traj)
-        width = len(self._columns)
-        label = ",".join(self._columns)
-        for begin in range(0, len(rows), MAX_BATCH):
-            block = rows[begin:begin + MAX_BATCH]
-            count = len(block)
-            template = self._templates.get(count)
-            if template is None:
-                dims = [("samples", count, count * width), (label, width, width)]
-                data = encode_float64_multi_array(block, dims)
-                if count in (MAX_BATCH, len(rows)):
-                    self._templates[count] = CdrTemplate.from_message(FLOAT64_MULTI_ARRAY, data)
-            else:
-                data = template.encode_many(block.reshape(1, -1))[0]
-            stamp = int(round(block[0, 0] * 1e9))
+        for stamp, data in self._encoder.messages(traj):
             self._log.write(self._samples, stamp, data)
             self.message_count += 1
-        self.sample_count += len(rows)
+        self.sample_count += len(traj)
 
     def write(self, topic: str, msgtype: str, stamp_ns: int, data: bytes) -> None:
         """Write one serialised message on a further topic (registered on first use).

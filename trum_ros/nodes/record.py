@@ -4,26 +4,28 @@ Topics are discovered every ``discovery_period_s``; a topic is recorded when its
 an entry of ``topics`` or lies below one (``/trum`` takes ``/trum/rotor/pose``). Each is
 subscribed raw (no deserialisation) with a QoS every publisher matches (reliable only if all
 publishers are, transient-local only if all are) and written by
-:class:`~trum_ros.io.mcap_log.Ros2McapWriter` on a writer thread: ros2 profile, ``ros2msg``
-schemas with their dependencies (the ROS 2 Jazzy type store, else the ``.msg`` files of the
-installed packages), the publishers' QoS in ``offered_qos_profiles``, chunked and indexed.
-The log time is the receive time on the node's clock (sim time with ``use_sim_time``), the
-publish time the publisher's source timestamp. SIGINT or SIGTERM finishes the file; a killed
-process leaves it readable up to its last chunk.
+:class:`~trum_ros.io.mcap_log.Ros2McapWriter` through a
+:class:`~trum_ros.io.background_writer.BackgroundWriter` (registrations and messages in the
+order they came, on its thread): ros2 profile, ``ros2msg`` schemas with their dependencies
+(the ROS 2 Jazzy type store, else the ``.msg`` files of the installed packages), the
+publishers' QoS in ``offered_qos_profiles``, chunked and indexed. The log time is the receive
+time on the node's clock (sim time with ``use_sim_time``), the publish time the publisher's
+source timestamp. SIGINT or SIGTERM finishes the file; a chunk reaches the file at least
+every second, so a killed process loses about a second (``trum log recover`` makes such a
+file a finished, indexed log again).
 """
 
 from __future__ import annotations
 
 import importlib
-import queue
 import sys
-import threading
 from dataclasses import dataclass
 from pathlib import Path
 
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
+from trum_ros.io.background_writer import BackgroundWriter
 from trum_ros.io.mcap_log import Ros2McapWriter
 from trum_ros.io.ros2_messages import full_name, register_missing, schema_text
 from trum_ros.model.parameter import param
@@ -98,10 +100,7 @@ class RecordNode(Node):
         self.output = Path(settings.output)
         self.patterns = list(settings.topics)
         self.output.parent.mkdir(parents=True, exist_ok=True)
-        self._writer = Ros2McapWriter(self.output)
-        self._queue: queue.SimpleQueue = queue.SimpleQueue()
-        self._thread = threading.Thread(target=self._write_loop, name="trum-record", daemon=True)
-        self._thread.start()
+        self._writer = BackgroundWriter(Ros2McapWriter(self.output), name="trum-record")
         self._subs: dict[str, tuple[int, object]] = {}
         self.counts: dict[str, int] = {}
         self._skipped: set[str] = set()
@@ -146,26 +145,19 @@ class RecordNode(Node):
     def _on_message(self, topic: str, channel: int, data: bytes, info: dict) -> None:
         self.counts[topic] += 1
         received = self.get_clock().now().nanoseconds
-        self._queue.put((channel, received, data, info.get("source_timestamp") or received))
-
-    def _write_loop(self) -> None:
-        while True:
-            item = self._queue.get()
-            if item is None:
-                return
-            self._writer.write(*item)
+        self._writer.write(channel, received, data, info.get("source_timestamp") or received)
 
     def close(self) -> None:
         """Write what is queued and finish the log (idempotent)."""
         if self._closed:
             return
         self._closed = True
-        self._queue.put(None)
-        self._thread.join()
         self._writer.close()
         if self.context.ok():  # (after SIGINT/SIGTERM the context is gone, and /rosout with it)
             total = sum(self.counts.values())
             self.get_logger().info(f"wrote {total} messages on {len(self.counts)} topics to {self.output}")
+            if self._writer.error is not None:
+                self.get_logger().error(f"writing {self.output} failed: {self._writer.error}")
 
     def destroy_node(self) -> None:
         self.close()

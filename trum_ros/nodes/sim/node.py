@@ -12,17 +12,19 @@ from difflib import get_close_matches
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import WrenchStamped
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
-from rclpy.serialization import deserialize_message
+from rclpy.serialization import deserialize_message, serialize_message
 from rclpy.time import Time
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool, Trigger
 
+from trum_ros.io.ros2_messages import DIAGNOSTIC_ARRAY, FLOAT64_MULTI_ARRAY
 from trum_ros.model.api import (REASONS, CommandLimits, CommandRejected, DriveCommand, LoadCommand,
                                 check_drive, check_load)
 from trum_ros.model.parameter import build
@@ -34,7 +36,7 @@ from trum_ros.nodes.sim.diagnostics import PeriodLog, diagnostic_status
 from trum_ros.nodes.sim.pacing import Pacing, sim_ns
 from trum_ros.nodes.sim.parameters import LIMITS, SimSettings, declarations, read
 from trum_ros.nodes.sim.publisher import StatePublisher
-from trum_ros.nodes.sim.recorder import Recorder
+from trum_ros.nodes.sim.recorder import WRENCH_STAMPED, Recorder
 from trum_ros.resources import config_path
 
 NEEDS_RESET = "needs a reset: call ~/reset (physics parameters are taken while the sim is paused: ~/pause first)"
@@ -107,7 +109,15 @@ class SimNode(Node):
         self._wake = threading.Event()
         self._thread: threading.Thread | None = None
 
-        self._outputs = StatePublisher(self, clock=self.timing != "realtime", start_s=self.stepper.t_s)
+        self.record_path = Path(self.settings.record) if self.settings.record else None
+        self._recorder = None
+        if self.record_path:
+            metadata = {"config": config, "model": self.model, "timing": self.timing,
+                        "name": self.params.name, "parameters": repr(params_to_dict(self.params))}
+            self._recorder = Recorder(self.record_path, self.get_namespace(), metadata,
+                                      samples=self.settings.record_samples)
+        self._outputs = StatePublisher(self, clock=self.timing != "realtime", start_s=self.stepper.t_s,
+                                       recorder=self._recorder)
         self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", QoSProfile(depth=10))
         command_qos = QoSProfile(depth=100)
         self._drive_sub = self.create_subscription(Float64MultiArray, "cmd/drive", self._on_drive,
@@ -119,12 +129,6 @@ class SimNode(Node):
         self._diag_timer = self.create_timer(1.0 / self.settings.diagnostics_rate_Hz, self._publish_diagnostics)
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
-        self.record_path = Path(self.settings.record) if self.settings.record else None
-        self._recorder = None
-        if self.record_path:
-            metadata = {"config": config, "model": self.model, "timing": self.timing,
-                        "name": self.params.name, "parameters": repr(params_to_dict(self.params))}
-            self._recorder = Recorder(self.record_path, self.get_namespace(), metadata)
         self.get_logger().info(
             f"{self.model} model of {self.params.name!r} ({Path(config).name}), timing {self.timing}, "
             f"control period {self.control_period_s * 1e3:g} ms, publishing at "
@@ -243,7 +247,7 @@ class SimNode(Node):
         self._applied = wanted
         if self._recorder is None:
             return
-        stamp = sim_ns(self.stepper.t_s)
+        stamp = int(self._pacing.stamps(np.array([self.stepper.t_s]))[0])
         if before is None or before[0] != drive:
             self._recorder.put_drive(stamp, drive)
         if before is None or before[1] != load:
@@ -282,8 +286,8 @@ class SimNode(Node):
             self.get_logger().error(f"model stopped: {exc}; paused (call ~/reset to go on)")
             return None
         finished = time.perf_counter()
-        if self._recorder is not None:
-            self._recorder.put_samples(traj)
+        if self._recorder is not None and self.settings.record_samples:
+            self._recorder.put_samples(traj, int(self._pacing.stamps(traj.t_s[:1])[0]) - sim_ns(traj.t_s[0]))
             self.recorded_samples += len(traj)
         self._periods.add(traj, started, finished)
         return traj
@@ -358,7 +362,17 @@ class SimNode(Node):
             self._counts[f"{kind}_accepted"] += 1
             apply(command)
 
+    def _log_now_ns(self) -> int:
+        """The stamp of now: ROS time in realtime, sim time otherwise."""
+        return self.get_clock().now().nanoseconds if self.timing == "realtime" else sim_ns(self.stepper.t_s)
+
+    def _record_received(self, subscription, msgtype: str, data: bytes) -> None:
+        if self._recorder is not None:
+            self._recorder.put_message(subscription.topic_name, msgtype, self._log_now_ns(), data)
+
     def _on_drive(self, data: bytes) -> None:
+        self._record_received(self._drive_sub, FLOAT64_MULTI_ARRAY, data)
+
         def apply(drive: DriveCommand) -> None:
             self._last_drive_s = self.stepper.t_s
             self.drive = drive
@@ -368,6 +382,8 @@ class SimNode(Node):
             self.advance(1)
 
     def _on_load(self, data: bytes) -> None:
+        self._record_received(self._load_sub, WRENCH_STAMPED, data)
+
         def check(msg: WrenchStamped) -> LoadCommand:
             f, m = msg.wrench.force, msg.wrench.torque
             return check_load((f.x, f.y, f.z), (m.x, m.y, m.z), self._limits)
@@ -505,8 +521,8 @@ class SimNode(Node):
             }
             recorder = self._recorder
             if recorder is not None:
-                values.update(record=str(self.record_path), record_samples=str(recorder.writer.sample_count),
-                              record_backlog_chunks=str(recorder.backlog))
+                values.update(record=str(self.record_path), record_messages=str(recorder.written),
+                              record_backlog=str(recorder.backlog), recorded_samples=str(self.recorded_samples))
         return diagnostic_status(
             f"trum_ros sim: {self.get_fully_qualified_name()}", f"trum_{self.params.name}", values,
             paused=self.paused, realtime=self.timing == "realtime", rtf=rtf, wrong_type=self._wrong_type,
@@ -514,6 +530,9 @@ class SimNode(Node):
 
     def _publish_diagnostics(self) -> None:
         msg = DiagnosticArray(status=[self.diagnostics()])
-        msg.header.stamp = self.get_clock().now().to_msg() if self.timing == "realtime" else \
-            Time(nanoseconds=sim_ns(self.stepper.t_s)).to_msg()
-        self._diag_pub.publish(msg)
+        stamp = self._log_now_ns()
+        msg.header.stamp = Time(nanoseconds=stamp).to_msg()
+        data = serialize_message(msg)
+        self._diag_pub.publish(data)
+        if self._recorder is not None:
+            self._recorder.put_message(self._diag_pub.topic_name, DIAGNOSTIC_ARRAY, stamp, data)

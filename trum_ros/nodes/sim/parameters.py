@@ -72,8 +72,13 @@ class SimSettings:
                                      "(an overrun) instead of caught up",
         source="assumed: 100 default control periods; catching up a longer lag would run in a burst")
     record: str = param(
-        "", read_only=True, description="MCAP file for every model sample (empty: no log)",
-        source="no log: every sample costs about 330 B, an option, never the default")
+        "", read_only=True, description="MCAP log of every topic the node publishes and of the commands it "
+                                        "receives and applies (empty: no log)",
+        source="no log: a log is asked for (the trum sim demo asks for one)")
+    record_samples: bool = param(
+        False, read_only=True, description="the record log also holds every model sample on samples "
+                                           "(about 140 MB per simulated second with the averaged model)",
+        source="off: every sample costs about 330 B and the writer keeps no longer real time")
 
     def __post_init__(self) -> None:
         validate(self)

@@ -1,5 +1,6 @@
 """What the sim node publishes of each control period: the state topics at the publish
-rate, the batched arm-tip waveform, and ``/clock`` in the sim-time timings."""
+rate, the batched arm-tip waveform, and ``/clock`` in the sim-time timings; with a
+recorder, the same CDR bytes go to the log, logged at their stamps."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ from collections.abc import Callable
 import numpy as np
 from geometry_msgs.msg import PointStamped, PoseStamped, TwistStamped, Vector3Stamped
 from rclpy.node import Node
+from rclpy.publisher import Publisher
 from rclpy.qos import QoSProfile
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
@@ -18,6 +20,7 @@ from trum_ros.io.ros2_messages import (encode_clock, encode_float64_multi_array,
 from trum_ros.io.trajectory_log import ARM_JOINT, ARM_TIP_FRAME, STATOR_FRAME
 from trum_ros.model.trajectory import Trajectory
 from trum_ros.nodes.sim.pacing import sim_ns
+from trum_ros.nodes.sim.recorder import Recorder
 
 # Live state topics: (suffix, message class, template, columns taken from a trajectory).
 STATE_TOPICS = (
@@ -46,14 +49,23 @@ class StatePublisher:
         Publish ``/clock`` (the sim-time timings).
     start_s : float
         Sim time of the first sample to publish.
+    recorder : Recorder, optional
+        Where every message published goes too.
     """
 
-    def __init__(self, node: Node, clock: bool, start_s: float) -> None:
+    def __init__(self, node: Node, clock: bool, start_s: float, recorder: Recorder | None = None) -> None:
         qos = QoSProfile(depth=10)
+        self._recorder = recorder
         self._state_pubs = [(node.create_publisher(cls, suffix, qos), template, columns)
                             for suffix, cls, template, columns in STATE_TOPICS]
         self._waveform_pub = node.create_publisher(Float64MultiArray, "arm_tip/waveform", qos)
         self._clock_pub = node.create_publisher(Clock, "/clock", qos) if clock else None
+        self._keys: dict[Publisher, int] = {}  # publisher -> its recorder key
+        if recorder is not None:
+            for publisher in [p for p, _, _ in self._state_pubs] + [self._waveform_pub, self._clock_pub]:
+                if publisher is not None:
+                    self._keys[publisher] = recorder.key(publisher.topic_name, message_type(publisher.msg_type),
+                                                         qos.depth)
         self._next_s = start_s
         self.published = 0
         """State samples published (each on every state topic)."""
@@ -76,6 +88,7 @@ class StatePublisher:
             The model's sample period (the waveform's ``dt`` when the period holds one sample).
         """
         t = traj.t_s
+        sent: list[tuple[Publisher, int, bytes]] = []  # (publisher, stamp ns, CDR data)
         step = 1.0 / rate_Hz
         if self._next_s < t[0] - step:
             self._next_s = float(t[0])
@@ -85,14 +98,25 @@ class StatePublisher:
             rows = np.unique(np.minimum(np.searchsorted(t, instants - 1e-12), len(t) - 1))
             row_stamps = stamps(t[rows])
             for publisher, template, columns in self._state_pubs:
-                for data in template.encode_many(columns(traj, rows), row_stamps):
-                    publisher.publish(data)
+                for data, stamp in zip(template.encode_many(columns(traj, rows), row_stamps), row_stamps):
+                    sent.append((publisher, int(stamp), data))
             self.published += len(rows)
         tip = traj.arm_tip_vibration_m[::decimation]
         period = float(t[decimation] - t[0]) if len(t) > decimation else sample_period_s * decimation
-        sec, nanosec = divmod(int(stamps(t[:1])[0]), 1_000_000_000)
-        self._waveform_pub.publish(encode_float64_multi_array(
+        first_ns = int(stamps(t[:1])[0])
+        sec, nanosec = divmod(first_ns, 1_000_000_000)
+        sent.append((self._waveform_pub, first_ns, encode_float64_multi_array(
             np.concatenate([[sec, nanosec, period], tip.ravel()]),
-            [("samples", len(tip), 3 * len(tip)), ("xyz", 3, 3)], data_offset=3))
+            [("samples", len(tip), 3 * len(tip)), ("xyz", 3, 3)], data_offset=3)))
         if self._clock_pub is not None:
-            self._clock_pub.publish(encode_clock(sim_ns(t[-1])))
+            end_ns = sim_ns(t[-1])
+            sent.append((self._clock_pub, end_ns, encode_clock(end_ns)))
+        for publisher, _, data in sent:
+            publisher.publish(data)
+        if self._recorder is not None:
+            self._recorder.put([(self._keys[publisher], stamp, data) for publisher, stamp, data in sent])
+
+
+def message_type(cls: type) -> str:
+    """``pkg/msg/Type`` of an rclpy message class."""
+    return f"{cls.__module__.split('.')[0]}/msg/{cls.__name__}"

@@ -1,77 +1,113 @@
-"""The sim node's own log: every model sample and the commands as applied, losslessly."""
+"""The sim node's log: what it publishes, the commands it receives and applies, and (an
+option) every model sample, as a rosbag2 MCAP log written off the model's thread."""
 
 from __future__ import annotations
 
-import queue
 import threading
+from collections.abc import Iterator
 from pathlib import Path
 
+from trum_ros.io.background_writer import BackgroundWriter
+from trum_ros.io.mcap_log import Ros2McapWriter
 from trum_ros.io.ros2_messages import FLOAT64_MULTI_ARRAY, encode_float64_multi_array, encode_wrench_stamped
-from trum_ros.io.sample_log import SampleLogWriter
+from trum_ros.io.sample_log import METADATA_NAME, SAMPLES_TOPIC, SampleEncoder
 from trum_ros.io.trajectory_log import STATOR_FRAME
 from trum_ros.model.api import DriveCommand, LoadCommand
 from trum_ros.model.trajectory import Trajectory
 
+WRENCH_STAMPED = "geometry_msgs/msg/WrenchStamped"
+MAX_BACKLOG = 20_000
+"""Queued writes (a control period's messages are one) at which the model waits for the
+writer: 20 s of 1 ms periods, a bound on memory, not a pace the writer needs."""
+
 
 class Recorder:
-    """Writes chunks to a :class:`SampleLogWriter` on a thread of its own (lossless: a full
-    queue makes the simulation wait, it never drops a chunk).
+    """The node's messages, queued to a :class:`~trum_ros.io.background_writer.BackgroundWriter`
+    (lossless: a full queue makes the caller wait, it never drops).
+
+    Topics are registered on first use, from whichever thread; log times are the messages'
+    stamps (ROS time in ``realtime``, sim time otherwise).
 
     Parameters
     ----------
     path : Path
         The MCAP file (its folder is made).
     namespace : str
-        The node's namespace (the log's topics lie below it).
+        The node's namespace (relative topics lie below it).
     metadata : dict of str to str
         What the log says of its run (config, model, timing, parameters).
+    samples : bool, optional
+        Also log every model sample on ``samples`` (lz4 chunks then: the sample rate
+        is what the writer must keep up with; zstd otherwise: smaller files).
     """
 
-    def __init__(self, path: Path, namespace: str, metadata: dict[str, str]) -> None:
+    def __init__(self, path: Path, namespace: str, metadata: dict[str, str], *, samples: bool = False) -> None:
         path.parent.mkdir(parents=True, exist_ok=True)
         self.path = path
-        self.writer = SampleLogWriter(path, namespace=namespace, metadata=metadata, compression="lz4")
-        self._queue: queue.Queue = queue.Queue(maxsize=256)
-        self.error: BaseException | None = None
-        """The writer's first failure, or None."""
-        self._thread = threading.Thread(target=self._run, name="trum-record", daemon=True)
-        self._thread.start()
+        self._namespace = namespace.rstrip("/")
+        self._writer = BackgroundWriter(Ros2McapWriter(path, compression="lz4" if samples else "zstd"),
+                                        max_backlog=MAX_BACKLOG, name="trum-record")
+        self._keys: dict[str, int] = {}
+        self._lock = threading.Lock()  # the model thread and the executor register topics
+        self._encoder = SampleEncoder() if samples else None
+        if self._encoder is not None:
+            metadata = {**metadata, "columns": ",".join(self._encoder.columns)}
+            self._samples_key = self.key(SAMPLES_TOPIC, FLOAT64_MULTI_ARRAY, qos_depth=100)
+        self._writer.add_metadata(METADATA_NAME, metadata)
 
-    def _run(self) -> None:
-        while True:
-            item = self._queue.get()
-            if item is None:
-                return
-            try:
-                if isinstance(item, Trajectory):
-                    self.writer.append(item)
-                else:
-                    self.writer.write(*item)
-            except BaseException as exc:  # reported in diagnostics; the sim keeps running
-                self.error = exc
+    @property
+    def written(self) -> int:
+        """Messages written."""
+        return self._writer.written
 
     @property
     def backlog(self) -> int:
-        """Chunks queued, not yet written."""
-        return self._queue.qsize()
+        """Writes queued, not yet done."""
+        return self._writer.backlog
 
-    def put_samples(self, traj: Trajectory) -> None:
-        """Queue one control period's samples."""
-        self._queue.put(traj)
+    @property
+    def error(self) -> BaseException | None:
+        """The writer's first failure, or None."""
+        return self._writer.error
+
+    def key(self, topic: str, msgtype: str, qos_depth: int = 10) -> int:
+        """The key of a topic (absolute, or relative to the namespace), registered on first use."""
+        name = topic if topic.startswith("/") else f"{self._namespace}/{topic}"
+        with self._lock:
+            key = self._keys.get(name)
+            if key is None:
+                key = self._keys[name] = self._writer.add_channel(name, msgtype, qos_depth=qos_depth)
+        return key
+
+    def put(self, messages: list[tuple[int, int, bytes]]) -> None:
+        """Queue messages ``(key, log time ns, CDR data)``."""
+        self._writer.write_many(messages)
+
+    def put_message(self, topic: str, msgtype: str, stamp_ns: int, data: bytes) -> None:
+        """Queue one message on ``topic``."""
+        self._writer.write(self.key(topic, msgtype), stamp_ns, data)
+
+    def put_samples(self, traj: Trajectory, offset_ns: int = 0) -> None:
+        """Queue one control period's samples (with ``samples``; encoded on the writer thread),
+        logged at their sim time plus ``offset_ns``."""
+        if self._encoder is not None:
+            self._writer.write_many(self._sample_messages(traj, offset_ns))
+
+    def _sample_messages(self, traj: Trajectory, offset_ns: int) -> Iterator[tuple[int, int, bytes]]:
+        for stamp, data in self._encoder.messages(traj):
+            yield self._samples_key, stamp + offset_ns, data
 
     def put_drive(self, stamp_ns: int, drive: DriveCommand) -> None:
-        """Queue the drive that took effect at sim time ``stamp_ns``."""
-        self._queue.put(("cmd/drive", FLOAT64_MULTI_ARRAY, stamp_ns,
-                         encode_float64_multi_array(drive.values(), [("command", 4, 4)])))
+        """Queue the drive that took effect at ``stamp_ns`` (on ``applied/drive``)."""
+        self.put_message("applied/drive", FLOAT64_MULTI_ARRAY, stamp_ns,
+                         encode_float64_multi_array(drive.values(), [("command", 4, 4)]))
 
     def put_load(self, stamp_ns: int, load: LoadCommand) -> None:
-        """Queue the load that took effect at sim time ``stamp_ns``."""
-        self._queue.put(("cmd/load", "geometry_msgs/msg/WrenchStamped", stamp_ns, encode_wrench_stamped(
+        """Queue the load that took effect at ``stamp_ns`` (on ``applied/load``)."""
+        self.put_message("applied/load", WRENCH_STAMPED, stamp_ns, encode_wrench_stamped(
             stamp_ns, STATOR_FRAME, [load.force_x_N, load.force_y_N, 0.0],
-            [load.bias_x_Nm, load.bias_y_Nm, load.torque_z_Nm])))
+            [load.bias_x_Nm, load.bias_y_Nm, load.torque_z_Nm]))
 
     def close(self) -> None:
         """Write what is queued and finish the file."""
-        self._queue.put(None)
-        self._thread.join()
-        self.writer.close()
+        self._writer.close()
