@@ -16,10 +16,15 @@ import pytest
 pytest.importorskip("rclpy")
 
 from node_helpers import TINY, Ros, wait_for  # noqa: E402
+from test_io_mcap import assert_channels_precede_messages, first_records  # noqa: E402
 import rclpy  # noqa: E402
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from geometry_msgs.msg import PoseStamped  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
+from mcap.exceptions import EndOfFile, McapError  # noqa: E402
+from mcap.reader import make_reader  # noqa: E402
+from mcap.records import Message  # noqa: E402
+from mcap.stream_reader import StreamReader  # noqa: E402
 from rosbags.highlevel import AnyReader  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
 from std_msgs.msg import Float64MultiArray, UInt32  # noqa: E402
@@ -103,6 +108,89 @@ def test_record_all_topics_types_and_counts(ros, tmp_path):
     log = open_log(out)
     assert log.indexed
     assert "offered_qos_profiles" in log.channel_metadata("/trum/rotor/pose")
+
+
+def test_topic_appearing_mid_recording_is_registered_before_its_messages(ros, tmp_path):
+    out = tmp_path / "late.mcap"
+    pub = ros.add(rclpy.create_node("early_late"))
+    early = pub.create_publisher(UInt32, "/trum/order/early", 100)
+    record = ros.add(RecordNode(parameter_overrides=[Parameter("output", value=str(out)),
+                                                     Parameter("topics", value=["/trum/order"]),
+                                                     Parameter("discovery_period_s", value=0.1)]))
+    wait_for(lambda: "/trum/order/early" in record.counts and record.count_publishers("/trum/order/early"), 20,
+             "the early topic")
+    time.sleep(0.5)
+    for k in range(200):
+        early.publish(UInt32(data=k))
+        time.sleep(0.002)
+    late = pub.create_publisher(UInt32, "/trum/order/late", 100)
+    wait_for(lambda: "/trum/order/late" in record.counts, 20, "the late topic")
+    time.sleep(0.5)
+    for k in range(100):
+        early.publish(UInt32(data=200 + k))
+        late.publish(UInt32(data=k))
+    wait_for(lambda: record.counts["/trum/order/late"] == 100 and record.counts["/trum/order/early"] == 300, 20,
+             f"the messages: {record.counts}")
+    ros.remove(record)
+    ros.remove(pub)
+    assert_channels_precede_messages(out)
+    channel_at, _, first_message = first_records(out)
+    assert channel_at["/trum/order/late"] > first_message["/trum/order/early"]
+    with AnyReader([out]) as reader:
+        assert {c.topic: c.msgcount for c in reader.connections} == {"/trum/order/early": 300, "/trum/order/late": 100}
+
+
+def _scanned_messages(path: Path) -> int:
+    """Messages the stream reader finds in an unfinished file."""
+    count = 0
+    with open(path, "rb") as stream:
+        try:
+            for record in StreamReader(stream).records:
+                count += isinstance(record, Message)
+        except (EndOfFile, McapError, ValueError):
+            pass
+    return count
+
+
+def test_killed_record_process_is_recovered(ros, tmp_path):
+    """`kill -9` of a recording `record` process leaves the chunks of up to about a second
+    ago; `trum log recover` makes them a log rosbags and make_reader read."""
+    out = tmp_path / "killed.mcap"
+    env = {**os.environ, "PYTHONPATH": str(REPO) + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    proc = subprocess.Popen([sys.executable, "-m", "trum_ros.cli.ros_entry", "record", "-o", str(out),
+                             "/trum/killed"], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    try:
+        pub = ros.add(rclpy.create_node("killed_publisher"))
+        counter = pub.create_publisher(UInt32, "/trum/killed/counter", 100)
+        wait_for(lambda: counter.get_subscription_count() >= 1, 60, "the record process")
+        time.sleep(0.5)
+        sent = 0
+        end = time.monotonic() + 3.0
+        while time.monotonic() < end:  # ~3 s at ~500 Hz: several one-second chunks
+            counter.publish(UInt32(data=sent))
+            sent += 1
+            time.sleep(0.002)
+        time.sleep(1.5)  # a chunk period: what was sent has reached the file
+    finally:
+        proc.kill()
+        proc.wait(timeout=30)
+    ros.remove(pub)
+    assert proc.returncode == -9
+    flushed = _scanned_messages(out)
+    assert 0 < flushed <= sent
+    with pytest.raises(Exception):
+        with AnyReader([out]) as reader:
+            list(reader.messages())
+    result = subprocess.run([sys.executable, "-m", "trum_ros.cli", "log", "recover", str(out)], env=env,
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert f"{flushed} messages" in result.stdout
+    with open(out, "rb") as stream:
+        assert make_reader(stream).get_summary().statistics.message_count == flushed
+    with AnyReader([out]) as reader:
+        values = [reader.deserialize(raw, c.msgtype).data for c, _, raw in reader.messages()]
+    assert values == list(range(flushed))
+    assert flushed >= sent - 100, "more than a second lost"  # everything was sent 1.5 s before the kill
 
 
 def test_replay_timing_and_clock(ros, tmp_path):

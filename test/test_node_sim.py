@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import re
+import time
 from pathlib import Path
 
 import numpy as np
@@ -13,16 +14,19 @@ import pytest
 pytest.importorskip("rclpy")
 
 from node_helpers import TINY, Ros, diagnostic_values, wait_for  # noqa: E402
+from test_io_mcap import assert_channels_precede_messages, first_records  # noqa: E402
 import rclpy  # noqa: E402
 from geometry_msgs.msg import WrenchStamped  # noqa: E402
 from rclpy.context import Context  # noqa: E402
 from rcl_interfaces.srv import SetParameters  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
+from rosbags.highlevel import AnyReader  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Float64MultiArray, String  # noqa: E402
 from std_srvs.srv import SetBool, Trigger  # noqa: E402
 
+from trum_ros.io.mcap_log import open_log  # noqa: E402
 from trum_ros.io.sample_log import read_samples  # noqa: E402
 from trum_ros.model.api import CommandLimits, DriveCommand, LoadCommand  # noqa: E402
 from trum_ros.model.parameter import default_of, spec_of  # noqa: E402
@@ -101,7 +105,8 @@ def fast(ros, tmp_path_factory):
     """A sim in fast timing, recording, with a probe."""
     record = tmp_path_factory.mktemp("fast") / "fast.mcap"
     sim = ros.add(SimNode(parameter_overrides=TINY + [Parameter("timing", value="fast"),
-                                                      Parameter("record", value=str(record))]))
+                                                      Parameter("record", value=str(record)),
+                                                      Parameter("record_samples", value=True)]))
     probe = Probe(ros)
     wait_for(lambda: sim.count_subscribers("/trum/joint_states") >= 1 and probe.matched(), 10, "discovery")
     yield sim, probe, record
@@ -251,6 +256,9 @@ def test_parameters_refused_while_running_taken_while_paused(ros, fast):
     samples = read_samples(record)
     assert np.all(np.diff(samples.t_s) > 0), "the log's sample times must increase"
     assert len(samples) == sim.recorded_samples
+    log = open_log(record)
+    for topic in ("rotor/pose", "joint_states", "arm_tip/vibration"):
+        assert log.count(f"/trum/{topic}") == sim.published_samples, topic
 
 
 def test_bad_parameters_fail_at_start(ros):
@@ -264,7 +272,8 @@ def test_bad_parameters_fail_at_start(ros):
 
 def _lockstep_run(ros, path) -> list[int]:
     sim = ros.add(SimNode(namespace="lockstep", parameter_overrides=TINY + [
-        Parameter("timing", value="lockstep"), Parameter("record", value=str(path))]))
+        Parameter("timing", value="lockstep"), Parameter("record", value=str(path)),
+        Parameter("record_samples", value=True)]))
     probe = Probe(ros, "lockstep_probe", ns="/lockstep")
     wait_for(lambda: probe.matched() and sim.count_subscribers("/clock") >= 1, 10, "discovery")
     sequence = [RUN] * 8 + [[50.0, 50.0, math.nan, 121e3]] + [[40.0, 50.0, 1.2, 120e3]] * 6 + [REVERSE] * 5
@@ -280,17 +289,80 @@ def _lockstep_run(ros, path) -> list[int]:
     return clock
 
 
+def _logged(path) -> dict[str, list[tuple[int, bytes]]]:
+    """Every message of a log but the diagnostics (wall-clock paced), by topic."""
+    topics: dict[str, list[tuple[int, bytes]]] = {}
+    for topic, stamp, data in open_log(path).raw_messages():
+        if topic != "/diagnostics":
+            topics.setdefault(topic, []).append((stamp, data))
+    return topics
+
+
 def test_lockstep_is_deterministic(ros, tmp_path):
-    """One control period per cmd/drive; two runs give bit-identical logs."""
+    """One control period per cmd/drive; two runs log bit-identical messages."""
     (tmp_path / "a").mkdir()
     (tmp_path / "b").mkdir()
     first = _lockstep_run(ros, tmp_path / "a" / "run.mcap")
     second = _lockstep_run(ros, tmp_path / "b" / "run.mcap")
     assert first == second and len(first) == 20
     assert np.allclose(np.diff(first), 1e6, atol=1e3), "one 1 ms control period per command"
-    assert (tmp_path / "a" / "run.mcap").read_bytes() == (tmp_path / "b" / "run.mcap").read_bytes()
+    first_log, second_log = _logged(tmp_path / "a" / "run.mcap"), _logged(tmp_path / "b" / "run.mcap")
+    assert first_log == second_log and len(first_log["/lockstep/samples"]) == 20
     samples = read_samples(tmp_path / "a" / "run.mcap", namespace="/lockstep")
     assert samples.t_s[-1] == pytest.approx(first[-1] * 1e-9, abs=1e-9)
+
+
+def test_record_holds_every_published_topic(ros, tmp_path):
+    """The sim's log holds what it publishes, message for message (lockstep: exact counts),
+    the commands as received and as applied and its diagnostics; rosbags decodes them all.
+    cmd/load, first received mid-recording, has its Schema and Channel before its message."""
+    path = tmp_path / "topics.mcap"
+    sim = ros.add(SimNode(namespace="rec", parameter_overrides=TINY + [
+        Parameter("timing", value="lockstep"), Parameter("record", value=str(path))]))
+    probe = Probe(ros, "rec_probe", ns="/rec")
+    wait_for(lambda: probe.matched(), 10, "discovery")
+    steps = 30
+    for k in range(steps):
+        if k == 15:
+            probe.publish_load(-2e-4)
+            wait_for(lambda: sim.load.torque_z_Nm == -2e-4, 10, "the load")
+        probe.drive.publish(Float64MultiArray(data=RUN))
+        wait_for(lambda: sim.stepper.t_s > (k + 0.5) * 1e-3, 60, f"step {k + 1}")
+    wait_for(lambda: int(diagnostic_values(sim)["record_messages"]) > 0, 10, "the writer")
+    time.sleep(1.0)  # a diagnostics period or two
+    published = sim.published_samples
+    ros.remove(probe.node)
+    ros.remove(sim)
+    expected = {f"/rec/{topic}": published for topic in (
+        "rotor/pose", "rotor/twist", "joint_states", "arm_tip/position", "arm_tip/vibration")}
+    expected.update({"/rec/arm_tip/waveform": steps, "/clock": steps, "/rec/cmd/drive": steps,
+                     "/rec/cmd/load": 1, "/rec/applied/load": 2, "/rec/applied/drive": 1})  # (no load, then the brake)
+    with AnyReader([path]) as reader:
+        counts = {c.topic: c.msgcount for c in reader.connections}
+        assert {topic: counts.get(topic) for topic in expected} == expected
+        assert counts["/diagnostics"] >= 1
+        assert "/rec/samples" not in counts  # record_samples is off
+        decoded: dict[str, list] = {}
+        for connection, stamp, raw in reader.messages():
+            decoded.setdefault(connection.topic, []).append((stamp, reader.deserialize(raw, connection.msgtype)))
+    assert published >= steps
+    assert all(m.name == ["trum_arm_joint"] for _, m in decoded["/rec/joint_states"])
+    stamps = [stamp for stamp, _ in decoded["/rec/rotor/pose"]]
+    assert stamps == [m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
+                      for _, m in decoded["/rec/rotor/pose"]], "log time = header stamp"
+    assert [stamp for stamp, _ in decoded["/clock"]] == [1_000_000 * (k + 1) for k in range(steps)]
+    waveform = decoded["/rec/arm_tip/waveform"][-1][1]
+    assert [d.label for d in waveform.layout.dim] == ["samples", "xyz"] and waveform.layout.data_offset == 3
+    assert decoded["/rec/cmd/load"][0][1].wrench.torque.z == -2e-4
+    assert decoded["/rec/applied/load"][-1][1].wrench.torque.z == -2e-4
+    assert list(decoded["/rec/applied/drive"][-1][1].data) == RUN
+    assert any(status.name.startswith("trum_ros sim") for _, m in decoded["/diagnostics"] for status in m.status)
+    log = open_log(path)
+    assert "offered_qos_profiles" in log.channel_metadata("/rec/rotor/pose")
+    assert log.metadata()["trum_ros"]["timing"] == "lockstep"
+    assert_channels_precede_messages(path)
+    channel_at, _, first_message = first_records(path)
+    assert channel_at["/rec/cmd/load"] > first_message["/rec/rotor/pose"], "cmd/load came mid-recording"
 
 
 def test_node_parameters_declared_from_their_dataclasses(ros):
@@ -319,7 +391,9 @@ def test_parameter_table_lists_every_node_parameter():
     assert list(rows) == list(fields)
     for name, f in fields.items():
         default = default_of(f)
-        if isinstance(default, str):
+        if isinstance(default, bool):
+            assert rows[name] == f"`{str(default).lower()}`", name
+        elif isinstance(default, str):
             assert rows[name] == (f"`{default}`" if default else '`""`'), name
         else:
             assert float(rows[name]) == default, name

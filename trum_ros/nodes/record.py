@@ -131,7 +131,7 @@ class RecordNode(Node):
                              reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
             channel = self._writer.add_channel(
-                topic, msgtype, 10, "reliable" if reliable else "best_effort",
+                topic, msgtype, qos_depth=10, reliability="reliable" if reliable else "best_effort",
                 durability="transient_local" if latched else "volatile",
                 schema=schema, type_hash=str(publishers[0].topic_type_hash))
             self.counts[topic] = 0
