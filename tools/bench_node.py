@@ -4,15 +4,26 @@
 1. realtime: ``trum sim --no-demo`` in a process of its own for ``--duration`` s (60 by
    default) driven at 50 V / 90° / 121 kHz; from its ``/diagnostics`` the mean and 1st
    percentile of the real-time factor and the step-time p99; the achieved publish rate of
-   ``/trum/joint_states`` as received here; the sim process's CPU share of one core.
-2. lockstep: control periods per second with this process as the controller (one
+   ``/trum/joint_states`` as received here; the sim process's CPU share of one core. With
+   ``--record`` it records (every published topic, the batched ``arm_tip/waveform``
+   included; ``--record-samples``: every model sample too) and prints the log's size per
+   simulated second and the writer thread's CPU share.
+2. demo (``--demo``): the ``trum sim`` demo itself (its 10 s profile, realtime, recording
+   as ``--record``/``--record-samples`` say), its own summary line, and from its
+   ``/diagnostics`` (10 Hz) the mean and 1st percentile of the real-time factor, the sim
+   process's and the writer thread's CPU, the log size.
+3. lockstep: control periods per second with this process as the controller (one
    ``cmd/drive``, wait for ``/clock``, repeat).
-3. baseline, same run, same machine: the model stepped offline (no ROS) — periods per
+4. baseline, same run, same machine: the model stepped offline (no ROS) — periods per
    second, and the ratios of the node's figures to it.
+
+Every run prints the host's load average before and after it (other work on the cores
+shows in the real-time factor).
 
 Example::
 
     tools/bench_node.py --duration 60 --model averaged
+    tools/bench_node.py --demo --record --duration 30      # the demo and a 30 s recorded run
     tools/bench_node.py --duration 10 --model resolved --set contact.nodes_per_tooth=2
 """
 
@@ -21,8 +32,10 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import re
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -39,14 +52,20 @@ from trum_ros.model.api import DriveCommand  # noqa: E402
 DRIVE = [50.0, 50.0, math.pi / 2, 121e3]
 
 
-def start_sim(timing: str, model: str | None, overrides: list[str], record: str | None = None) -> subprocess.Popen:
-    """``trum sim`` in a process of its own (no demo, no status line)."""
+def start_sim(timing: str, model: str | None, overrides: list[str], record: str | None = None,
+              record_samples: bool = False, demo: bool = False, **popen) -> subprocess.Popen:
+    """``trum sim`` in a process of its own (no status line; the demo only with ``demo``)."""
     options = ["--timing", timing] + (["--model", model] if model else [])
     options += ["--record", record] if record else ["--no-record"]
+    options += ["--record-samples"] if record_samples else []
     for text in overrides:
         options += ["--set", text]
     env = {**os.environ, "PYTHONPATH": str(REPO) + os.pathsep + os.environ.get("PYTHONPATH", "")}
-    return sim_process(options, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    popen = {"env": env, "stdout": subprocess.DEVNULL, "stderr": subprocess.PIPE, "text": True, **popen}
+    if demo:
+        return subprocess.Popen([sys.executable, "-m", "trum_ros.cli.ros_entry", "sim", "--demo", "--no-status",
+                                 *options, "--ros-args", "-p", "diagnostics_rate_Hz:=10.0"], **popen)
+    return sim_process(options, **popen)
 
 
 def stop(proc: subprocess.Popen) -> None:
@@ -133,8 +152,35 @@ def offline_periods_per_s(model: str | None, overrides: list[str], seconds: floa
     return count / (time.perf_counter() - start)
 
 
-def bench_realtime(probe: Probe, args) -> dict[str, float]:
-    sim = start_sim("realtime", args.model, args.overrides)
+def rtf_figures(diagnostics: list[dict[str, str]]) -> dict[str, float]:
+    """Mean and 1st percentile of the real-time factor the sim reported."""
+    rtf = np.array([float(d["real_time_factor"]) for d in diagnostics]) if diagnostics else np.zeros(1)
+    return {"rtf_mean": float(rtf.mean()), "rtf_p1": float(np.percentile(rtf, 1)), "rtf_samples": len(rtf)}
+
+
+def record_figures(diagnostics: list[dict[str, str]], log: Path | None, sim_s: float, wall_s: float) -> dict:
+    """Log size per simulated second and the writer thread's CPU share, from the last diagnostics."""
+    if log is None or not diagnostics or "record_cpu_s" not in diagnostics[-1]:
+        return {}
+    first, last = diagnostics[0], diagnostics[-1]
+    size = log.stat().st_size / 1e6 if log.exists() else float("nan")
+    return {"log_MB": size, "log_MB_per_sim_s": size / sim_s if sim_s > 0 else float("nan"),
+            "writer_cpu_share": (float(last["record_cpu_s"]) - float(first["record_cpu_s"])) / wall_s,
+            "record_messages": int(last["record_messages"]), "backlog_max": max(
+                int(d["record_backlog"]) for d in diagnostics)}
+
+
+def describe_record(record: dict) -> str:
+    if not record:
+        return ""
+    return (f"; log {record['log_MB']:.1f} MB ({record['log_MB_per_sim_s']:.2f} MB per simulated s), writer "
+            f"thread CPU {100 * record['writer_cpu_share']:.0f} % of one core, backlog max {record['backlog_max']}")
+
+
+def bench_realtime(probe: Probe, args, folder: Path) -> dict[str, float]:
+    log = folder / "realtime.mcap" if args.record else None
+    sim = start_sim("realtime", args.model, args.overrides, record=str(log) if log else None,
+                    record_samples=args.record_samples)
     try:
         probe.wait_matched()
         probe.publish_drive()
@@ -143,17 +189,44 @@ def bench_realtime(probe: Probe, args) -> dict[str, float]:
         probe.diagnostics.clear()
         cpu0, wall0 = cpu_seconds(sim.pid), time.perf_counter()
         probe.spin_for(args.duration)
-        cpu = (cpu_seconds(sim.pid) - cpu0) / (time.perf_counter() - wall0)
+        wall = time.perf_counter() - wall0
+        cpu = (cpu_seconds(sim.pid) - cpu0) / wall
         rss = rss_MB(sim.pid)
     finally:
         stop(sim)
-    rtf = np.array([float(d["real_time_factor"]) for d in probe.diagnostics]) if probe.diagnostics else np.zeros(1)
-    p99 = max((float(d["step_time_p99_ms"]) for d in probe.diagnostics), default=float("nan"))
+    diagnostics = probe.diagnostics
+    p99 = max((float(d["step_time_p99_ms"]) for d in diagnostics), default=float("nan"))
     times = np.array(probe.joint_times)
     rate = (len(times) - 1) / (times[-1] - times[0]) if len(times) > 1 else 0.0
-    return {"rtf_mean": float(rtf.mean()), "rtf_p1": float(np.percentile(rtf, 1)), "publish_rate_Hz": rate,
-            "step_p99_ms": p99, "cpu_share": cpu, "rss_MB": rss,
-            "overruns": float(probe.diagnostics[-1]["overruns"]) if probe.diagnostics else float("nan")}
+    sim_s = float(diagnostics[-1]["sim_time_s"]) if diagnostics else 0.0
+    return {**rtf_figures(diagnostics), "publish_rate_Hz": rate, "step_p99_ms": p99, "cpu_share": cpu,
+            "rss_MB": rss, "overruns": float(diagnostics[-1]["overruns"]) if diagnostics else float("nan"),
+            "record": record_figures(diagnostics, log, sim_s, wall)}
+
+
+def bench_demo(probe: Probe, args, folder: Path) -> dict:
+    """The ``trum sim`` demo, recording as asked: its summary line, RTF from /diagnostics, CPU."""
+    log = folder / "demo.mcap" if args.record else None
+    probe.diagnostics.clear()
+    sim = start_sim("realtime", args.model, args.overrides, record=str(log) if log else None,
+                    record_samples=args.record_samples, demo=True, stdout=subprocess.PIPE)
+    cpu, wall0 = 0.0, time.perf_counter()
+    while sim.poll() is None:
+        probe.spin_for(0.1)
+        try:
+            cpu = cpu_seconds(sim.pid)
+        except OSError:  # (exited meanwhile)
+            break
+    wall = time.perf_counter() - wall0
+    out = sim.stdout.read()
+    summary = next((line for line in out.splitlines() if line.startswith("demo ")), f"no summary: {out[-500:]}")
+    logline = next((line.strip() for line in out.splitlines() if line.startswith("log:")), "")
+    running = [d for d in probe.diagnostics if float(d.get("sim_time_s", 0)) > 0.1]  # the demo's run
+    match = re.search(r"([0-9.]+) s of sim time in ([0-9.]+) s wall", summary)
+    sim_s, demo_wall = (float(match[1]), float(match[2])) if match else (float("nan"), float("nan"))
+    return {"summary": summary, "logline": logline, **rtf_figures(running),
+            "cpu_share": cpu / demo_wall if match else float("nan"), "process_wall_s": wall,
+            "record": record_figures(running, log, sim_s, demo_wall)}
 
 
 def bench_lockstep(probe: Probe, args) -> float:
@@ -179,24 +252,48 @@ def main() -> int:
     parser.add_argument("--lockstep-duration", type=float, default=10.0, help="lockstep run, s (default 10)")
     parser.add_argument("--model", default=None, help="averaged (default) or resolved")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
+    parser.add_argument("--record", action="store_true", help="the realtime run and the demo record")
+    parser.add_argument("--record-samples", action="store_true", help="... every model sample too")
+    parser.add_argument("--demo", action="store_true", help="also run the trum sim demo")
+    parser.add_argument("--no-lockstep", dest="lockstep", action="store_false", help="skip the lockstep run")
     args = parser.parse_args()
+    args.record = args.record or args.record_samples
+    load = [f"{os.getloadavg()[0]:.1f}"]
     offline = offline_periods_per_s(args.model, args.overrides)
     probe = Probe()
+    folder = Path(tempfile.mkdtemp(prefix="trum_bench_"))
     try:
-        rt = bench_realtime(probe, args)
-        lockstep = bench_lockstep(probe, args)
+        demo = bench_demo(probe, args, folder) if args.demo else None
+        load.append(f"{os.getloadavg()[0]:.1f}")
+        rt = bench_realtime(probe, args, folder) if args.duration > 0 else None
+        load.append(f"{os.getloadavg()[0]:.1f}")
+        lockstep = bench_lockstep(probe, args) if args.lockstep else None
     finally:
         probe.close()
-    print(f"model {args.model or 'default'} {' '.join(args.overrides)}; host {os.cpu_count()} cores, "
-          f"load average {os.getloadavg()[0]:.1f}")
+        for path in folder.iterdir():
+            path.unlink()
+        folder.rmdir()
+    recording = ("recording" + (" with every model sample" if args.record_samples else "")) if args.record \
+        else "not recording"
+    print(f"model {args.model or 'default'} {' '.join(args.overrides)}; {recording}; host {os.cpu_count()} cores, "
+          f"1-min load average before/between/after the runs {' / '.join(load)}")
     print(f"baseline  offline stepper: {offline:9.1f} control periods/s (offline real-time factor {offline / 1e3:.3f})")
-    print(f"realtime  {args.duration:g} s: real-time factor mean {rt['rtf_mean']:.3f}, 1st percentile "
-          f"{rt['rtf_p1']:.3f} (ratio to offline {rt['rtf_mean'] / (offline / 1e3):.2f}); publish rate "
-          f"{rt['publish_rate_Hz']:.0f} Hz; step time p99 {rt['step_p99_ms']:.2f} ms; "
-          f"CPU {100 * rt['cpu_share']:.0f} % "
-          f"of one core; RSS {rt['rss_MB']:.0f} MB; overruns {rt['overruns']:.0f}")
-    print(f"lockstep  {args.lockstep_duration:g} s: {lockstep:9.1f} control periods/s "
-          f"(ratio to offline {lockstep / offline:.2f})")
+    if demo is not None:
+        print(f"demo      {demo['summary']}")
+        print(f"          real-time factor mean {demo['rtf_mean']:.3f}, 1st percentile {demo['rtf_p1']:.3f} "
+              f"({demo['rtf_samples']} samples at 10 Hz); sim process CPU {100 * demo['cpu_share']:.0f} % of one "
+              f"core{describe_record(demo['record'])}")
+        if demo["logline"]:
+            print(f"          {demo['logline']}")
+    if rt is not None:
+        print(f"realtime  {args.duration:g} s: real-time factor mean {rt['rtf_mean']:.3f}, 1st percentile "
+              f"{rt['rtf_p1']:.3f} (ratio to offline {rt['rtf_mean'] / (offline / 1e3):.2f}); publish rate "
+              f"{rt['publish_rate_Hz']:.0f} Hz; step time p99 {rt['step_p99_ms']:.2f} ms; "
+              f"CPU {100 * rt['cpu_share']:.0f} % "
+              f"of one core; RSS {rt['rss_MB']:.0f} MB; overruns {rt['overruns']:.0f}{describe_record(rt['record'])}")
+    if lockstep is not None:
+        print(f"lockstep  {args.lockstep_duration:g} s: {lockstep:9.1f} control periods/s "
+              f"(ratio to offline {lockstep / offline:.2f})")
     return 0
 
 

@@ -5,7 +5,8 @@ The sim runs in a process of its own (``trum sim --no-demo --record ...``) drive
 50 V / 90° / 121 kHz; every ``--every`` s this prints its resident memory, the real-time
 factor and the recording backlog from its ``/diagnostics``, and at the end the RSS growth
 between the first and the last quarter of the run (the baseline of the same run) and the
-log's size. The log is deleted unless ``--keep``.
+log's size. The log holds every published topic (``--record-samples``: every model sample
+too). It is deleted unless ``--keep``.
 
 Example::
 
@@ -32,11 +33,12 @@ def main() -> int:
     parser.add_argument("--model", default=None, help="averaged (default) or resolved")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
     parser.add_argument("--keep", action="store_true", help="keep the recorded log")
+    parser.add_argument("--record-samples", action="store_true", help="the log holds every model sample too")
     args = parser.parse_args()
     folder = Path(tempfile.mkdtemp(prefix="trum_soak_"))
     log = folder / "soak.mcap"
     probe = Probe()
-    sim = start_sim("realtime", args.model, args.overrides, record=str(log))
+    sim = start_sim("realtime", args.model, args.overrides, record=str(log), record_samples=args.record_samples)
     samples = []
     try:
         probe.wait_matched()
@@ -49,7 +51,7 @@ def main() -> int:
                 raise SystemExit(f"the sim exited ({sim.returncode}): {sim.stderr.read()[-2000:]}")
             diag = probe.diagnostics[-1] if probe.diagnostics else {}
             row = (time.perf_counter() - start, float(diag.get("sim_time_s", "nan")), rss_MB(sim.pid),
-                   float(diag.get("real_time_factor", "nan")), diag.get("record_backlog_chunks", "?"),
+                   float(diag.get("real_time_factor", "nan")), diag.get("record_backlog", "?"),
                    log.stat().st_size / 1e6 if log.exists() else 0.0)
             samples.append(row)
             print(f"{row[0]:8.0f} {row[1]:9.2f} {row[2]:8.1f} {row[3]:6.3f} {row[4]:>8} {row[5]:8.1f}", flush=True)

@@ -40,8 +40,12 @@ def add_arguments(parser: argparse.ArgumentParser, *, demo_default: bool = True)
                         help="pacing (default realtime)")
     recording = parser.add_mutually_exclusive_group()
     recording.add_argument("--record", default=None, metavar="FILE.mcap",
-                           help="log every model sample to this file (the demo records to runs/sim_<UTC time>.mcap)")
+                           help="log every topic the node publishes and the commands to this file (the demo "
+                                "records to runs/sim_<UTC time>.mcap)")
     recording.add_argument("--no-record", action="store_true", help="do not record, not even the demo")
+    parser.add_argument("--record-samples", action="store_true",
+                        help="the log also holds every model sample (~140 MB per simulated second; "
+                             "the sim no longer keeps real time)")
     parser.add_argument("--publish-rate", type=positive_float, default=None, metavar="HZ",
                         help="rate of pose, twist, joint state and arm tip (default 1000)")
     parser.add_argument("--namespace", default="trum", help="node namespace (default trum)")
@@ -80,7 +84,7 @@ def run(args: argparse.Namespace, ros_args: list[str] | None = None) -> int:
         record = f"runs/sim_{time.strftime('%Y%m%d_%H%M%S', time.gmtime())}.mcap"
     overrides = parameter_overrides(
         {"config": str(args.config) if args.config else None, "model": args.model, "timing": args.timing,
-         "record": record, "publish_rate_Hz": args.publish_rate},
+         "record": record, "record_samples": args.record_samples or None, "publish_rate_Hz": args.publish_rate},
         override_parameters(args.overrides))
     show_status = args.demo if args.status is None else args.status
     rclpy.init(args=ros_args)
@@ -140,5 +144,6 @@ def _print_summary(driver, node, sim_s: float, wall_s: float, status: dict) -> N
         print(f"  {label:<16} omega_z at its end {omega:9.2f} rad/s ({omega * 30 / 3.141592653589793:7.0f} rpm)")
     if node.record_path is not None:
         size = node.record_path.stat().st_size / 1e6 if node.record_path.exists() else 0.0
-        print(f"log: {node.record_path} ({size:.1f} MB; read it with "
-              f"trum_ros.io.sample_log.read_samples or `ros2 bag info`)")
+        print(f"log: {node.record_path} ({size:.1f} MB, {size / sim_s if sim_s > 0 else 0.0:.2f} MB per simulated s; "
+              f"every published topic{', every model sample' if node.settings.record_samples else ''}: "
+              "rosbags, `ros2 bag info`, `trum replay`)")

@@ -50,6 +50,8 @@ class BackgroundWriter:
         """Messages written (handed to the log)."""
         self.error: BaseException | None = None
         """The first failure of a queued operation, or None; the operations after it still run."""
+        self.cpu_s = 0.0
+        """CPU time the writer thread has used, s."""
         self._closed = False
         self.thread = threading.Thread(target=self._run, name=name, daemon=True)
         self.thread.start()
@@ -104,7 +106,9 @@ class BackgroundWriter:
 
     def _run(self) -> None:
         next_flush = time.monotonic() + self._flush_period_s
+        cpu0 = time.thread_time()
         while True:
+            self.cpu_s = time.thread_time() - cpu0
             try:
                 function, args = self._queue.get(timeout=max(0.0, next_flush - time.monotonic()))
             except queue.Empty:

@@ -1,4 +1,4 @@
-"""Lossless, streaming MCAP log of every model sample (the ``sim`` node's own log).
+"""Lossless, streaming MCAP log of every model sample (the ``sim`` node's ``record_samples``).
 
 A model chunk of ~1000 samples at ~1.09 MHz is far too many messages for one message per
 sample, so :class:`SampleLogWriter` writes each chunk :meth:`~SampleLogWriter.append`-ed to
@@ -11,11 +11,12 @@ it as one ``std_msgs/msg/Float64MultiArray`` on ``{ns}/samples``:
   ``data_offset`` 0, so the message describes its own columns;
 * log and publish time: the time of the message's first sample, in ns (sim time).
 
-Other messages (the commands the node applied, for example) go on their own topics through
-:meth:`~SampleLogWriter.write`. Chunks are written as they fill, so memory stays bounded and
-a killed process leaves a log readable up to its last complete chunk
-(:func:`~trum_ros.io.mcap_log.open_log` reads it). :func:`read_samples` rebuilds the
-trajectory.
+:class:`SampleEncoder` makes these messages (the ``sim`` node's recorder writes them into its
+log of published topics); :class:`SampleLogWriter` writes them to a file of its own, other
+messages on their own topics through :meth:`~SampleLogWriter.write`. Chunks are written as
+they fill, so memory stays bounded and a killed process leaves a log readable up to its
+last complete chunk (:func:`~trum_ros.io.mcap_log.open_log` reads it).
+:func:`read_samples` rebuilds the trajectory.
 """
 
 from __future__ import annotations

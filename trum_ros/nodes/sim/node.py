@@ -522,7 +522,8 @@ class SimNode(Node):
             recorder = self._recorder
             if recorder is not None:
                 values.update(record=str(self.record_path), record_messages=str(recorder.written),
-                              record_backlog=str(recorder.backlog), recorded_samples=str(self.recorded_samples))
+                              record_backlog=str(recorder.backlog), recorded_samples=str(self.recorded_samples),
+                              record_cpu_s=f"{recorder.cpu_s:.3f}")
         return diagnostic_status(
             f"trum_ros sim: {self.get_fully_qualified_name()}", f"trum_{self.params.name}", values,
             paused=self.paused, realtime=self.timing == "realtime", rtf=rtf, wrong_type=self._wrong_type,

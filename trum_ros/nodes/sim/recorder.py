@@ -66,6 +66,11 @@ class Recorder:
         return self._writer.backlog
 
     @property
+    def cpu_s(self) -> float:
+        """CPU time of the writer thread, s."""
+        return self._writer.cpu_s
+
+    @property
     def error(self) -> BaseException | None:
         """The writer's first failure, or None."""
         return self._writer.error
