@@ -16,9 +16,12 @@ from trum_ros.model.api import DriveCommand, LoadCommand
 from trum_ros.model.trajectory import Trajectory
 
 WRENCH_STAMPED = "geometry_msgs/msg/WrenchStamped"
-MAX_BACKLOG = 20_000
+MAX_BACKLOG = 2000
 """Queued writes (a control period's messages are one) at which the model waits for the
-writer: 20 s of 1 ms periods, a bound on memory, not a pace the writer needs."""
+writer: 2 s of 1 ms periods, ~30 MB with the waveform (a bound on memory; at real time the
+backlog stays below ~30)."""
+MAX_SAMPLE_BACKLOG = 256
+"""The same with every model sample (~170 kB a period of the averaged model)."""
 
 
 class Recorder:
@@ -46,7 +49,8 @@ class Recorder:
         self.path = path
         self._namespace = namespace.rstrip("/")
         self._writer = BackgroundWriter(Ros2McapWriter(path, compression="lz4" if samples else "zstd"),
-                                        max_backlog=MAX_BACKLOG, name="trum-record")
+                                        max_backlog=MAX_SAMPLE_BACKLOG if samples else MAX_BACKLOG,
+                                        name="trum-record")
         self._keys: dict[str, int] = {}
         self._lock = threading.Lock()  # the model thread and the executor register topics
         self._encoder = SampleEncoder() if samples else None
