@@ -44,7 +44,7 @@ def add_arguments(parser: argparse.ArgumentParser, *, demo_default: bool = True)
                                 "records to runs/sim_<UTC time>.mcap)")
     recording.add_argument("--no-record", action="store_true", help="do not record, not even the demo")
     parser.add_argument("--record-samples", action="store_true",
-                        help="the log also holds every model sample (~140 MB per simulated second; "
+                        help="the log also holds every model sample (~134 MB per simulated second; "
                              "the sim no longer keeps real time)")
     parser.add_argument("--publish-rate", type=positive_float, default=None, metavar="HZ",
                         help="rate of pose, twist, joint state and arm tip (default 1000)")

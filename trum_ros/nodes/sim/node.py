@@ -287,6 +287,7 @@ class SimNode(Node):
             return None
         finished = time.perf_counter()
         if self._recorder is not None and self.settings.record_samples:
+            # logged on the clock of the other topics' stamps (ROS time in realtime)
             self._recorder.put_samples(traj, int(self._pacing.stamps(traj.t_s[:1])[0]) - sim_ns(traj.t_s[0]))
             self.recorded_samples += len(traj)
         self._periods.add(traj, started, finished)

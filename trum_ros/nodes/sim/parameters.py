@@ -77,8 +77,9 @@ class SimSettings:
         source="no log: a log is asked for (the trum sim demo asks for one)")
     record_samples: bool = param(
         False, read_only=True, description="the record log also holds every model sample on samples "
-                                           "(about 140 MB per simulated second with the averaged model)",
-        source="off: every sample costs about 330 B and the writer keeps no longer real time")
+                                           "(about 134 MB per simulated second with the averaged model)",
+        source="off: every sample costs about 330 B of log, and the demo's real-time factor halves "
+               "(docs/recording.md)")
 
     def __post_init__(self) -> None:
         validate(self)
