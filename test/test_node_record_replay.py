@@ -170,14 +170,15 @@ def test_killed_record_process_is_recovered(ros, tmp_path):
             counter.publish(UInt32(data=sent))
             sent += 1
             time.sleep(0.002)
-        time.sleep(1.5)  # a chunk period: what was sent has reached the file
+        # ~50 kB of messages, far from a full 1 MiB chunk: only the time-based flush brings them
+        wait_for(lambda: _scanned_messages(out) >= sent - 100, 30, f"the chunks of {sent} messages in the file")
     finally:
         proc.kill()
         proc.wait(timeout=30)
     ros.remove(pub)
     assert proc.returncode == -9
     flushed = _scanned_messages(out)
-    assert 0 < flushed <= sent
+    assert sent - 100 <= flushed <= sent
     with pytest.raises(Exception):
         with AnyReader([out]) as reader:
             list(reader.messages())
@@ -190,7 +191,6 @@ def test_killed_record_process_is_recovered(ros, tmp_path):
     with AnyReader([out]) as reader:
         values = [reader.deserialize(raw, c.msgtype).data for c, _, raw in reader.messages()]
     assert values == list(range(flushed))
-    assert flushed >= sent - 100, "more than a second lost"  # everything was sent 1.5 s before the kill
 
 
 def test_replay_timing_and_clock(ros, tmp_path):
