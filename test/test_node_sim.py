@@ -230,7 +230,7 @@ def test_parameters_refused_while_running_taken_while_paused(ros, fast):
     assert sim.describe_parameter("contact.nodes_per_tooth").integer_range[0].to_value == 4000
     request = SetParameters.Request(parameters=[Parameter("spring.preload_N", value=1.5).to_parameter_msg()])
     result = ros.call(probe.set_params, request).results[0]
-    assert not result.successful and result.reason.startswith("spring.preload_N: needs a reset: call ~/reset")
+    assert not result.successful and result.reason.startswith("spring.preload_N: taken only while paused")
     out_of_range = SetParameters.Request(parameters=[Parameter("limits.max_voltage_V", value=5e3).to_parameter_msg()])
     assert not ros.call(probe.set_params, out_of_range).results[0].successful
     limit = SetParameters.Request(parameters=[Parameter("limits.max_voltage_V", value=60.0).to_parameter_msg()])

@@ -27,30 +27,27 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace, ros_args: list[str] | None = None) -> int:
-    import rclpy
-    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.executors import SingleThreadedExecutor
     from rclpy.parameter import Parameter
 
     from trum_ros.nodes.record import RecordNode
+    from trum_ros.nodes.runtime import ros_session
 
     output = args.output or f"runs/record_{time.strftime('%Y%m%d_%H%M%S', time.gmtime())}.mcap"
     overrides = [Parameter("output", value=str(output))]
     if args.topics:
         overrides.append(Parameter("topics", value=list(args.topics)))
-    rclpy.init(args=ros_args)
-    node = RecordNode(parameter_overrides=overrides)
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    end = None if args.duration is None else time.monotonic() + args.duration
-    try:
-        while rclpy.ok() and (end is None or time.monotonic() < end):
-            executor.spin_once(timeout_sec=0.1)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.close()
-        print(f"wrote {node.output}: " + ", ".join(f"{t} {n}" for t, n in sorted(node.counts.items())))
-        executor.remove_node(node)
-        node.destroy_node()
-        rclpy.try_shutdown()
+    with ros_session(ros_args) as shutdown:
+        node = RecordNode(parameter_overrides=overrides)
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        end = None if args.duration is None else time.monotonic() + args.duration
+        try:
+            while shutdown.running() and (end is None or time.monotonic() < end):
+                executor.spin_once(timeout_sec=0.1)
+        finally:
+            node.close()
+            print(f"wrote {node.output}: " + ", ".join(f"{t} {n}" for t, n in sorted(node.counts.items())))
+            executor.remove_node(node)
+            node.destroy_node()
     return 0

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import signal
 
 from trum_ros.cli.arguments import UsageError, existing_file, nonnegative_float, positive_float
 from trum_ros.cli.examples import Example, render_epilog
@@ -36,36 +35,28 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace, ros_args: list[str] | None = None) -> int:
-    import rclpy
     from mcap.exceptions import McapError
-    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.executors import SingleThreadedExecutor
     from rclpy.parameter import Parameter
-    from rclpy.signals import SignalHandlerOptions
 
     from trum_ros.nodes.replay import ReplayNode
+    from trum_ros.nodes.runtime import ros_session
 
     values = {"log": str(args.log), "rate": args.rate, "loop": args.loop, "clock_rate_Hz": args.clock,
               "topics": args.topics, "delay_s": args.delay}
     overrides = [Parameter(k, value=v) for k, v in values.items() if v is not None]
-    # Ctrl-C and SIGTERM stop the replay thread before the context goes: with rclpy's own
-    # handlers the context shuts down first and the thread's next publish fails.
-    for signum in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(signum, signal.default_int_handler)
-    rclpy.init(args=ros_args, signal_handler_options=SignalHandlerOptions.NO)
-    try:
-        node = ReplayNode(parameter_overrides=overrides)
-    except (ValueError, OSError, McapError) as exc:
-        rclpy.try_shutdown()
-        raise UsageError(f"{args.log}: {exc}") from None
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    try:
-        while rclpy.ok() and not node.done.is_set():
-            executor.spin_once(timeout_sec=0.1)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        executor.remove_node(node)
-        node.destroy_node()
-        rclpy.try_shutdown()
+    # (the replay thread is stopped before the context goes: see ros_session)
+    with ros_session(ros_args) as shutdown:
+        try:
+            node = ReplayNode(parameter_overrides=overrides)
+        except (ValueError, OSError, McapError) as exc:
+            raise UsageError(f"{args.log}: {exc}") from None
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        try:
+            while shutdown.running() and not node.done.is_set():
+                executor.spin_once(timeout_sec=0.1)
+        finally:
+            executor.remove_node(node)
+            node.destroy_node()
     return 0

@@ -8,11 +8,13 @@ on to ``rclpy.init``. ``python -m trum_ros.cli.ros_entry NAME ...`` runs the sam
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 from importlib import import_module
 
 from trum_ros.cli.arguments import CommandParser, UsageError
 from trum_ros.model.params import ParameterError
+from trum_ros.nodes.runtime import STOP_SIGNALS, exit_on_stop_signals
 
 #: executable -> (module in trum_ros.cli, keyword arguments of its add_arguments)
 EXECUTABLES = {
@@ -25,6 +27,7 @@ EXECUTABLES = {
 
 def ros_main(prog: str, argv: list[str] | None = None) -> int:
     """Run executable ``prog`` with ``argv`` (default ``sys.argv[1:]``)."""
+    exit_on_stop_signals()  # a stop while rclpy and the command load: nothing to finish yet
     from rclpy.utilities import remove_ros_args
 
     module_name, add_kwargs = EXECUTABLES[prog]
@@ -39,6 +42,9 @@ def ros_main(prog: str, argv: list[str] | None = None) -> int:
     except (ParameterError, UsageError, OSError) as exc:
         print(f"{prog}: {exc}", file=sys.stderr)
         return 2
+    finally:
+        for signum in STOP_SIGNALS:  # the nodes are closed: the rest of a stop's signals change nothing
+            signal.signal(signum, signal.SIG_IGN)
 
 
 def sim() -> int:

@@ -170,11 +170,9 @@ def start_sim_process(args: argparse.Namespace, sp: ServoParams) -> subprocess.P
 
 
 def _run_nodes(args, params, sp: ServoParams, ros_args: list[str] | None) -> int:
-    import rclpy
-    from rclpy.executors import ExternalShutdownException
     from rclpy.parameter import Parameter
 
-    from trum_ros.nodes.runtime import fast_executor, stop_process
+    from trum_ros.nodes.runtime import fast_executor, ros_session, stop_process
     from trum_ros.nodes.servo import ServoNode
 
     overrides = [Parameter(f.name, value=getattr(sp, f.name)) for f in dataclasses.fields(ServoParams)]
@@ -184,38 +182,39 @@ def _run_nodes(args, params, sp: ServoParams, ros_args: list[str] | None) -> int
                   Parameter("follow_revolutions", value=int(args.revolutions)),
                   Parameter("drive_frequency_Hz", value=float(params.drive.frequency_Hz)),
                   Parameter("record", value=str(args.out or ""))]
-    rclpy.init(args=ros_args)
-    executor = fast_executor()
-    nodes, sim_process = [], None
-    try:
-        if args.with_sim and args.timing == "realtime":
-            sim_process = start_sim_process(args, sp)
-        elif args.with_sim:
-            from trum_ros.nodes.parameters import override_parameters
-            from trum_ros.nodes.sim import SimNode, parameter_overrides
-            sim_params = parameter_overrides(
-                {"config": str(args.config) if args.config else None, "model": "averaged", "timing": "lockstep",
-                 "control_period_s": sp.sample_period_s, "publish_rate_Hz": sp.sample_rate_Hz},
-                override_parameters(args.overrides))
-            nodes.append(SimNode(namespace=args.namespace, parameter_overrides=sim_params))
-        servo = ServoNode(namespace=args.namespace, parameter_overrides=overrides)
-        nodes.append(servo)
-        for node in nodes:
-            executor.add_node(node)
-        started = time.perf_counter()
-        while rclpy.ok() and not servo.done:
-            executor.spin_once(timeout_sec=0.05)
-            if sim_process is not None and sim_process.poll() is not None:
-                raise SystemExit(f"trum servo: the sim process ended (exit code {sim_process.returncode})")
-    except (KeyboardInterrupt, ExternalShutdownException):
-        return 130
-    finally:
-        for node in nodes:
-            executor.remove_node(node)
-            node.destroy_node()
-        rclpy.try_shutdown()
-        if sim_process is not None:
-            stop_process(sim_process)
+    nodes, sim_process, servo = [], None, None
+    with ros_session(ros_args) as shutdown:
+        executor = fast_executor()
+        try:
+            if args.with_sim and args.timing == "realtime":
+                sim_process = start_sim_process(args, sp)
+            elif args.with_sim:
+                from trum_ros.nodes.parameters import override_parameters
+                from trum_ros.nodes.sim import SimNode, parameter_overrides
+                sim_params = parameter_overrides(
+                    {"config": str(args.config) if args.config else None, "model": "averaged",
+                     "timing": "lockstep", "control_period_s": sp.sample_period_s,
+                     "publish_rate_Hz": sp.sample_rate_Hz},
+                    override_parameters(args.overrides))
+                nodes.append(SimNode(namespace=args.namespace, parameter_overrides=sim_params))
+            servo = ServoNode(namespace=args.namespace, parameter_overrides=overrides)
+            nodes.append(servo)
+            for node in nodes:
+                executor.add_node(node)
+            started = time.perf_counter()
+            while shutdown.running() and not servo.done:
+                executor.spin_once(timeout_sec=0.05)
+                if sim_process is not None and sim_process.poll() is not None:
+                    raise SystemExit(f"trum servo: the sim process ended (exit code {sim_process.returncode})")
+        finally:
+            for node in nodes:
+                if node in executor.get_nodes():
+                    executor.remove_node(node)
+                node.destroy_node()
+            if sim_process is not None:
+                stop_process(sim_process)
+    if servo is None or not servo.done:  # stopped (the script's log is written only at its end)
+        return 0
     if servo.failed:
         print(f"trum servo: {servo.failed}", file=sys.stderr)
         return 1

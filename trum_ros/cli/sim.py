@@ -53,10 +53,12 @@ def add_arguments(parser: argparse.ArgumentParser, *, demo_default: bool = True)
 
 
 def _status_text(status: dict, timing: str) -> str:
+    """Sim time, real-time factor, speed; the tip's vibration (RMS about the mean) apart from
+    its static deviation (the mean: in z the rotor's lift on the wave)."""
     rpm = status["omega_z_rad_s"] * 60.0 / (2.0 * 3.141592653589793)
     tip = " / ".join(f"{1e9 * v:.3g}" for v in status["tip_rms_m"])
     text = (f"t {status['t_s']:8.3f} s | RTF {status['rtf']:5.3f} | omega_z {status['omega_z_rad_s']:8.2f} rad/s "
-            f"({rpm:6.0f} rpm) | tip RMS x/y/z {tip} nm")
+            f"({rpm:6.0f} rpm) | tip vibration RMS x/y/z {tip} nm | static z {1e9 * status['tip_mean_m'][2]:.4g} nm")
     if timing == "realtime" and 0 < status["rtf"] < 0.95:
         text += " | BEHIND REAL TIME"
     if status["paused"]:
@@ -67,12 +69,8 @@ def _status_text(status: dict, timing: str) -> str:
 
 
 def run(args: argparse.Namespace, ros_args: list[str] | None = None) -> int:
-    import rclpy
-    from rclpy.executors import ExternalShutdownException
-
-    from trum_ros.nodes.runtime import fast_executor
-    from trum_ros.nodes.demo import DemoDriver, demo_profile
     from trum_ros.nodes.parameters import override_parameters
+    from trum_ros.nodes.runtime import ros_session
     from trum_ros.nodes.sim import SimNode, parameter_overrides
 
     record = None if args.no_record else args.record
@@ -83,15 +81,21 @@ def run(args: argparse.Namespace, ros_args: list[str] | None = None) -> int:
          "record": record, "publish_rate_Hz": args.publish_rate},
         override_parameters(args.overrides))
     show_status = args.demo if args.status is None else args.status
-    rclpy.init(args=ros_args)
-    try:
+    with ros_session(ros_args) as shutdown:
         node = SimNode(namespace=args.namespace, parameter_overrides=overrides, start=False)
-    except KeyboardInterrupt:  # stopped while starting
-        rclpy.try_shutdown()
-        return 0
-    except BaseException:
-        rclpy.try_shutdown()
-        raise
+        try:
+            _spin(node, args, show_status, shutdown)
+        finally:
+            node.destroy_node()
+    return 0
+
+
+def _spin(node, args: argparse.Namespace, show_status: bool, shutdown) -> None:
+    """Run ``node`` (and the demo's driver) until stopped or the demo ends; close the node
+    (the log is finished) and print the demo's summary."""
+    from trum_ros.nodes.demo import DemoDriver, demo_profile
+    from trum_ros.nodes.runtime import fast_executor
+
     executor = fast_executor()
     executor.add_node(node)
     driver = None
@@ -104,7 +108,7 @@ def run(args: argparse.Namespace, ros_args: list[str] | None = None) -> int:
     tty = sys.stderr.isatty()
     last_print = 0.0
     try:
-        while rclpy.ok() and not (driver is not None and driver.done):
+        while shutdown.running() and not (driver is not None and driver.done):
             executor.spin_once(timeout_sec=0.05)
             now = time.perf_counter()
             if show_status and now - last_print >= (0.25 if tty else 1.0):
@@ -112,23 +116,17 @@ def run(args: argparse.Namespace, ros_args: list[str] | None = None) -> int:
                 text = _status_text(node.status(), node.timing)
                 sys.stderr.write(f"\r{text}\033[K" if tty else text + "\n")
                 sys.stderr.flush()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
     finally:
         status = node.status()
         sim_s = node.stepper.t_s
         node.close()
         if show_status and tty:
             sys.stderr.write("\n")
-        wall = time.perf_counter() - started
         if driver is not None:
-            _print_summary(driver, node, sim_s, wall, status)
-        for n in (driver, node):
-            if n is not None:
-                executor.remove_node(n)
-                n.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+            _print_summary(driver, node, sim_s, time.perf_counter() - started, status)
+            executor.remove_node(driver)
+            driver.destroy_node()
+        executor.remove_node(node)
 
 
 def _print_summary(driver, node, sim_s: float, wall_s: float, status: dict) -> None:

@@ -13,6 +13,7 @@ gives the defaults; ``--ros-args -p spring.preload_N:=1.5`` overrides them.
 from __future__ import annotations
 
 import dataclasses
+import math
 from difflib import get_close_matches
 from typing import Any
 
@@ -67,6 +68,9 @@ def descriptor(name: str, f: dataclasses.Field, additional_constraints: str = ""
         desc.type = ParameterType.PARAMETER_STRING_ARRAY
     else:
         desc.type = ParameterType.PARAMETER_DOUBLE_ARRAY
+        if not default:
+            desc.additional_constraints = "; ".join(
+                c for c in ("[nan] (.nan in YAML) stands for the empty list", desc.additional_constraints) if c)
     return desc
 
 
@@ -98,6 +102,10 @@ def declare(node: Node, name: str, f: dataclasses.Field, value: Any, additional_
         An override of the wrong type or out of range, naming the parameter, the value and
         what is allowed.
     """
+    given = node._parameter_overrides.get(name)
+    if given is not None and given.type_ == Parameter.Type.NOT_SET and isinstance(default_of(f), list):
+        # `-p name:=[]` or `name: []` in a params file: rcl reads an empty list as "not set"
+        node._parameter_overrides[name] = Parameter(name, value=declared_value([], f))
     try:
         return node.declare_parameter(name, declared_value(value, f),
                                       descriptor(name, f, additional_constraints)).value
@@ -108,26 +116,34 @@ def declare(node: Node, name: str, f: dataclasses.Field, value: Any, additional_
 
 
 #: what the sim node says of a physics parameter besides its range
-REBUILD_NOTE = "changes rebuild the model: set while paused (~/pause) or call ~/reset"
+REBUILD_NOTE = "taken only while paused (~/pause with data: true): a change rebuilds the model from rest"
+
+
+#: the ROS value of an empty list of numbers: rcl's YAML parser reads ``[]`` as "not set", so
+#: an empty array would not come back from ``ros2 param dump`` through ``--params-file``
+EMPTY_NUMBERS = (math.nan,)
 
 
 def declared_value(value: Any, f: dataclasses.Field) -> Any:
-    """The value to declare: typed like the field (an empty list as a typed DOUBLE_ARRAY)."""
+    """The value to declare: typed like the field (an empty list of numbers as
+    :data:`EMPTY_NUMBERS`)."""
     default = default_of(f)
     if isinstance(default, list) and default and isinstance(default[0], str):
         return [str(v) for v in value]
     if isinstance(default, list):
-        return [float(v) for v in value] if value else Parameter.Type.DOUBLE_ARRAY
+        return [float(v) for v in value] if value else list(EMPTY_NUMBERS)
     if isinstance(default, float):
         return float(value)
     return value
 
 
 def ros_value(value: Any, f: dataclasses.Field) -> Any:
-    """A parameter value as the model wants it (None for an unset array is [])."""
-    if value is None and isinstance(default_of(f), list):
+    """A parameter value as the model wants it (:data:`EMPTY_NUMBERS`, or an unset array, is [])."""
+    if not isinstance(default_of(f), list):
+        return value
+    if value is None or (len(value) == 1 and math.isnan(value[0])):
         return []
-    return list(value) if isinstance(default_of(f), list) else value
+    return list(value)
 
 
 def override_parameters(texts: list[str]) -> list[Parameter]:

@@ -5,6 +5,132 @@ from __future__ import annotations
 import signal
 import subprocess
 import sys
+import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
+
+#: what stops a node: Ctrl-C (also the second one ``ros2 launch`` forwards) and SIGTERM
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+
+class Shutdown:
+    """SIGINT and SIGTERM as a request to stop, for a command that runs ROS 2 nodes.
+
+    A signal sets :attr:`requested`, which the command's spin loop checks between two
+    ``spin_once`` (so within its timeout); it never raises inside an executor callback, where
+    an exception aborts the process, nor in a half-built node. Only in an :func:`interruptible`
+    stretch of the start (compiling the model's kernels: nothing to finish yet) does the first
+    signal raise :class:`KeyboardInterrupt` at once. Signals after the first change nothing.
+    """
+
+    def __init__(self) -> None:
+        self.requested = threading.Event()
+        self.interruptible = False
+        self._previous = {signum: signal.signal(signum, self._on_signal) for signum in STOP_SIGNALS}
+
+    def _on_signal(self, signum: int, frame) -> None:
+        self.requested.set()
+        if self.interruptible:
+            self.interruptible = False
+            raise KeyboardInterrupt(f"stopped by {signal.Signals(signum).name} while starting")
+
+    def running(self) -> bool:
+        """No stop requested, and the ROS context is still up."""
+        import rclpy
+
+        return not self.requested.is_set() and rclpy.ok()
+
+    def restore(self) -> None:
+        """Put back the handlers that were in place before."""
+        for signum, handler in self._previous.items():
+            signal.signal(signum, handler)
+
+
+#: the :class:`Shutdown` of the running :func:`ros_session` (signal handlers are per process)
+_session: list[Shutdown] = []
+
+
+@contextmanager
+def interruptible() -> Iterator[None]:
+    """A stretch of a node's start that a stop signal ends at once with
+    :class:`KeyboardInterrupt` (nothing created in it needs finishing); raises at its start
+    if a stop was requested already. Outside a :func:`ros_session` it does nothing."""
+    if not _session:
+        yield
+        return
+    shutdown = _session[-1]
+    if shutdown.requested.is_set():
+        raise KeyboardInterrupt("stopped while starting")
+    shutdown.interruptible = True
+    try:
+        yield
+    finally:
+        shutdown.interruptible = False
+
+
+@contextmanager
+def ros_session(ros_args: list[str] | None) -> Iterator[Shutdown]:
+    """``rclpy.init`` with rclpy's own signal handlers off and :class:`Shutdown`'s on.
+
+    A stop in an :func:`interruptible` stretch (:class:`KeyboardInterrupt` out of the ``with``
+    block) ends the block quietly; the caller then returns 0 like after any stop. The context
+    is shut down at the end, after the block has closed its nodes (and finished their logs):
+    with rclpy's handlers the context would go first, on the signal, under the feet of a node
+    still publishing.
+    """
+    import rclpy
+    from rclpy.signals import SignalHandlerOptions
+
+    shutdown = Shutdown()
+    _session.append(shutdown)
+    try:
+        rclpy.init(args=ros_args, signal_handler_options=SignalHandlerOptions.NO)
+        yield shutdown
+    except KeyboardInterrupt:
+        if not shutdown.requested.is_set():  # not a stop signal's
+            raise
+    finally:
+        _session.remove(shutdown)
+        rclpy.try_shutdown()
+        shutdown.restore()
+
+
+def exit_on_stop_signals() -> None:
+    """Until a :class:`Shutdown` takes over (and after it): SIGINT or SIGTERM ends the process
+    at once with exit status 0, without a traceback (nothing has been started that needs
+    finishing: the executables call this first, and again once their nodes are closed)."""
+    for signum in STOP_SIGNALS:
+        signal.signal(signum, _exit_quietly)
+
+
+def _exit_quietly(signum: int, frame) -> None:
+    raise SystemExit(0)
+
+
+@contextmanager
+def ros_session(ros_args: list[str] | None) -> Iterator[Shutdown]:
+    """``rclpy.init`` with rclpy's own signal handlers off and :class:`Shutdown`'s on.
+
+    A stop requested while starting (:class:`KeyboardInterrupt` out of the ``with`` block
+    before :meth:`Shutdown.started`) ends the block quietly; the caller then returns 0 like
+    after any stop. The context is shut down at the end, after the block has closed its nodes
+    (and finished their logs): with rclpy's handlers the context would go first, on the
+    signal, under the feet of a node still publishing.
+    """
+    import rclpy
+    from rclpy.signals import SignalHandlerOptions
+
+    shutdown = Shutdown()
+    try:
+        rclpy.init(args=ros_args, signal_handler_options=SignalHandlerOptions.NO)
+        yield shutdown
+    except KeyboardInterrupt:
+        if not shutdown.requested.is_set():  # not ours: a KeyboardInterrupt raised by someone else
+            raise
+    finally:
+        shutdown.starting = False  # cleaning up: a late signal must not interrupt it
+        rclpy.try_shutdown()
+        shutdown.restore()
 
 
 def fast_executor():

@@ -26,6 +26,7 @@ class Period:
     output_power_W: float
     contact_fraction: float
     stator_amplitude_m: float
+    tip_mean_m: np.ndarray
     tip_square_m2: np.ndarray
     omega_z_rad_s: float
 
@@ -42,7 +43,8 @@ class PeriodLog:
         p_in, p_out, share, amplitude, tip_square = period_summary(
             traj.input_power_W, traj.output_power_W, traj.contact_fraction, traj.modal_m, traj.arm_tip_vibration_m)
         self._periods.append(Period(finished_s, float(traj.t_s[-1]), finished_s - started_s, p_in, p_out, share,
-                                    amplitude, tip_square, float(traj.angular_velocity_rad_s[-1, 2])))
+                                    amplitude, traj.arm_tip_vibration_m.mean(axis=0), tip_square,
+                                    float(traj.angular_velocity_rad_s[-1, 2])))
 
     def recent(self, window_s: float = 1.0) -> list[Period]:
         """The periods finished within ``window_s`` of wall time before the last one."""
@@ -69,10 +71,27 @@ class PeriodLog:
         recent = self.recent()
         return recent[-1].omega_z_rad_s if recent else 0.0
 
-    def tip_rms_m(self) -> np.ndarray:
-        """RMS of the arm-tip vibration (x, y, z) over the last second."""
+    def tip_mean_m(self) -> np.ndarray:
+        """Mean arm-tip deviation (x, y, z) over the last second: the static part, e.g. the
+        rotor's lift on the wave in z."""
         recent = self.recent()
-        return np.sqrt(np.mean([p.tip_square_m2 for p in recent], axis=0)) if recent else np.zeros(3)
+        return np.mean([p.tip_mean_m for p in recent], axis=0) if recent else np.zeros(3)
+
+    def tip_rms_m(self) -> np.ndarray:
+        """RMS of the arm-tip vibration (x, y, z) about its mean over the last second (the
+        periods are equally long, so the window's moments are the periods' means)."""
+        recent = self.recent()
+        if not recent:
+            return np.zeros(3)
+        mean = np.mean([p.tip_mean_m for p in recent], axis=0)
+        square = np.mean([p.tip_square_m2 for p in recent], axis=0)
+        return np.sqrt(np.maximum(square - mean ** 2, 0.0))
+
+    def tip_values(self) -> dict[str, str]:
+        """The diagnostic values of the arm tip over the last second: ``arm_tip_rms_m``, the
+        vibration about the mean, and ``arm_tip_mean_m``, the static deviation (x y z)."""
+        return {"arm_tip_rms_m": " ".join(f"{v:.4g}" for v in self.tip_rms_m()),
+                "arm_tip_mean_m": " ".join(f"{v:.4g}" for v in self.tip_mean_m())}
 
     def timing_values(self, rtf: float, control_period_s: float) -> dict[str, str]:
         """The diagnostic values of the pace: real-time factor, step times, control period."""

@@ -29,7 +29,9 @@ from trum_ros.model.parameter import build
 from trum_ros.model.params import ModelParams, ParameterError, load_params, params_from_dict, params_to_dict
 from trum_ros.model.runs import stepper_class
 from trum_ros.model.trajectory import Trajectory
+from trum_ros.model.warmup import warm_up
 from trum_ros.nodes.parameters import REBUILD_NOTE, declare, declare_fields, physics_fields, ros_value
+from trum_ros.nodes.runtime import interruptible
 from trum_ros.nodes.sim.diagnostics import PeriodLog, diagnostic_status
 from trum_ros.nodes.sim.pacing import Pacing, sim_ns
 from trum_ros.nodes.sim.parameters import LIMITS, SimSettings, declarations, read
@@ -37,7 +39,10 @@ from trum_ros.nodes.sim.publisher import StatePublisher
 from trum_ros.nodes.sim.recorder import Recorder
 from trum_ros.resources import config_path
 
-NEEDS_RESET = "needs a reset: call ~/reset (physics parameters are taken while the sim is paused: ~/pause first)"
+#: why a physics parameter (or ``model``) set while running is refused, and what allows it
+#: (formatted with the node's fully qualified name; a reset does not: the model runs on)
+NEEDS_PAUSE = ("taken only while paused: pause first (ros2 service call {node}/pause std_srvs/srv/SetBool "
+               "\"{{data: true}}\"), set it again (the model is rebuilt from rest), then resume with data: false")
 IDLE = DriveCommand(0.0, 0.0, math.pi / 2, 0.0)
 
 
@@ -86,6 +91,7 @@ class SimNode(Node):
         self._check_unknown_overrides()
         self._base = base
         self.params = self._model_params({})
+        self._prepare_kernels()
         self._lock = threading.Lock()  # commands and counters
         self._step_lock = threading.RLock()  # the model (re-entered: a request may advance)
         self._requests: queue.SimpleQueue = queue.SimpleQueue()
@@ -130,6 +136,15 @@ class SimNode(Node):
             f"control period {self.control_period_s * 1e3:g} ms, publishing at "
             f"{self.settings.publish_rate_Hz:g} Hz"
             + (f", recording to {self.record_path}" if self.record_path else "") + "; idle at 0 V")
+
+    def _prepare_kernels(self) -> None:
+        """Compile the model's kernels (or load them from numba's cache) before the node is
+        up, saying so: the first start after an install takes about a minute."""
+        self.get_logger().info(f"preparing the {self.model} model's kernels (compiled on the first start, "
+                               "then loaded from the cache; tools/setup.sh compiles them ahead)")
+        with interruptible():  # a stop signal ends a minute of compiling at once
+            seconds = warm_up(self.model, self.params)
+        self.get_logger().info(f"model kernels ready in {seconds:.1f} s")
 
     def _check_unknown_overrides(self) -> None:
         declared = set(self._parameters)
@@ -432,7 +447,8 @@ class SimNode(Node):
         changes = {p.name: p.value for p in params}
         rebuild = [name for name in changes if name in self._physics or name == "model"]
         if rebuild and not self.paused:
-            return SetParametersResult(successful=False, reason=f"{', '.join(rebuild)}: {NEEDS_RESET}")
+            return SetParametersResult(successful=False, reason=f"{', '.join(rebuild)}: "
+                                       + NEEDS_PAUSE.format(node=self.get_fully_qualified_name()))
         try:
             values = self._node_values(changes)
             settings = read(SimSettings, values)
@@ -468,9 +484,11 @@ class SimNode(Node):
         return 0.0 if self.paused else self._periods.real_time_factor(window_s)
 
     def status(self) -> dict[str, Any]:
-        """Sim time, real-time factor, speed and tip vibration RMS over the last second."""
+        """Sim time, real-time factor, speed, and over the last second the arm tip's vibration
+        (RMS about the mean, ``tip_rms_m``) and static deviation (``tip_mean_m``), x y z."""
         return {"t_s": self.stepper.t_s, "rtf": self.real_time_factor(),
                 "omega_z_rad_s": self._periods.speed_rad_s(), "tip_rms_m": self._periods.tip_rms_m(),
+                "tip_mean_m": self._periods.tip_mean_m(),
                 "paused": self.paused, "diverged": self.diverged,
                 "rejected": sum(self._rejected.values()), "overruns": self._counts["overruns"]}
 
@@ -496,6 +514,7 @@ class SimNode(Node):
                 **self._periods.timing_values(rtf, self.control_period_s),
                 "published_samples": str(self.published_samples),
                 **self._periods.motor_values(),
+                **self._periods.tip_values(),
                 "drive": " ".join(f"{v:.6g}" for v in self.drive.values()),
                 "load_torque_z_Nm": f"{self.load.torque_z_Nm:.6g}",
                 "rejected_commands": str(sum(self._rejected.values())),

@@ -1,0 +1,38 @@
+"""Compile the models' numba kernels ahead of the first run: ``python -m trum_ros.model.warmup``.
+
+numba compiles a kernel on its first call and caches the machine code next to the source
+(``__pycache__``); the first run after an install would otherwise spend about a minute on it.
+``tools/setup.sh`` runs this module once; the sim node calls :func:`warm_up` while it starts,
+where later starts only load the cached kernels.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+from trum_ros.model.params import ModelParams, load_params
+from trum_ros.model.runs import MODELS, stepper_class
+
+
+def warm_up(model: str, params: ModelParams) -> float:
+    """Run a throwaway stepper of ``model`` for two output samples, which compiles (or loads
+    from the cache) every kernel a run calls; returns the wall seconds it took."""
+    started = time.perf_counter()
+    stepper = stepper_class(model)(params)
+    stepper.advance(2 * stepper.sample_period_s)
+    return time.perf_counter() - started
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m trum_ros.model.warmup", description=__doc__.splitlines()[0])
+    parser.add_argument("--config", default=None, help="parameter YAML (default: the packaged hdd_pull_spring.yaml)")
+    args = parser.parse_args(argv)
+    params = load_params(args.config)
+    for model in MODELS:
+        print(f"{model} model kernels ready in {warm_up(model, params):.1f} s", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
