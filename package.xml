@@ -16,6 +16,8 @@
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
+  <exec_depend>launch</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
 
   <!-- Python libraries of the ROS-free physics core and the tools. -->
   <exec_depend>python3-numpy</exec_depend>

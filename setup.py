@@ -2,8 +2,8 @@
 
 The same ``setup.py`` serves three ways of installing:
 
-* ``colcon build`` (ROS 2 workspace): the ament index marker, ``package.xml``
-  and the YAML configs go to ``share/`` via ``data_files``; console scripts go
+* ``colcon build`` (ROS 2 workspace): the ament index marker, ``package.xml``,
+  the YAML configs and the launch files go to ``share/`` via ``data_files``; console scripts go
   to ``lib/trum_ros/`` (see ``setup.cfg``).
 * ``pip install .`` (wheel, no ROS): the canonical YAMLs in the top-level
   ``config/`` folder are also shipped *inside* the package as
@@ -62,6 +62,7 @@ def read_long_description():
 # Relative paths on purpose: setuptools and colcon require data_files sources
 # and package_dir values relative to the directory setup.py runs in.
 CONFIG_FILES = sorted(glob('config/*.yaml'))
+LAUNCH_FILES = sorted(glob('launch/*.launch.py'))
 
 setup(
     name=PACKAGE_NAME,
@@ -87,6 +88,7 @@ setup(
             ['resource/' + PACKAGE_NAME]),
         ('share/' + PACKAGE_NAME, ['package.xml']),
         ('share/' + PACKAGE_NAME + '/config', CONFIG_FILES),
+        ('share/' + PACKAGE_NAME + '/launch', LAUNCH_FILES),
     ],
     install_requires=read_requirements('requirements.txt'),
     extras_require={

@@ -28,7 +28,8 @@ PACKAGE_FILES = [
     'package.xml', 'setup.py', 'setup.cfg', 'MANIFEST.in',
     'requirements.txt', 'requirements-test.txt', 'README.md',
 ]
-PACKAGE_DIRS = ['resource', PACKAGE, 'config']
+PACKAGE_DIRS = ['resource', PACKAGE, 'config', 'launch']
+LAUNCH_NAME = 'sim.launch.py'
 # The console scripts setup.py declares: `trum`, then the `ros2 run trum_ros NAME` nodes.
 EXECUTABLES = ('trum', 'sim', 'record', 'replay', 'servo')
 IGNORE = shutil.ignore_patterns(
@@ -112,6 +113,7 @@ def test_colcon_build_ament_layout(tmp_path):
     share = prefix / 'share' / PACKAGE
     assert (share / 'package.xml').is_file()
     assert (share / 'config' / CONFIG_NAME).is_file()
+    assert (share / 'launch' / LAUNCH_NAME).is_file(), 'the launch file is not where ros2 launch looks'
     site = _site_packages(prefix)
     assert (site / PACKAGE / '_config' / CONFIG_NAME).is_file(), (
         'configs are not installed as package data')

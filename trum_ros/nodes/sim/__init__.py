@@ -45,9 +45,10 @@ bit-identical ``record`` log.
 The node's own parameters and the command limits ``limits.*`` are declared in
 :mod:`trum_ros.nodes.sim.parameters`. Physics parameters (``spring.preload_N`` ...; see
 :mod:`trum_ros.nodes.parameters`) are taken while the node is paused: the model is rebuilt
-at the current sim time, from rest. While it runs they are refused ("needs a reset: call
-~/reset ..."). ``~/reset`` keeps the sim time running (logs and ``/clock`` stay monotonic):
-the motor is back at rest, 0 V, no load.
+at the current sim time, from rest. While it runs they are refused, and the reason says to
+pause first (``~/pause`` with ``data: true``; a reset does not allow it). ``~/reset`` keeps
+the sim time running (logs and ``/clock`` stay monotonic): the motor is back at rest, 0 V,
+no load.
 
 Modules: :mod:`~trum_ros.nodes.sim.node` (the node: topics, services, parameters, commands),
 :mod:`~trum_ros.nodes.sim.parameters` (its own parameters), :mod:`~trum_ros.nodes.sim.pacing`
