@@ -5,7 +5,6 @@ from __future__ import annotations
 import signal
 import subprocess
 import sys
-import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
 
@@ -24,12 +23,14 @@ class Shutdown:
     """
 
     def __init__(self) -> None:
-        self.requested = threading.Event()
+        # plain flags: a handler may run inside another (two signals in quick succession),
+        # where taking a lock that the first one holds (threading.Event.set) would deadlock
+        self.requested = False
         self.interruptible = False
         self._previous = {signum: signal.signal(signum, self._on_signal) for signum in STOP_SIGNALS}
 
     def _on_signal(self, signum: int, frame) -> None:
-        self.requested.set()
+        self.requested = True
         if self.interruptible:
             self.interruptible = False
             raise KeyboardInterrupt(f"stopped by {signal.Signals(signum).name} while starting")
@@ -38,7 +39,7 @@ class Shutdown:
         """No stop requested, and the ROS context is still up."""
         import rclpy
 
-        return not self.requested.is_set() and rclpy.ok()
+        return not self.requested and rclpy.ok()
 
     def restore(self) -> None:
         """Put back the handlers that were in place before."""
@@ -59,7 +60,7 @@ def interruptible() -> Iterator[None]:
         yield
         return
     shutdown = _session[-1]
-    if shutdown.requested.is_set():
+    if shutdown.requested:
         raise KeyboardInterrupt("stopped while starting")
     shutdown.interruptible = True
     try:
@@ -87,7 +88,7 @@ def ros_session(ros_args: list[str] | None) -> Iterator[Shutdown]:
         rclpy.init(args=ros_args, signal_handler_options=SignalHandlerOptions.NO)
         yield shutdown
     except KeyboardInterrupt:
-        if not shutdown.requested.is_set():  # not a stop signal's
+        if not shutdown.requested:  # not a stop signal's
             raise
     finally:
         _session.remove(shutdown)
@@ -96,41 +97,15 @@ def ros_session(ros_args: list[str] | None) -> Iterator[Shutdown]:
 
 
 def exit_on_stop_signals() -> None:
-    """Until a :class:`Shutdown` takes over (and after it): SIGINT or SIGTERM ends the process
-    at once with exit status 0, without a traceback (nothing has been started that needs
-    finishing: the executables call this first, and again once their nodes are closed)."""
+    """Until a :class:`Shutdown` takes over: SIGINT or SIGTERM ends the process at once with
+    exit status 0, without a traceback (the executables call this first, while rclpy and the
+    command load: nothing has been started that needs finishing)."""
     for signum in STOP_SIGNALS:
         signal.signal(signum, _exit_quietly)
 
 
 def _exit_quietly(signum: int, frame) -> None:
     raise SystemExit(0)
-
-
-@contextmanager
-def ros_session(ros_args: list[str] | None) -> Iterator[Shutdown]:
-    """``rclpy.init`` with rclpy's own signal handlers off and :class:`Shutdown`'s on.
-
-    A stop requested while starting (:class:`KeyboardInterrupt` out of the ``with`` block
-    before :meth:`Shutdown.started`) ends the block quietly; the caller then returns 0 like
-    after any stop. The context is shut down at the end, after the block has closed its nodes
-    (and finished their logs): with rclpy's handlers the context would go first, on the
-    signal, under the feet of a node still publishing.
-    """
-    import rclpy
-    from rclpy.signals import SignalHandlerOptions
-
-    shutdown = Shutdown()
-    try:
-        rclpy.init(args=ros_args, signal_handler_options=SignalHandlerOptions.NO)
-        yield shutdown
-    except KeyboardInterrupt:
-        if not shutdown.requested.is_set():  # not ours: a KeyboardInterrupt raised by someone else
-            raise
-    finally:
-        shutdown.starting = False  # cleaning up: a late signal must not interrupt it
-        rclpy.try_shutdown()
-        shutdown.restore()
 
 
 def fast_executor():
