@@ -27,7 +27,7 @@ class Period:
     contact_fraction: float
     stator_amplitude_m: float
     tip_mean_m: np.ndarray
-    tip_square_m2: np.ndarray
+    tip_variance_m2: np.ndarray
     omega_z_rad_s: float
 
 
@@ -40,11 +40,14 @@ class PeriodLog:
 
     def add(self, traj: Trajectory, started_s: float, finished_s: float) -> None:
         """Summarise one control period stepped between wall times ``started_s`` and ``finished_s``."""
-        p_in, p_out, share, amplitude, tip_square = period_summary(
+        p_in, p_out, share, amplitude, _ = period_summary(
             traj.input_power_W, traj.output_power_W, traj.contact_fraction, traj.modal_m, traj.arm_tip_vibration_m)
+        # the tip's moments about its own mean: a mean square less the squared mean would lose
+        # a vibration below ~1e-8 of the ≈ 1 µm static lift to rounding
+        tip_mean = traj.arm_tip_vibration_m.mean(axis=0)
+        tip_variance = np.mean((traj.arm_tip_vibration_m - tip_mean) ** 2, axis=0)
         self._periods.append(Period(finished_s, float(traj.t_s[-1]), finished_s - started_s, p_in, p_out, share,
-                                    amplitude, traj.arm_tip_vibration_m.mean(axis=0), tip_square,
-                                    float(traj.angular_velocity_rad_s[-1, 2])))
+                                    amplitude, tip_mean, tip_variance, float(traj.angular_velocity_rad_s[-1, 2])))
 
     def recent(self, window_s: float = 1.0) -> list[Period]:
         """The periods finished within ``window_s`` of wall time before the last one."""
@@ -78,14 +81,14 @@ class PeriodLog:
         return np.mean([p.tip_mean_m for p in recent], axis=0) if recent else np.zeros(3)
 
     def tip_rms_m(self) -> np.ndarray:
-        """RMS of the arm-tip vibration (x, y, z) about its mean over the last second (the
-        periods are equally long, so the window's moments are the periods' means)."""
+        """RMS of the arm-tip vibration (x, y, z) about its mean over the last second: the
+        periods' variances plus the spread of their means (the periods are equally long)."""
         recent = self.recent()
         if not recent:
             return np.zeros(3)
-        mean = np.mean([p.tip_mean_m for p in recent], axis=0)
-        square = np.mean([p.tip_square_m2 for p in recent], axis=0)
-        return np.sqrt(np.maximum(square - mean ** 2, 0.0))
+        means = np.array([p.tip_mean_m for p in recent])
+        variance = np.mean([p.tip_variance_m2 for p in recent], axis=0) + means.var(axis=0)
+        return np.sqrt(variance)
 
     def tip_values(self) -> dict[str, str]:
         """The diagnostic values of the arm tip over the last second: ``arm_tip_rms_m``, the
