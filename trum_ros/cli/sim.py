@@ -9,10 +9,15 @@ import argparse
 import sys
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from trum_ros.cli.arguments import positive_float
 from trum_ros.cli.examples import Example, render_epilog
 from trum_ros.model.runs import MODELS
+
+if TYPE_CHECKING:
+    from trum_ros.nodes.runtime import Shutdown
+    from trum_ros.nodes.sim import SimNode
 
 HELP = ("the ROS 2 sim node, what `ros2 run trum_ros sim` runs (alone: a recorded 10 s real-time demo; "
         "`trum simulate` is the offline run)")
@@ -90,7 +95,7 @@ def run(args: argparse.Namespace, ros_args: list[str] | None = None) -> int:
     return 0
 
 
-def _spin(node, args: argparse.Namespace, show_status: bool, shutdown) -> None:
+def _spin(node: SimNode, args: argparse.Namespace, show_status: bool, shutdown: Shutdown) -> None:
     """Run ``node`` (and the demo's driver) until stopped or the demo ends; close the node
     (the log is finished) and print the demo's summary."""
     from trum_ros.nodes.demo import DemoDriver, demo_profile
