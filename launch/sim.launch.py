@@ -24,7 +24,7 @@ ARGUMENTS = {
     "record": ("", "the sim's own log of every model sample, an MCAP file (empty: none)"),
     "log": ("", "the record node's MCAP log of the namespace's topics, /diagnostics and /clock "
                 "(empty: runs/record_<UTC time>.mcap)"),
-    "namespace": ("trum", "namespace of both nodes and of the sim's topics"),
+    "namespace": ("trum", "namespace of both nodes and of the sim's topics (no leading slash)"),
 }
 #: the arguments that are the sim node's parameters of the same name
 SIM_PARAMETERS = ("config", "model", "timing", "record")
@@ -41,5 +41,6 @@ def generate_launch_description() -> LaunchDescription:
                      for name in SIM_PARAMETERS}])
     record = Node(
         package="trum_ros", executable="record", name="record", namespace=namespace, output="screen",
-        arguments=["-o", LaunchConfiguration("log"), ["/", namespace], "/diagnostics", "/clock"])
+        # (one word: an empty log stays "--output=", the record node's default name)
+        arguments=[["--output=", LaunchConfiguration("log")], ["/", namespace], "/diagnostics", "/clock"])
     return LaunchDescription([*arguments, sim, record])

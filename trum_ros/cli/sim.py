@@ -32,7 +32,8 @@ EXAMPLES = (
     Example("ros2 topic pub --once /trum/cmd/drive std_msgs/msg/Float64MultiArray \"{data: [50, 50, 1.5708, 121000]}\"",
             requires="ros2cli"),
 )
-EPILOG = render_epilog(EXAMPLES, "Runs until stopped (Ctrl-C), or until the demo ends.")
+EPILOG = render_epilog(EXAMPLES, "Runs until stopped (Ctrl-C or SIGTERM: a log is finished, exit status 0), "
+                                 "or until the demo ends.")
 
 
 def add_arguments(parser: argparse.ArgumentParser, *, demo_default: bool = True) -> None:
