@@ -157,7 +157,15 @@ class ReplayNode(Node):
             ahead.put(None)
 
         threading.Thread(target=fill, name="trum-replay-read", daemon=True).start()
-        while (item := ahead.get()) is not None:
+        while True:
+            try:  # (not a plain get: once stopped, the reader may end without its None)
+                item = ahead.get(timeout=0.1)
+            except queue.Empty:
+                if self._stop.is_set():
+                    return
+                continue
+            if item is None:
+                return
             yield item
 
     def _run(self) -> None:
