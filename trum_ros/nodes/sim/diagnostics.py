@@ -26,7 +26,8 @@ class Period:
     output_power_W: float
     contact_fraction: float
     stator_amplitude_m: float
-    tip_square_m2: np.ndarray
+    tip_mean_m: np.ndarray
+    tip_variance_m2: np.ndarray
     omega_z_rad_s: float
 
 
@@ -39,10 +40,14 @@ class PeriodLog:
 
     def add(self, traj: Trajectory, started_s: float, finished_s: float) -> None:
         """Summarise one control period stepped between wall times ``started_s`` and ``finished_s``."""
-        p_in, p_out, share, amplitude, tip_square = period_summary(
+        p_in, p_out, share, amplitude, _ = period_summary(
             traj.input_power_W, traj.output_power_W, traj.contact_fraction, traj.modal_m, traj.arm_tip_vibration_m)
+        # the tip's moments about its own mean: a mean square less the squared mean would lose
+        # a vibration below ~1e-8 of the ≈ 1 µm static lift to rounding
+        tip_mean = traj.arm_tip_vibration_m.mean(axis=0)
+        tip_variance = np.mean((traj.arm_tip_vibration_m - tip_mean) ** 2, axis=0)
         self._periods.append(Period(finished_s, float(traj.t_s[-1]), finished_s - started_s, p_in, p_out, share,
-                                    amplitude, tip_square, float(traj.angular_velocity_rad_s[-1, 2])))
+                                    amplitude, tip_mean, tip_variance, float(traj.angular_velocity_rad_s[-1, 2])))
 
     def recent(self, window_s: float = 1.0) -> list[Period]:
         """The periods finished within ``window_s`` of wall time before the last one."""
@@ -69,10 +74,27 @@ class PeriodLog:
         recent = self.recent()
         return recent[-1].omega_z_rad_s if recent else 0.0
 
-    def tip_rms_m(self) -> np.ndarray:
-        """RMS of the arm-tip vibration (x, y, z) over the last second."""
+    def tip_mean_m(self) -> np.ndarray:
+        """Mean arm-tip deviation (x, y, z) over the last second: the static part, e.g. the
+        rotor's lift on the wave in z."""
         recent = self.recent()
-        return np.sqrt(np.mean([p.tip_square_m2 for p in recent], axis=0)) if recent else np.zeros(3)
+        return np.mean([p.tip_mean_m for p in recent], axis=0) if recent else np.zeros(3)
+
+    def tip_rms_m(self) -> np.ndarray:
+        """RMS of the arm-tip vibration (x, y, z) about its mean over the last second: the
+        periods' variances plus the spread of their means (the periods are equally long)."""
+        recent = self.recent()
+        if not recent:
+            return np.zeros(3)
+        means = np.array([p.tip_mean_m for p in recent])
+        variance = np.mean([p.tip_variance_m2 for p in recent], axis=0) + means.var(axis=0)
+        return np.sqrt(variance)
+
+    def tip_values(self) -> dict[str, str]:
+        """The diagnostic values of the arm tip over the last second: ``arm_tip_rms_m``, the
+        vibration about the mean, and ``arm_tip_mean_m``, the static deviation (x y z)."""
+        return {"arm_tip_rms_m": " ".join(f"{v:.4g}" for v in self.tip_rms_m()),
+                "arm_tip_mean_m": " ".join(f"{v:.4g}" for v in self.tip_mean_m())}
 
     def timing_values(self, rtf: float, control_period_s: float) -> dict[str, str]:
         """The diagnostic values of the pace: real-time factor, step times, control period."""
