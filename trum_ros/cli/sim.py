@@ -144,8 +144,9 @@ def _print_summary(driver, node, sim_s: float, wall_s: float, status: dict) -> N
     print(f"demo {finished}: {sim_s:.3f} s of sim time in {wall_s:.1f} s wall "
           f"(mean real-time factor {sim_s / wall_s:.3g}, {status['overruns']} overruns, "
           f"{status['rejected']} rejected commands; model {node.model})")
+    width = max((len(label) for label, _ in driver.speeds), default=0)
     for label, omega in driver.speeds:
-        print(f"  {label:<16} omega_z at its end {omega:9.2f} rad/s ({omega * 30 / 3.141592653589793:7.0f} rpm)")
+        print(f"  {label:<{width}} omega_z at its end {omega:9.2f} rad/s ({omega * 30 / 3.141592653589793:7.0f} rpm)")
     if node.record_path is not None:
         size = node.record_path.stat().st_size / 1e6 if node.record_path.exists() else 0.0
         print(f"log: {node.record_path} ({size:.1f} MB, {size / sim_s if sim_s > 0 else 0.0:.2f} MB per simulated s; "
