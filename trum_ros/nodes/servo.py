@@ -34,6 +34,22 @@ stamp). The scripted seek list (``seeks``, tracks, each held ``dwell_s``, then
 a ``servo/target`` message overrides the script's target from then on. At the end the node
 prints the metrics, publishes them on ``/diagnostics`` and, with ``record``, writes the PES
 and the metrics to an MCAP log.
+
+The sensed benchmark loop (``controller`` set, lockstep only): the node runs
+:class:`~trum_ros.servo.sensed_loop.SensedLoop`, the in-process benchmark's law, on the
+sim's arm tip: the head's position from the published θz and arm tip, the NSS disturbances
+of ``seed`` (:func:`~trum_ros.servo.benchmark_run.prepare_benchmark`, the TRUM plant) and the
+controller plug-in ``controller`` (``ptos``, ``module:attr``) on the sensed PES at the NSS
+sector rate (220 sectors, 7200 rpm, 254 nm tracks: the sim's ``control_period_s`` must be
+one sector, 1/26400 s, and its ``averaged.output_rate_Hz`` :data:`SIM_OUTPUT_RATE_HZ`), one output value per sample and no computation delay (the sim
+steps whole control periods). The force disturbance goes to the sim as the ``cmd/load``
+torque.z of each sample (it replaces the config's load), sent right after the previous
+sample's ``cmd/drive`` so that it is in force when the sample's drive steps the sim. The
+script is the benchmark's: ``seeks`` each held ``dwell_s`` after 0.5 ms on track 0, then 10 ms
+and ``follow_revolutions`` revolutions (2 or more) on the last target; ``lead_s`` and
+``servo/target`` do not apply. The PES equals
+:func:`~trum_ros.servo.benchmark_run.run_benchmark`'s for the same setup sample for sample;
+the metrics are its :func:`~trum_ros.servo.sensed_loop.summary`.
 """
 
 from __future__ import annotations
@@ -48,21 +64,34 @@ from typing import Any
 import numpy as np
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import PointStamped
+from geometry_msgs.msg import PointStamped, WrenchStamped
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, Float64MultiArray, MultiArrayDimension
 
 from trum_ros.model.api import DriveCommand
-from trum_ros.model.parameter import build, check, param, spec_of
-from trum_ros.model.params import DriveParams
+from trum_ros.model.parameter import ParameterError, build, check, param, spec_of
+from trum_ros.model.params import DriveParams, ModelParams
 from trum_ros.nodes.parameters import declare, ros_value
-from trum_ros.servo.controller import Measurement, ServoParams, TrackServo
+from trum_ros.servo.benchmark_run import BenchmarkSetup, prepare_benchmark
+from trum_ros.servo.controller import DriveMap, Measurement, ServoParams, TrackServo, head_angle_rad
+from trum_ros.servo.disturbances import force_torque_Nm
 from trum_ros.servo.log import PES_FIELDS, pes_values, write_servo_log
 from trum_ros.servo.loop import (BENCHMARK_SEEKS, SCRIPT_TIMING, TIMINGS, ScriptRunner, ServoRecord,
                                  default_servo_params, evaluate, seek_script)
 from trum_ros.servo.metrics import metrics_dict, realtime_timing
+from trum_ros.servo.plugins import SENSED_GAINS
+from trum_ros.servo.sectors import SectorTiming
+from trum_ros.servo.sensed_loop import SensedLoop, evaluate_sensed, summary
+from trum_ros.servo.vcm_plant import VcmParams
+
+#: the sensed loop's timing over ROS: the sim steps whole control periods, one per command
+SENSED_TIMING = SectorTiming(multirate_output=False, computation_delay_s=0.0)
+#: the sim's averaged output rate for the sensed loop: a whole number of output samples per
+#: sector, so that a state lies on each sector's end (the default 500 kHz puts it 0.1 µs
+#: after, in the next control period)
+SIM_OUTPUT_RATE_HZ = 19 * SENSED_TIMING.sample_rate_Hz
 
 
 @dataclass
@@ -99,6 +128,16 @@ class ServoNodeParams:
                                    source="assumed: the sim's start-up and a catch-up take seconds")
     record: str = param("", read_only=True, description="MCAP file for the PES and the metrics (empty: none)",
                         source="no log")
+    controller: str = param("", read_only=True,
+                            description="lockstep: run the sensed benchmark loop with this controller plug-in "
+                                        "(ptos, module:attr) on the sensed PES; empty: the true-state servo",
+                            source="the true-state servo (the undisturbed benchmark)")
+    disturbances: bool = param(True, read_only=True,
+                               description="sensed loop: the NSS benchmark's disturbances (else none)",
+                               source="the NSS benchmark runs with its disturbances")
+    seed: int = param(1, 0, 2**31 - 1, unit="1", read_only=True,
+                      description="sensed loop: seed of the disturbances (the in-process run's --seed)",
+                      source="trum servo --seed's default")
 
 
 def _stamp_s(msg: Any) -> float:
@@ -148,6 +187,8 @@ class ServoNode(Node):
         self.idle = DriveCommand.off(n.drive_frequency_Hz)
         self.servo = TrackServo(self.params, n.drive_frequency_Hz)
         self.record = ServoRecord()
+        self.sensed = self._sensed_loop() if n.controller else None
+        self.period_s = SENSED_TIMING.sample_period_s if self.sensed else self.params.sample_period_s
         self.metrics: dict | None = None
         self.failed = ""  # why the script could not run
         self.override_target: float | None = None
@@ -172,12 +213,55 @@ class ServoNode(Node):
         self.create_subscription(JointState, "joint_states", self._on_joint, state_qos)
         self.create_subscription(PointStamped, "arm_tip/position", self._on_tip, state_qos)
         self.create_subscription(Float64, "servo/target", self._on_target, 10)
+        self.load_pub = self.create_publisher(WrenchStamped, "cmd/load", qos) if self.sensed else None
         self.create_timer(0.5, self._publish_status)
         if self.timing == "lockstep":
             self._kick = self.create_timer(0.05, self._start_lockstep)
-        self.get_logger().info(
-            f"servo: {self.params.drive_mode} drive, {self.params.sample_rate_Hz:g} Hz, track pitch "
-            f"{self.params.track_pitch_m * 1e9:g} nm, {self.timing}; script of {self.script.total_samples} samples")
+        if self.sensed:
+            self.get_logger().info(
+                f"servo: sensed loop, controller {n.controller}, {SENSED_TIMING.sample_rate_Hz:g} Hz, track pitch "
+                f"{SENSED_TIMING.track_pitch_m * 1e9:g} nm, disturbances {'NSS seed %d' % n.seed if n.disturbances else 'none'}; "
+                f"script of {self.sensed.targets.size} samples")
+        else:
+            self.get_logger().info(
+                f"servo: {self.params.drive_mode} drive, {self.params.sample_rate_Hz:g} Hz, track pitch "
+                f"{self.params.track_pitch_m * 1e9:g} nm, {self.timing}; script of {self.script.total_samples} samples")
+
+    def _sensed_loop(self) -> SensedLoop:
+        """The benchmark's sensed loop on the TRUM (the in-process run's controller, script and
+        disturbances), its drive map and the force disturbance as torques.
+
+        Raises
+        ------
+        ParameterError
+            Not lockstep, an unknown controller, or too few ``follow_revolutions``.
+        """
+        n = self.node_params
+        if self.timing != "lockstep":
+            raise ParameterError("controller (the sensed loop) runs in lockstep only")
+        if n.follow_revolutions < 2:
+            raise ParameterError("controller (the sensed loop) needs follow_revolutions of 2 or more")
+        defaults = ModelParams()
+        motor = dataclasses.replace(defaults, drive=dataclasses.replace(defaults.drive,
+                                                                        frequency_Hz=n.drive_frequency_Hz))
+        servo_params = dataclasses.replace(self.params, **SENSED_GAINS)  # as sensed_servo_params
+        setup = BenchmarkSetup(plant="trum", controller=n.controller, disturbances=n.disturbances,
+                               timing=SENSED_TIMING, servo_params=servo_params, motor=motor, seeks=n.seeks,
+                               dwell_s=n.dwell_s, revolutions=n.follow_revolutions, seed=n.seed)
+        run = prepare_benchmark(setup)
+        self.follow_start = run.follow_start
+        self.drive_map = DriveMap(servo_params, n.drive_frequency_Hz)
+        self.load_torque_Nm = force_torque_Nm(run.disturbances.force_A[:, 0], setup.vcm.force_constant_N_A,
+                                              self.params.arm_length_m)
+        self.origin_rad: float | None = None
+        return SensedLoop(run.controller, SENSED_TIMING, run.disturbances, run.targets)
+
+    def _publish_load(self, k: int) -> None:
+        """The force disturbance of sample ``k`` as the sim's load torque (none after the last)."""
+        if k < self.load_torque_Nm.size:
+            msg = WrenchStamped()
+            msg.wrench.torque.z = float(self.load_torque_Nm[k])
+            self.load_pub.publish(msg)
 
     def _values(self, cls: type) -> dict[str, Any]:
         """The declared values of every field of ``cls``."""
@@ -210,6 +294,8 @@ class ServoNode(Node):
         self._started = True
         self._kick.cancel()
         self._publish_drive(self.idle)
+        if self.sensed:  # after the drive: the sim steps the idle period with no load, as the in-process reset
+            self._publish_load(0)
 
     def _publish_drive(self, drive: DriveCommand) -> None:
         self._commands += 1
@@ -219,7 +305,7 @@ class ServoNode(Node):
         if self._joint is None or self._tip is None or self.done:
             return
         if self.timing == "lockstep":
-            expected = self._commands * self.params.sample_period_s - 0.5e-6
+            expected = self._commands * self.period_s - 0.5e-6
             if self._started and self._joint[0] >= expected and self._tip[0] >= expected:
                 self._sample()
             return
@@ -263,6 +349,9 @@ class ServoNode(Node):
 
     def _sample(self) -> None:
         """One servo sample: read, control, command, publish the PES."""
+        if self.sensed:
+            self._sensed_sample()
+            return
         target = self.script.target()
         if target is None:
             self._finish()
@@ -278,14 +367,60 @@ class ServoNode(Node):
         msg.layout.dim = [MultiArrayDimension(label="pes", size=len(PES_FIELDS), stride=len(PES_FIELDS))]
         self.pes_pub.publish(msg)
 
+    def _sensed_sample(self) -> None:
+        """One sample of the sensed loop: the head's position from the arm tip, u, its drive,
+        then the next sample's load."""
+        loop = self.sensed
+        if loop.done:
+            self._finish_sensed()
+            return
+        tip = self._tip[1]
+        angle_rad = head_angle_rad(self._joint[1], tip[0], tip[1])
+        if self.origin_rad is None:
+            self.origin_rad = angle_rad  # track 0: the head at the first sample, as the in-process reset
+        k = loop.samples
+        u = loop.sample((angle_rad - self.origin_rad) * self.params.arm_length_m)
+        self._publish_drive(self.drive_map(float(u[0])))
+        self._publish_load(k + 1)
+        msg = Float64MultiArray(data=pes_values(
+            k * self.period_s, loop.pes[k], float(loop.targets[k]), float(loop.targets[k] + loop.true_error[k]),
+            float(u[0]), False))
+        msg.layout.dim = [MultiArrayDimension(label="pes", size=len(PES_FIELDS), stride=len(PES_FIELDS))]
+        self.pes_pub.publish(msg)
+
+    def _finish_sensed(self) -> None:
+        record = self.sensed.record()
+        metrics = summary(evaluate_sensed(record, SENSED_TIMING, self.follow_start), SENSED_TIMING)
+        n = self.node_params
+        if n.record:
+            write_servo_log(n.record, record.log_arrays(), metrics, self.get_namespace(),
+                            {"plant": "trum (sim node)", "controller": n.controller,
+                             "disturbances": "nss" if n.disturbances else "none", "seed": str(n.seed)})
+        self._publish_metrics(metrics, {k: f"{v:.6g}" for k, v in metrics.items() if isinstance(v, float)})
+
+    def _publish_metrics(self, metrics: dict, values: dict[str, str]) -> None:
+        """Print ``metrics``, publish ``values`` on ``/diagnostics``; the run is done."""
+        self.get_logger().info("servo metrics: " + json.dumps(metrics))
+        status = DiagnosticStatus(name=f"{self.get_name()}: servo metrics", hardware_id="trum_servo",
+                                  level=DiagnosticStatus.OK, message="script done")
+        status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
+        diag = DiagnosticArray(status=[status])
+        diag.header.stamp = self.get_clock().now().to_msg()
+        self.diag_pub.publish(diag)
+        self.metrics = metrics  # done: the log is complete
+
     def _publish_status(self) -> None:
         """``/diagnostics`` while running: target, PES, mode and samples so far."""
-        s = self.servo.state
+        s, loop = self.servo.state, self.sensed
+        if loop is not None and loop.samples:
+            target, pes, samples, mode = loop.targets[loop.samples - 1], loop.pes[loop.samples - 1], loop.samples, "sensed"
+        else:
+            target, pes, samples, mode = s.target_track, s.pes_track, len(self.record.t_s), s.mode
         status = DiagnosticStatus(name=f"{self.get_name()}: servo", hardware_id="trum_servo",
-                                  level=DiagnosticStatus.OK, message="done" if self.done else s.mode)
-        status.values = [KeyValue(key="target_track", value=f"{s.target_track:g}"),
-                         KeyValue(key="pes_track", value=f"{s.pes_track:.6g}"),
-                         KeyValue(key="samples", value=str(len(self.record.t_s)))]
+                                  level=DiagnosticStatus.OK, message="done" if self.done else mode)
+        status.values = [KeyValue(key="target_track", value=f"{target:g}"),
+                         KeyValue(key="pes_track", value=f"{pes:.6g}"),
+                         KeyValue(key="samples", value=str(samples))]
         diag = DiagnosticArray(status=[status])
         diag.header.stamp = self.get_clock().now().to_msg()
         self.diag_pub.publish(diag)
@@ -299,11 +434,4 @@ class ServoNode(Node):
         if record:
             write_servo_log(record, self.record.arrays(), metrics, self.get_namespace(),
                             {"servo_params": json.dumps(dataclasses.asdict(self.params))})
-        self.get_logger().info("servo metrics: " + json.dumps(metrics))
-        status = DiagnosticStatus(name=f"{self.get_name()}: servo metrics", hardware_id="trum_servo",
-                                  level=DiagnosticStatus.OK, message="script done")
-        status.values = [KeyValue(key=k, value=v) for k, v in flat_metrics(metrics).items()]
-        diag = DiagnosticArray(status=[status])
-        diag.header.stamp = self.get_clock().now().to_msg()
-        self.diag_pub.publish(diag)
-        self.metrics = metrics  # done: the log is complete
+        self._publish_metrics(metrics, flat_metrics(metrics))

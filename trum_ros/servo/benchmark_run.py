@@ -12,11 +12,13 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from trum_ros.model.parameter import ParameterError
 from trum_ros.model.params import ModelParams
 from trum_ros.servo.controller import DriveMap, ServoParams
 from trum_ros.servo.disturbances import Disturbances, NssDisturbanceParams
-from trum_ros.servo.plugins import ControllerContext, load_controller, sensed_servo_params
+from trum_ros.servo.plugins import Controller, ControllerContext, load_controller, sensed_servo_params
 from trum_ros.servo.sectors import SectorTiming
 from trum_ros.servo.sensed_loop import (SETTLE_S, SensedMetrics, SensedRecord, TrumActuator, VcmActuator,
                                         evaluate_sensed, run_sensed, script_targets, summary)
@@ -69,8 +71,20 @@ def _actuator(setup: BenchmarkSetup):
                         motor.rotor.arm_length_m)
 
 
-def run_benchmark(setup: BenchmarkSetup) -> BenchmarkRun:
-    """Build the plant, controller and disturbances of ``setup``, run it, evaluate it.
+@dataclass
+class PreparedRun:
+    """What a run of a setup is made of before it runs: the controller, every sample's
+    target, the first evaluated sample and the disturbances."""
+
+    controller: Controller
+    targets: np.ndarray
+    follow_start: int
+    disturbances: Disturbances
+
+
+def prepare_benchmark(setup: BenchmarkSetup) -> PreparedRun:
+    """The controller, script and disturbances of ``setup`` (what :func:`run_benchmark` and
+    the servo node's sensed loop run).
 
     Raises
     ------
@@ -86,6 +100,18 @@ def run_benchmark(setup: BenchmarkSetup) -> BenchmarkRun:
                                            LEAD_S[setup.plant])
     disturbances = (Disturbances.nss(setup.disturbance_params, setup.timing, targets.size, setup.seed)
                     if setup.disturbances else Disturbances.none(setup.timing, targets.size))
-    record = run_sensed(_actuator(setup), controller, setup.timing, disturbances, targets)
-    metrics = evaluate_sensed(record, setup.timing, follow_start)
+    return PreparedRun(controller, targets, follow_start, disturbances)
+
+
+def run_benchmark(setup: BenchmarkSetup) -> BenchmarkRun:
+    """Build the plant, controller and disturbances of ``setup``, run it, evaluate it.
+
+    Raises
+    ------
+    ParameterError
+        An unknown plant or controller.
+    """
+    run = prepare_benchmark(setup)
+    record = run_sensed(_actuator(setup), run.controller, setup.timing, run.disturbances, run.targets)
+    metrics = evaluate_sensed(record, setup.timing, run.follow_start)
     return BenchmarkRun(record, metrics, summary(metrics, setup.timing))

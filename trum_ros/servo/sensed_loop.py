@@ -148,17 +148,85 @@ def script_targets(lengths: Sequence[float], timing: SectorTiming, dwell_s: floa
     return targets, targets.size - revolutions * timing.sectors_per_revolution
 
 
-def run_sensed(actuator, controller: Controller, timing: SectorTiming, disturbances: Disturbances,
-               targets: np.ndarray, pes_quantum_track: float = 0.0) -> SensedRecord:
-    """Run the loop over ``targets`` (tracks, one per sample).
+class SensedLoop:
+    """The loop's law, one sample at a time, whoever moves the actuator: read the head,
+    make the sensed PES, tell the controller of a new target, record, return u.
+
+    :func:`run_sensed` drives it with an actuator in this process; the servo node
+    (:mod:`trum_ros.nodes.servo`) with the sim node's published arm tip, so both give the
+    same PES for the same disturbances.
 
     Parameters
     ----------
-    actuator : :class:`VcmActuator` or :class:`TrumActuator`.
-    controller : a :class:`~trum_ros.servo.plugins.Controller`.
+    controller : a :class:`~trum_ros.servo.plugins.Controller` (reset here).
     timing : sectors, rates, track pitch.
     disturbances : at least ``targets.size`` samples of each source.
+    targets : tracks, one per sample.
     pes_quantum_track : the sensed PES is rounded to this (0: not quantised).
+
+    Raises
+    ------
+    ValueError
+        The controller's sample period is not the timing's.
+    """
+
+    def __init__(self, controller: Controller, timing: SectorTiming, disturbances: Disturbances,
+                 targets: np.ndarray, pes_quantum_track: float = 0.0) -> None:
+        period = getattr(controller, "sample_period_s", timing.sample_period_s)
+        if not math.isclose(period, timing.sample_period_s, rel_tol=1e-9):
+            raise ValueError(f"the controller runs at {period:g} s, the servo at {timing.sample_period_s:g} s")
+        self.controller, self.timing, self.disturbances = controller, timing, disturbances
+        self.targets, self.pes_quantum_track = targets, pes_quantum_track
+        n = targets.size
+        self.sector = np.arange(n) % timing.sectors_per_revolution
+        self.pes, self.true_error = np.empty(n), np.empty(n)
+        self.u = np.empty((n, timing.outputs_per_sample))
+        self.samples = 0
+        self._seek = getattr(controller, "seek", None)
+        controller.reset()
+
+    def sample(self, position_m: float) -> np.ndarray:
+        """The next sample with the head at ``position_m``: u, one value per output.
+
+        Raises
+        ------
+        ValueError
+            The controller gave more output values than the timing holds.
+        """
+        k, d, pitch, targets = self.samples, self.disturbances, self.timing.track_pitch_m, self.targets
+        if k and targets[k] != targets[k - 1] and self._seek is not None:
+            self._seek(float(targets[k] - targets[k - 1]))
+        error_m = position_m - targets[k] * pitch + d.runout_m[k] + d.flutter_m[k]
+        sensed = (error_m + d.noise_m[k]) / pitch
+        if self.pes_quantum_track > 0.0:
+            sensed = self.pes_quantum_track * round(sensed / self.pes_quantum_track)
+        u = np.asarray(self.controller.step(sensed, int(self.sector[k])), dtype=float)
+        if u.size not in (1, self.u.shape[1]):
+            raise ValueError(f"the controller gave {u.size} output values; the timing holds {self.u.shape[1]} "
+                             "per sample")
+        self.u[k] = u
+        self.pes[k], self.true_error[k] = sensed, error_m / pitch
+        self.samples = k + 1
+        return self.u[k]
+
+    @property
+    def done(self) -> bool:
+        """Every target has had its sample."""
+        return self.samples == self.targets.size
+
+    def record(self) -> SensedRecord:
+        """The samples so far."""
+        n = self.samples
+        return SensedRecord(np.arange(n) * self.timing.sample_period_s, self.sector[:n],
+                            self.targets[:n].astype(float), self.pes[:n].copy(), self.true_error[:n].copy(),
+                            self.u[:n].copy())
+
+
+def run_sensed(actuator, controller: Controller, timing: SectorTiming, disturbances: Disturbances,
+               targets: np.ndarray, pes_quantum_track: float = 0.0) -> SensedRecord:
+    """Run the loop (:class:`SensedLoop`) over ``targets`` (tracks, one per sample) with
+    ``actuator`` (:class:`VcmActuator` or :class:`TrumActuator`); the other parameters
+    are :class:`SensedLoop`'s.
 
     Raises
     ------
@@ -166,29 +234,11 @@ def run_sensed(actuator, controller: Controller, timing: SectorTiming, disturban
         The controller's sample period is not the timing's, or it gives more output values
         than the timing holds.
     """
-    period = getattr(controller, "sample_period_s", timing.sample_period_s)
-    if not math.isclose(period, timing.sample_period_s, rel_tol=1e-9):
-        raise ValueError(f"the controller runs at {period:g} s, the servo at {timing.sample_period_s:g} s")
-    n, outputs, pitch = targets.size, timing.outputs_per_sample, timing.track_pitch_m
     actuator.reset()
-    controller.reset()
-    sector = np.arange(n) % timing.sectors_per_revolution
-    pes, true_error, u_all = np.empty(n), np.empty(n), np.empty((n, outputs))
-    seek = getattr(controller, "seek", None)
-    for k in range(n):
-        if k and targets[k] != targets[k - 1] and seek is not None:
-            seek(float(targets[k] - targets[k - 1]))
-        error_m = actuator.position_m() - targets[k] * pitch + disturbances.runout_m[k] + disturbances.flutter_m[k]
-        sensed = (error_m + disturbances.noise_m[k]) / pitch
-        if pes_quantum_track > 0.0:
-            sensed = pes_quantum_track * round(sensed / pes_quantum_track)
-        u = np.asarray(controller.step(sensed, int(sector[k])), dtype=float)
-        if u.size not in (1, outputs):
-            raise ValueError(f"the controller gave {u.size} output values; the timing holds {outputs} per sample")
-        u_all[k] = u
-        actuator.advance(u_all[k], disturbances.force_A[k])
-        pes[k], true_error[k] = sensed, error_m / pitch
-    return SensedRecord(np.arange(n) * timing.sample_period_s, sector, targets.astype(float), pes, true_error, u_all)
+    loop = SensedLoop(controller, timing, disturbances, targets, pes_quantum_track)
+    for k in range(targets.size):
+        actuator.advance(loop.sample(actuator.position_m()), disturbances.force_A[k])
+    return loop.record()
 
 
 @dataclass
