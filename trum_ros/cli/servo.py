@@ -11,7 +11,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from trum_ros.cli.arguments import nonnegative_float, positive_float, revolutions
+from trum_ros.cli.arguments import nonnegative_float, nonnegative_int, positive_float, revolutions
 from trum_ros.cli.examples import Example, render_epilog
 from trum_ros.model.parameter import ParameterError
 from trum_ros.servo.controller import ServoParams
@@ -47,6 +47,10 @@ EXAMPLES = (
             "no runout, twice the sensor noise", quick=("--revolutions", "2")),
     Example("trum servo --plant vcm-nss --controller nss-pid --disturbances none", "the loop undisturbed",
             quick=("--revolutions", "3")),
+    Example("trum servo --plant vcm-nss --variants runs/vcm_variants --revolutions 100 --workers 2",
+            "nss-pid across the benchmark's 30 VCM plants: mean and worst", replace={"--revolutions": "2"}),
+    Example("trum servo --plant trum --seeks 10 --variants runs/trum_mc --samples 16 --revolutions 20 --workers 0",
+            "the PTOS across drawn TRUM imperfections", replace={"--samples": "1", "--revolutions": "2"}),
     "against a sim started on its own (in lockstep, one servo period per command):",
     Example("ros2 run trum_ros sim --timing lockstep --ros-args -p control_period_s:=4e-05 -p publish_rate_Hz:=25000.0",
             requires="ros2cli"),
@@ -120,6 +124,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     sensed.add_argument("--seed", type=int, default=1, help="seed of the disturbances (default 1)")
     sensed.add_argument("--track-pitch", type=positive_float, default=None, metavar="M",
                         help="track pitch of the PES (default the benchmark's 254 nm)")
+    sensed.add_argument("--variants", type=Path, default=None, metavar="DIR",
+                        help="run the controller across the plant's variants (vcm-nss: the benchmark's 10 "
+                             "resonance variants × 3 loop gains; trum: --samples Monte Carlo draws of the "
+                             "assembly imperfections); mean and worst in DIR/variants.json, .csv, .png")
+    sensed.add_argument("--samples", type=nonnegative_int, default=8, metavar="N",
+                        help="--variants on trum: Monte Carlo draws (default 8)")
+    sensed.add_argument("--draw-seed", type=nonnegative_int, default=0,
+                        help="--variants on trum: seed of the draws (default 0; the disturbances keep --seed)")
+    sensed.add_argument("--workers", type=nonnegative_int, default=None, metavar="N",
+                        help="--variants: LocalCluster worker processes (default: CPU count; 0: in process)")
     sensed.add_argument("--vcm-set", dest="vcm_overrides", action="append", default=[], metavar="KEY=VALUE",
                         help="VCM parameter, e.g. variant=3 or loop_gain=1.1 (keys: "
                              f"{', '.join(f.name for f in dataclasses.fields(VcmParams))})")
@@ -223,12 +237,12 @@ def _run_in_process(args, params, sp: ServoParams) -> int:
     return 0
 
 
-def _run_sensed(args, params, sp: ServoParams) -> int:
-    from trum_ros.servo.benchmark_run import BenchmarkSetup, run_benchmark
+def _sensed_setup(args, params, sp: ServoParams):
+    """The :class:`~trum_ros.servo.benchmark_run.BenchmarkSetup` of the sensed-loop options."""
+    from trum_ros.servo.benchmark_run import BenchmarkSetup
     from trum_ros.servo.disturbances import NssDisturbanceParams
     from trum_ros.servo.sectors import SectorTiming
 
-    started = time.perf_counter()
     timing = SectorTiming(**({} if args.track_pitch is None else {"track_pitch_m": args.track_pitch}))
     revolutions = 100 if args.revolutions is None else args.revolutions
     if revolutions < 2:
@@ -240,6 +254,16 @@ def _run_sensed(args, params, sp: ServoParams) -> int:
         servo_params=sp, motor=params,
         seeks=args.seeks, dwell_s=args.dwell,
         revolutions=revolutions, seed=args.seed)
+    return setup
+
+
+def _run_sensed(args, params, sp: ServoParams) -> int:
+    from trum_ros.servo.benchmark_run import run_benchmark
+
+    started = time.perf_counter()
+    setup = _sensed_setup(args, params, sp)
+    if args.variants is not None:
+        return _run_variants(args, setup)
     result = run_benchmark(setup)
     if args.out is not None:
         from trum_ros.servo.log import write_servo_log
@@ -252,6 +276,40 @@ def _run_sensed(args, params, sp: ServoParams) -> int:
     print(format_summary(result.summary))
     print(f"{result.record.t_s[-1] * 1e3:.1f} ms simulated ({args.plant}, sensed PES, in-process) in "
           f"{time.perf_counter() - started:.1f} s wall")
+    return 0
+
+
+def _run_variants(args, setup) -> int:
+    """``--variants DIR``: the controller across the plant's variants, DIR/variants.json,
+    .csv and .png."""
+    from trum_ros.analysis.report import json_safe, write_csv
+    from trum_ros.analysis.sweep import make_runner
+    from trum_ros.progress import ProgressLine
+    from trum_ros.servo.variants import FIGURES, plot_variants, sweep_variants, trum_variants, vcm_variants
+
+    variants = (vcm_variants(setup) if args.plant == "vcm-nss"
+                else trum_variants(setup, args.samples, args.draw_seed))
+    args.variants.mkdir(parents=True, exist_ok=True)
+    started = time.perf_counter()
+    with make_runner(args.workers) as runner:
+        progress = None if args.json else ProgressLine(f"{args.plant} variants", unit_scale=1.0, unit="runs")
+        result = sweep_variants(variants, runner, progress)
+        where = runner.description
+    controller = setup.controller or ("nss-pid" if args.plant == "vcm-nss" else "ptos")
+    result.update(plant=args.plant, controller=controller, revolutions=setup.revolutions, seed=setup.seed,
+                  seeks=list(setup.seeks), runner=where, wall_s=time.perf_counter() - started)
+    (args.variants / "variants.json").write_text(json.dumps(json_safe(result), indent=2))
+    write_csv(args.variants / "variants.csv", result["rows"])
+    plot_variants(result, f"{controller} on {args.plant}: {len(variants)} variants, {setup.revolutions} revolutions",
+                  args.variants / "variants.png")
+    if args.json:
+        print(json.dumps(json_safe(result["statistics"]), indent=2))
+        return 0
+    print(f"{controller} on {len(variants)} {args.plant} variants ({where}, {result['wall_s']:.1f} s), % of track:")
+    for name in FIGURES:
+        stats = result["statistics"][name]
+        print(f"  {name.replace('_percent', ''):<12} mean {stats['mean']:8.3f}   worst {stats['worst']:8.3f}")
+    print(f"wrote {args.variants}/variants.json, variants.csv, variants.png")
     return 0
 
 

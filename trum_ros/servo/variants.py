@@ -94,7 +94,7 @@ def plot_variants(result: dict, title: str, path: Path) -> Path:
         ax.set_ylabel(name.replace("_percent", " (%)").replace("_", " "))
         ax.legend(loc="lower right", fontsize=8)
     axes[0].set_title(title)
-    axes[-1].set_xlabel("variant")
+    axes[-1].set_xlabel("plant (row of variants.csv)")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
