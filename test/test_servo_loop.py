@@ -140,14 +140,18 @@ def test_trum_servo_in_process_prints_metrics_and_writes_the_pes_log(tmp_path, c
 
 def test_the_report_has_a_row_per_case_and_both_plots(tmp_path):
     from trum_ros.servo.report import CASES, write_report
+    from trum_ros.servo.sensed_report import SENSED_CASES
 
     path = write_report(tmp_path, ServoParams(spindle_rpm=15000.0), [1.0], 1e-3, 2, workers=1,
                         average_dwell_s=1e-3)
     text = path.read_text()
     for label, _, _ in CASES:
         assert f"| {label} |" in text
-    assert "900 rpm at 4 N·mm" in text and "8–12 ms" in text and "75 nm" in text
-    for png in ("servo_seeks.png", "servo_pes.png"):
+    assert "900 rpm at 4 N·mm" in text and "8–13 ms" in text and "75 nm" in text
+    for label, *_ in SENSED_CASES:
+        assert f"| {label} |" in text
+    assert "| VCM datasheet (typical drive) |" in text
+    for png in ("servo_seeks.png", "servo_pes.png", "sensed_seeks.png", "sensed_settle.png", "sensed_pes.png"):
         assert (tmp_path / png).read_bytes()[:4] == b"\x89PNG"
 
 

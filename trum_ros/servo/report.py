@@ -1,9 +1,11 @@
 """The servo report: seeks and track following for both springs, with and without the
-thesis's imperfections, in each drive mode, beside the VCM figures (``trum servo --report DIR``).
+thesis's imperfections, in each drive mode, beside the VCM figures (``trum servo --report DIR``);
+then the same seeks in the sensed loop under the NSS benchmark's disturbances, the TRUM beside
+the benchmark's VCM (:mod:`trum_ros.servo.sensed_report`).
 
 Writes ``DIR/servo_report.md`` (tables and assumptions), ``DIR/servo_seeks.png`` (seek
 profiles) and ``DIR/servo_pes.png`` (PES over the whole run and in track following), the
-plots of the report's own drive mode.
+plots of the report's own drive mode, and the sensed section's ``sensed_*.png``.
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ from trum_ros.resources import config_path
 from trum_ros.servo.controller import DRIVE_MODES, ServoParams
 from trum_ros.servo.loop import ScriptStep, evaluate, run_in_process, seek_script
 from trum_ros.servo.metrics import metrics_dict
+from trum_ros.servo.sensed_report import plot_sensed, run_sensed_case, sensed_jobs, sensed_markdown
 from trum_ros.servo.speed_map import speed_map_at
 
 #: (label, config, imperfections) of the four runs
@@ -54,8 +57,9 @@ def _ms(value: float) -> str:
 
 
 def write_report(directory: str | Path, params: ServoParams, seeks: Sequence[float], dwell_s: float,
-                 revolutions: int, workers: int = 2, average_dwell_s: float = 40e-3) -> Path:
-    """Run the four cases plus an average seek and write the report; returns the .md path.
+                 revolutions: int, workers: int = 2, average_dwell_s: float = 40e-3, seed: int = 1) -> Path:
+    """Run the four cases plus an average seek, and the sensed cases, and write the report;
+    returns the .md path.
 
     Parameters
     ----------
@@ -66,6 +70,7 @@ def write_report(directory: str | Path, params: ServoParams, seeks: Sequence[flo
     revolutions : track-following revolutions at the end (≥ 2).
     workers : parallel processes (1: all in this process).
     average_dwell_s : time given to the average seek (it takes ≈ 27 ms).
+    seed : of the sensed section's disturbances.
     """
     out = Path(directory)
     out.mkdir(parents=True, exist_ok=True)
@@ -77,18 +82,24 @@ def write_report(directory: str | Path, params: ServoParams, seeks: Sequence[flo
         sp = dataclasses.replace(params, drive_mode=mode)
         jobs += [(config, sp, script, revolutions) for _, config, _ in CASES]
         jobs.append((CASES[0][1], sp, seek_script([average_tracks], sp, average_dwell_s), 0))
+    sensed = sensed_jobs(seeks, dwell_s, revolutions, seed, OVERRIDES)
     if workers > 1:
         with ProcessPoolExecutor(max_workers=workers) as pool:
+            sensed_pending = pool.map(run_sensed_case, sensed)  # queued first: the longest runs
             results = list(pool.map(_run, jobs))
+            sensed_results = list(sensed_pending)
     else:
         results = [_run(job) for job in jobs]
+        sensed_results = [run_sensed_case(job) for job in sensed]
     per_mode = len(CASES) + 1
     by_mode = {mode: results[k * per_mode:(k + 1) * per_mode] for k, mode in enumerate(modes)}
     _plot_seeks(out / "servo_seeks.png", by_mode[params.drive_mode][:len(CASES)], seeks, params.drive_mode)
     _plot_pes(out / "servo_pes.png", by_mode[params.drive_mode][:len(CASES)], params, revolutions)
     path = out / "servo_report.md"
     drive_Hz = load_params(config_path(CASES[0][1])).drive.frequency_Hz
-    path.write_text(_markdown(by_mode, params, seeks, dwell_s, revolutions, average_tracks, drive_Hz))
+    plot_sensed(out, sensed_results, seeks)
+    path.write_text(_markdown(by_mode, params, seeks, dwell_s, revolutions, average_tracks, drive_Hz)
+                    + "\n" + sensed_markdown(sensed_results, seeks, dwell_s, revolutions, seed))
     return path
 
 
@@ -210,7 +221,7 @@ The plots are of the {p.drive_mode} mode:
 |---|---|---|
 | speed, torque | no-load ≈ 130 rad/s (1240 rpm), stall ≈ 1.8 mN·m | thesis reference: 900 rpm at 4 N·mm |
 | single-track seek | {_ms(main[0][0]['seeks'][0]['settle_write_s'])} ms (pull spring, write) | about 1 ms (typical drive) |
-| average seek | {_ms(average[p.drive_mode]['settle_write_s'])} ms (write) | 8–12 ms (typical drive) |
+| average seek | {_ms(average[p.drive_mode]['settle_write_s'])} ms (write) | 8–13 ms (typical drive) |
 
 The TRUM gives less torque than the VCM (1.8 against 4 mN·m at the thesis's figures); its
 speed is not the limit in any of these seeks (the average seek peaks at
