@@ -27,13 +27,16 @@ from trum_ros.servo.benchmark_run import DEFAULT_CONTROLLER, BenchmarkSetup, run
 #: VCM drives' datasheet seek times (a 2.5"/3.5" drive's): single track and average
 DATASHEET_SINGLE_TRACK_S = 1e-3
 DATASHEET_AVERAGE_S = (8e-3, 13e-3)
-#: (label, plant, config, imperfections) of the runs: the TRUM's four cases, the VCM
+#: (label, plant, config, imperfections, with the seeks) of the runs: the TRUM's four cases,
+#: the VCM with the seeks and, as the benchmark runs it, track following alone (its
+#: track-following PID rings for tens of ms after a long seek)
 SENSED_CASES = (
-    ("TRUM, pull spring", "trum", "hdd_pull_spring.yaml", "none"),
-    ("TRUM, pull spring, case 3", "trum", "thesis_case3.yaml", "tilt 1e-5 rad + bias 2e-4 N·m about y"),
-    ("TRUM, cylinder spring", "trum", "hdd_cylinder_spring.yaml", "none"),
-    ("TRUM, cylinder spring, case 4", "trum", "thesis_case4.yaml", "tilt 1e-5 rad + bias 2e-4 N·m about y"),
-    ("VCM (NSS benchmark, nominal)", "vcm-nss", None, "—"),
+    ("TRUM, pull spring", "trum", "hdd_pull_spring.yaml", "none", True),
+    ("TRUM, pull spring, case 3", "trum", "thesis_case3.yaml", "tilt 1e-5 rad + bias 2e-4 N·m about y", True),
+    ("TRUM, cylinder spring", "trum", "hdd_cylinder_spring.yaml", "none", True),
+    ("TRUM, cylinder spring, case 4", "trum", "thesis_case4.yaml", "tilt 1e-5 rad + bias 2e-4 N·m about y", True),
+    ("VCM (NSS benchmark, nominal)", "vcm-nss", None, "—", True),
+    ("VCM, track following only", "vcm-nss", None, "—", False),
 )
 
 
@@ -55,8 +58,8 @@ def run_sensed_case(job: tuple[str, str | None, tuple[float, ...], float, int, i
 def sensed_jobs(seeks: Sequence[float], dwell_s: float, revolutions: int, seed: int,
                 overrides: Sequence[str]) -> list[tuple]:
     """The jobs of :data:`SENSED_CASES` for :func:`run_sensed_case`."""
-    return [(plant, config, tuple(seeks), dwell_s, revolutions, seed, tuple(overrides))
-            for _, plant, config, _ in SENSED_CASES]
+    return [(plant, config, tuple(seeks) if with_seeks else (), dwell_s, revolutions, seed, tuple(overrides))
+            for _, plant, config, _, with_seeks in SENSED_CASES]
 
 
 def plot_sensed(out: Path, results: list, seeks: Sequence[float]) -> list[Path]:
@@ -85,6 +88,8 @@ def plot_sensed(out: Path, results: list, seeks: Sequence[float]) -> list[Path]:
     fig = Figure(figsize=(8, 5), dpi=110)
     ax = fig.subplots()
     for (label, *_), (summary, _, _, _) in zip(SENSED_CASES, results):
+        if not summary["seeks"]:
+            continue
         settle = [s["settle_write_s"] for s in summary["seeks"]]
         ax.plot([abs(s["distance_track"]) for s in summary["seeks"]],
                 [np.nan if v is None else v * 1e3 for v in settle], "o-", label=label)
@@ -102,7 +107,9 @@ def plot_sensed(out: Path, results: list, seeks: Sequence[float]) -> list[Path]:
 
     fig = Figure(figsize=(11, 7), dpi=110)
     follow, spectrum = fig.subplots(2, 1)
-    for (label, *_), (summary, a, k0, _) in zip(SENSED_CASES, results):
+    for (label, plant, *_), (summary, a, k0, _) in zip(SENSED_CASES, results):
+        if plant == "vcm-nss" and summary["seeks"]:
+            continue  # the PID's ringing after the long seek: its track following is the next run's
         pes = a["pes_track"][k0:]
         revolutions = np.arange(pes.size) / summary["sectors_per_revolution"]
         follow.plot(revolutions, pes, lw=0.5, label=label)
@@ -129,8 +136,8 @@ def sensed_markdown(results: list, seeks: Sequence[float], dwell_s: float, revol
     head = ("| plant | imperfections | controller | " + " | ".join(f"{s:g}-track settle write (ms)" for s in seeks)
             + " | NRPE 3σ (%) | RPEpp (%) | PES 3σ (%) | true error 3σ (%) | PES 3σ (nm) |")
     rows = [head, "|" + "---|" * (len(seeks) + 8)]
-    for (label, plant, _, imperfections), (s, _, _, _) in zip(SENSED_CASES, results):
-        cells = [_ms(seek["settle_write_s"]) for seek in s["seeks"]]
+    for (label, plant, _, imperfections, _), (s, _, _, _) in zip(SENSED_CASES, results):
+        cells = [_ms(seek["settle_write_s"]) for seek in s["seeks"]] or ["no seek"] * len(seeks)
         rows.append(f"| {label} | {imperfections} | {DEFAULT_CONTROLLER[plant]} | " + " | ".join(cells)
                     + f" | {s['nrpe_3sigma_percent']:.2f} | {s['rpe_pp_percent']:.2f} | {s['pes_3sigma_percent']:.2f}"
                       f" | {s['true_error_3sigma_percent']:.2f} | {s['pes_3sigma_nm']:.1f} |")
@@ -153,8 +160,11 @@ the head's, without the sensor noise). Settle: of the true error, into ±10 % of
 and staying there until the next seek (— : not within the dwell). The TRUM runs the PTOS
 (`ptos`, amplitude drive, speed estimated from the PES), the VCM the benchmark's example
 PID with notches (`nss-pid`, a track-following design: linear, no current limit, no seek
-mode, so its long seeks ring; a drive seeks with a separate mode). {wall:.0f} s of worker
-wall time.
+mode, so its long seeks ring; a drive seeks with a separate mode): its figures after the
+seeks carry the 1000-track seek's ringing, its track following is the next row's, a run
+without seeks as the benchmark's. Under these disturbances the true error's 3σ is 7–9 % of
+a track, so the ±10 % write window is only just held: a settling time is when the last
+excursion out of it ended. {wall:.0f} s of worker wall time.
 
 {chr(10).join(rows)}
 
