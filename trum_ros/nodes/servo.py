@@ -9,6 +9,8 @@ name                       type                            meaning
 ``arm_tip/position`` (sub) geometry_msgs/PointStamped      arm tip in ``trum_stator``
 ``servo/target`` (sub)     std_msgs/Float64                seek to this track (from track 0)
 ``cmd/drive`` (pub)        std_msgs/Float64MultiArray      [V_A, V_B, φ rad, f Hz]
+``cmd/load`` (pub)         geometry_msgs/WrenchStamped     sensed loop only: the force
+                                                           disturbance as torque.z
 ``servo/pes`` (pub)        std_msgs/Float64MultiArray      one per servo sample: [t s, PES
                                                            track, target track, head track,
                                                            effort, hold (1/0)]
@@ -41,10 +43,11 @@ sim's arm tip: the head's position from the published θz and arm tip, the NSS d
 of ``seed`` (:func:`~trum_ros.servo.benchmark_run.prepare_benchmark`, the TRUM plant) and the
 controller plug-in ``controller`` (``ptos``, ``module:attr``) on the sensed PES at the NSS
 sector rate (220 sectors, 7200 rpm, 254 nm tracks: the sim's ``control_period_s`` must be
-one sector, 1/26400 s, and its ``averaged.output_rate_Hz`` :data:`SIM_OUTPUT_RATE_HZ`), one output value per sample and no computation delay (the sim
-steps whole control periods). The force disturbance goes to the sim as the ``cmd/load``
-torque.z of each sample (it replaces the config's load), sent right after the previous
-sample's ``cmd/drive`` so that it is in force when the sample's drive steps the sim. The
+one sector, 1/26400 s, and its ``averaged.output_rate_Hz`` :data:`SIM_OUTPUT_RATE_HZ`),
+one output value per sample and no computation delay (the sim steps whole control periods).
+The force disturbance goes to the sim as the ``cmd/load`` torque.z of each sample (it
+replaces the config's load), sent right after the previous sample's ``cmd/drive`` so that it
+is in force when the sample's drive steps the sim. The
 script is the benchmark's: ``seeks`` each held ``dwell_s`` after 0.5 ms on track 0, then 10 ms
 and ``follow_revolutions`` revolutions (2 or more) on the last target; ``lead_s`` and
 ``servo/target`` do not apply. The PES equals
@@ -220,7 +223,8 @@ class ServoNode(Node):
         if self.sensed:
             self.get_logger().info(
                 f"servo: sensed loop, controller {n.controller}, {SENSED_TIMING.sample_rate_Hz:g} Hz, track pitch "
-                f"{SENSED_TIMING.track_pitch_m * 1e9:g} nm, disturbances {'NSS seed %d' % n.seed if n.disturbances else 'none'}; "
+                f"{SENSED_TIMING.track_pitch_m * 1e9:g} nm, disturbances "
+                f"{f'NSS, seed {n.seed}' if n.disturbances else 'none'}; "
                 f"script of {self.sensed.targets.size} samples")
         else:
             self.get_logger().info(
@@ -413,7 +417,8 @@ class ServoNode(Node):
         """``/diagnostics`` while running: target, PES, mode and samples so far."""
         s, loop = self.servo.state, self.sensed
         if loop is not None and loop.samples:
-            target, pes, samples, mode = loop.targets[loop.samples - 1], loop.pes[loop.samples - 1], loop.samples, "sensed"
+            last = loop.samples - 1
+            target, pes, samples, mode = loop.targets[last], loop.pes[last], loop.samples, "sensed"
         else:
             target, pes, samples, mode = s.target_track, s.pes_track, len(self.record.t_s), s.mode
         status = DiagnosticStatus(name=f"{self.get_name()}: servo", hardware_id="trum_servo",
