@@ -87,7 +87,6 @@ from trum_ros.servo.metrics import metrics_dict, realtime_timing
 from trum_ros.servo.plugins import SENSED_GAINS
 from trum_ros.servo.sectors import SectorTiming
 from trum_ros.servo.sensed_loop import SensedLoop, evaluate_sensed, summary
-from trum_ros.servo.vcm_plant import VcmParams
 
 #: the sensed loop's timing over ROS: the sim steps whole control periods, one per command
 SENSED_TIMING = SectorTiming(multirate_output=False, computation_delay_s=0.0)
