@@ -4,7 +4,7 @@ Examples::
 
     ros2 launch trum_ros sim.launch.py
     ros2 launch trum_ros sim.launch.py model:=resolved timing:=fast log:=runs/session.mcap
-    ros2 launch trum_ros sim.launch.py record:=runs/samples.mcap namespace:=trum2
+    ros2 launch trum_ros sim.launch.py record:=runs/sim.mcap namespace:=trum2
     ros2 launch trum_ros sim.launch.py --show-args
 
 Ctrl-C stops both; each finishes its log and exits 0.
@@ -21,7 +21,7 @@ ARGUMENTS = {
     "config": ("", "parameter YAML the model is built from (empty: the packaged hdd_pull_spring.yaml)"),
     "model": ("averaged", "integrator: averaged or resolved"),
     "timing": ("realtime", "pacing: realtime, fast or lockstep"),
-    "record": ("", "the sim's own log of every model sample, an MCAP file (empty: none)"),
+    "record": ("", "the sim's own log of every topic it publishes, an MCAP file (empty: none)"),
     "log": ("", "the record node's MCAP log of the namespace's topics, /diagnostics and /clock "
                 "(empty: runs/record_<UTC time>.mcap)"),
     "namespace": ("trum", "namespace of both nodes and of the sim's topics (no leading slash)"),
