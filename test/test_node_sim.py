@@ -218,7 +218,7 @@ def test_command_timeout_and_demo_profile(ros, fast):
     start = sim.stepper.t_s
     profile = (Segment(start, "idle", (0.0, 0.0, 1.57, 121e3)), Segment(start + 0.005, "run", tuple(RUN), 1e-4),
                Segment(start + 0.015, "stop", (0.0, 0.0, 1.57, 121e3)))
-    driver = ros.add(DemoDriver(lambda: (sim.stepper.t_s, sim.status()["omega_z_rad_s"]), profile=profile,
+    driver = ros.add(DemoDriver(sim.motion, profile=profile,
                                 end_s=start + 0.02))
     wait_for(lambda: driver.done, 60, "the end of the profile")
     assert [label for label, _ in driver.speeds] == ["idle", "run", "stop"]

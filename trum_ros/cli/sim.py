@@ -110,7 +110,7 @@ def _spin(node: SimNode, args: argparse.Namespace, show_status: bool, shutdown: 
     executor.add_node(node)
     driver = None
     if args.demo:
-        driver = DemoDriver(lambda: (node.stepper.t_s, node.status()["omega_z_rad_s"]),
+        driver = DemoDriver(node.motion,
                             profile=demo_profile(node.params.drive), namespace=args.namespace)
         executor.add_node(driver)
     started = time.perf_counter()

@@ -3,7 +3,6 @@ and the ``DiagnosticStatus`` level and message."""
 
 from __future__ import annotations
 
-import bisect
 import time
 from collections import deque
 from dataclasses import dataclass
@@ -50,12 +49,15 @@ class PeriodLog:
                                     amplitude, tip_mean, tip_variance, float(traj.angular_velocity_rad_s[-1, 2])))
 
     def recent(self, window_s: float = 1.0) -> list[Period]:
-        """The periods finished within ``window_s`` of wall time before the last one."""
-        periods = list(self._periods)
+        """The periods finished within ``window_s`` of wall time before the last one, oldest
+        first (walked from the newest: the status line and the demo read this often)."""
+        periods = list(self._periods)  # (one C call: atomic against the sim thread's append)
         if not periods:
             return []
-        walls = [p.wall_s for p in periods]
-        return periods[bisect.bisect_left(walls, walls[-1] - window_s):]
+        start, since = len(periods) - 1, periods[-1].wall_s - window_s
+        while start > 0 and periods[start - 1].wall_s >= since:
+            start -= 1
+        return periods[start:]
 
     def real_time_factor(self, window_s: float = 1.0) -> float:
         """Sim time over wall time across the last ``window_s`` of wall time (0 when idle)."""
@@ -71,8 +73,10 @@ class PeriodLog:
 
     def speed_rad_s(self) -> float:
         """ωz at the end of the last period (0 before the first)."""
-        recent = self.recent()
-        return recent[-1].omega_z_rad_s if recent else 0.0
+        try:
+            return self._periods[-1].omega_z_rad_s
+        except IndexError:
+            return 0.0
 
     def tip_mean_m(self) -> np.ndarray:
         """Mean arm-tip deviation (x, y, z) over the last second: the static part, e.g. the

@@ -511,6 +511,10 @@ class SimNode(Node):
         """Sim time over wall time across the last ``window_s`` of wall time (0 when idle or paused)."""
         return 0.0 if self.paused else self._periods.real_time_factor(window_s)
 
+    def motion(self) -> tuple[float, float]:
+        """Sim time (s) and ωz (rad/s) at the end of the last period: cheap enough to poll."""
+        return self.stepper.t_s, self._periods.speed_rad_s()
+
     def status(self) -> dict[str, Any]:
         """Sim time, real-time factor, speed, and over the last second the arm tip's vibration
         (RMS about the mean, ``tip_rms_m``) and static deviation (``tip_mean_m``), x y z."""
