@@ -92,7 +92,7 @@ def test_sim_stops_cleanly_once_up(tmp_path, signums):
     process.signal_group(signums)
     assert process.finish() == 0, process.output()
     assert "Traceback" not in process.output()
-    assert_log_whole(record, "/trum/samples")
+    assert_log_whole(record, "/trum/rotor/pose")
 
 
 def test_trum_sim_stops_cleanly(tmp_path):
@@ -103,7 +103,7 @@ def test_trum_sim_stops_cleanly(tmp_path):
     process.proc.send_signal(signal.SIGINT)
     process.proc.send_signal(signal.SIGINT)
     assert process.finish() == 0, process.output()
-    assert_log_whole(record, "/trum/samples")
+    assert_log_whole(record, "/trum/rotor/pose")
 
 
 @pytest.mark.parametrize("signums", [(signal.SIGINT, signal.SIGINT), (signal.SIGTERM,)], ids=["SIGINTs", "SIGTERM"])
@@ -116,7 +116,7 @@ def test_sim_stops_cleanly_while_starting(tmp_path, signums):
     assert process.finish() == 0, process.output()
     assert "Traceback" not in process.output()
     if record.exists():
-        assert_log_whole(record, "/trum/samples")
+        assert_log_whole(record, "/trum/rotor/pose")
 
 
 def test_sim_stops_cleanly_while_loading():
