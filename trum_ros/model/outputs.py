@@ -104,16 +104,23 @@ def output_row(i, y, aux, P, arm_length_m, node_count, cos_psi, sin_psi, cos_phi
 @njit(cache=True, nogil=True)
 def period_summary(input_power, output_power, contact_share, modal, tip_vibration):
     """Means of the input and output power and the contact share, the largest stator
-    amplitude |ξ| and the mean square arm-tip vibration (3) over one chunk of samples."""
+    amplitude |ξ|, and the arm-tip vibration's mean (3) and variance about that mean (3)
+    over one chunk of samples (two passes: a mean square less the squared mean would lose a
+    vibration below ~1e-8 of the ≈ 1 µm static lift to rounding)."""
     n = input_power.shape[0]
     p_in = p_out = share = 0.0
     amplitude = 0.0
-    tip = np.zeros(3)
+    tip_mean = np.zeros(3)
     for i in range(n):
         p_in += input_power[i]
         p_out += output_power[i]
         share += contact_share[i]
         amplitude = max(amplitude, math.hypot(modal[i, 0], modal[i, 1]))
         for k in range(3):
-            tip[k] += tip_vibration[i, k] ** 2
-    return p_in / n, p_out / n, share / n, amplitude, tip / n
+            tip_mean[k] += tip_vibration[i, k]
+    tip_mean /= n
+    tip_variance = np.zeros(3)
+    for i in range(n):
+        for k in range(3):
+            tip_variance[k] += (tip_vibration[i, k] - tip_mean[k]) ** 2
+    return p_in / n, p_out / n, share / n, amplitude, tip_mean, tip_variance / n

@@ -39,12 +39,8 @@ class PeriodLog:
 
     def add(self, traj: Trajectory, started_s: float, finished_s: float) -> None:
         """Summarise one control period stepped between wall times ``started_s`` and ``finished_s``."""
-        p_in, p_out, share, amplitude, _ = period_summary(
+        p_in, p_out, share, amplitude, tip_mean, tip_variance = period_summary(
             traj.input_power_W, traj.output_power_W, traj.contact_fraction, traj.modal_m, traj.arm_tip_vibration_m)
-        # the tip's moments about its own mean: a mean square less the squared mean would lose
-        # a vibration below ~1e-8 of the ≈ 1 µm static lift to rounding
-        tip_mean = traj.arm_tip_vibration_m.mean(axis=0)
-        tip_variance = np.mean((traj.arm_tip_vibration_m - tip_mean) ** 2, axis=0)
         self._periods.append(Period(finished_s, float(traj.t_s[-1]), finished_s - started_s, p_in, p_out, share,
                                     amplitude, tip_mean, tip_variance, float(traj.angular_velocity_rad_s[-1, 2])))
 
