@@ -1,9 +1,12 @@
-"""Shared helpers for the model tests: runs are cached per (config, overrides, duration)."""
+"""Shared helpers of the tests: model runs cached per (config, overrides, duration), and the
+node tests' ``ros`` fixture."""
 
 from __future__ import annotations
 
 import functools
 from pathlib import Path
+
+import pytest
 
 from trum_ros.model.params import ModelParams, load_params
 from trum_ros.model.resolved import ResolvedRun, simulate_resolved
@@ -25,3 +28,13 @@ def run(name: str, overrides: tuple[str, ...], duration_s: float) -> tuple[Motor
     """Integrate a config (cached: several tests read the same run)."""
     system = MotorSystem.from_params(params(name, *overrides))
     return system, simulate_resolved(system, duration_s)
+
+
+@pytest.fixture(scope="module")
+def ros():
+    """rclpy with a background executor for one test module's nodes (the node tests)."""
+    from node_helpers import Ros  # (imported here: it gives the process its ROS domain)
+
+    ros = Ros()
+    yield ros
+    ros.close()

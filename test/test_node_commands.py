@@ -9,7 +9,7 @@ import pytest
 
 pytest.importorskip("rclpy")
 
-from node_helpers import Ros, diagnostic_values, wait_for  # noqa: E402
+from node_helpers import diagnostic_values, wait_for  # noqa: E402
 import rclpy  # noqa: E402
 from geometry_msgs.msg import WrenchStamped  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
@@ -23,13 +23,6 @@ from trum_ros.nodes.demo import demo_profile  # noqa: E402
 from trum_ros.nodes.sim import SimNode  # noqa: E402
 
 RUN = [50.0, 50.0, math.pi / 2, 121e3]
-
-
-@pytest.fixture(scope="module")
-def ros():
-    ros = Ros()
-    yield ros
-    ros.close()
 
 
 @pytest.fixture(scope="module")

@@ -34,13 +34,6 @@ LOCKSTEP = [Parameter("timing", value="lockstep")]
 
 
 @pytest.fixture(scope="module")
-def ros():
-    ros = Ros()
-    yield ros
-    ros.close()
-
-
-@pytest.fixture(scope="module")
 def probe(ros):
     return ros.add(rclpy.create_node("parameter_probe"))
 

@@ -15,7 +15,7 @@ import pytest
 
 pytest.importorskip("rclpy")
 
-from node_helpers import TINY, Ros, wait_for  # noqa: E402
+from node_helpers import TINY, wait_for  # noqa: E402
 from test_io_mcap import assert_channels_precede_messages, first_records  # noqa: E402
 import rclpy  # noqa: E402
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
@@ -36,13 +36,6 @@ from trum_ros.nodes.sim import SimNode  # noqa: E402
 
 
 REPO = Path(__file__).resolve().parents[1]
-
-
-@pytest.fixture(scope="module")
-def ros():
-    ros = Ros()
-    yield ros
-    ros.close()
 
 
 def test_schema_of_an_installed_type_has_its_dependencies():

@@ -94,13 +94,6 @@ def offline_speed(duration_s: float, drive: list[float], torque_z: float = 0.0) 
 
 
 @pytest.fixture(scope="module")
-def ros():
-    ros = Ros()
-    yield ros
-    ros.close()
-
-
-@pytest.fixture(scope="module")
 def fast(ros, tmp_path_factory):
     """A sim in fast timing, recording, with a probe."""
     record = tmp_path_factory.mktemp("fast") / "fast.mcap"
