@@ -13,9 +13,9 @@ stator:  # Annular stator: metal substrate with a PZT ring bonded underneath, cl
   # inner radius of the annular stator, where the hub clamps it [m]
   inner_radius_m: 0.0015  # assumed: Fig 4.4 fixes the stator at its centre
   # outer radius of the stator [m]
-  outer_radius_m: 0.0065  # assumed: 13 mm over 2.0 mm (plate 1.15 mm + teeth 0.85 mm): diameter/thickness = 6.5 (design brief)
+  outer_radius_m: 0.0065  # assumed: 13 mm over 2.0 mm (plate 1.365 mm + teeth 0.635 mm): diameter/thickness = 6.5 (design brief, chapter 8)
   # thickness of the metal substrate plate [m]
-  substrate_thickness_m: 0.0009  # assumed: chosen so the (0,4) mode computes near 120 kHz (Table 4.3: 122.5 kHz FEM)
+  substrate_thickness_m: 0.001115  # assumed: the one dimension fitted: with the teeth's inertia it puts the (0,4) mode at 121.4 kHz, 1 % below Table 4.3's 122.5 kHz FEM (133 kHz measured; 1.20 mm would give 134 kHz)
   # thickness of the PZT ring bonded under the substrate [m]
   piezo_thickness_m: 0.00025  # assumed: typical TRUM PZT ring thickness
   # density of the substrate [kg/m³]
@@ -66,7 +66,7 @@ teeth:  # Teeth on the top face of the substrate, tips shaped by the surface fun
   # number of evenly spaced teeth N [1]
   count: 36  # assumed: the thesis gives no tooth count; 36 ≫ n + 1 keeps the perfect motor free of a drive line
   # tooth height above the substrate [m]
-  height_m: 0.00085  # assumed: amplifies the tip's tangential stroke (section 7.3.2); makes the stator 2.0 mm thick
+  height_m: 0.000635  # assumed: the rest of the 2.0 mm stator (13 mm / 6.5, chapter 8) over the substrate and PZT
   # angular span of a tooth over the tooth pitch [1]
   span_fraction: 0.7  # assumed (section 7.3.3 sweeps it)
   # inner radius of the teeth [m]

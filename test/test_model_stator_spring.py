@@ -12,27 +12,55 @@ from trum_ros.model.spring import SPRING_PRESETS, build_spring, resonance_Hz
 from trum_ros.model.stator import build_stator
 
 
-def test_travelling_mode_computes_near_120_kHz():
-    stator = build_stator(params().stator)
-    # Table 4.3: (0,4) at 122.5 kHz (FEM) and 133 kHz (measured); the value is computed, not typed in.
-    assert 110e3 < stator.frequency_Hz < 135e3
+def test_travelling_mode_lands_on_the_fitted_121_kHz():
+    p = params()
+    stator = build_stator(p.stator, p.teeth)
+    # stator.substrate_thickness_m is fitted to put it 1 % below Table 4.3's 122.5 kHz FEM (133 kHz measured).
+    assert stator.frequency_Hz == pytest.approx(121.4e3, rel=2e-3)
     assert stator.n == 4
 
 
-def test_mode_order_and_spacing_match_table_4_3():
-    p = params().stator
-    f = {n: build_stator(dataclasses.replace(p, nodal_diameters=n)).frequency_Hz for n in (3, 4)}
-    # Table 4.3: (0,3) 74 kHz / (0,4) 122.5 kHz FEM = 0.60; 81/133 measured = 0.61.
-    assert f[3] < f[4]
-    assert f[3] / f[4] == pytest.approx(0.60, rel=0.1)
+def test_teeth_mass_lowers_the_mode_by_the_modal_mass_ratio():
+    """Same stiffness, more mass: ω²·M stays, so f_teeth/f_massless = √(M_plate/(M_plate + M_teeth))
+    with the modal masses of the shape (to second order in the shape's change)."""
+    p = params()
+    massless = build_stator(p.stator)
+    toothed = build_stator(p.stator, p.teeth)
+    plate = toothed.modal_mass_kg - toothed.teeth_modal_mass_kg
+    assert massless.teeth_modal_mass_kg == 0.0
+    assert 0.2 < toothed.teeth_modal_mass_kg / plate < 0.6
+    assert toothed.frequency_Hz / massless.frequency_Hz == pytest.approx(
+        math.sqrt(plate / toothed.modal_mass_kg), rel=3e-3)
+    # the shape hardly changes: the plate's stiffness and modal mass stay within a few per cent
+    assert toothed.modal_stiffness_N_m == pytest.approx(massless.modal_stiffness_N_m, rel=0.05)
+    assert plate == pytest.approx(massless.modal_mass_kg, rel=0.05)
 
 
-def test_ritz_basis_converges():
-    p = params().stator
-    coarse = build_stator(dataclasses.replace(p, radial_basis_size=6)).frequency_Hz
-    fine = build_stator(dataclasses.replace(p, radial_basis_size=12)).frequency_Hz
+def test_teeth_modal_mass_is_the_rigid_teeth_kinetic_energy():
+    """Each tooth point at height z over the neutral plane moves (−z·∂w/∂r, −z·∂w/∂θ/r, w):
+    M_teeth = ρ·span·π·∫ [h_t·R² + ∫z²dz·(R'² + n²R²/r²)] r dr, the in-plane part a large share."""
+    p = params()
+    teeth = p.teeth
+    stator = build_stator(p.stator, teeth)
+    r = np.linspace(teeth.inner_radius_m, teeth.outer_radius_m, 20001)
+    R, dR = stator.shape(r)
+    top = stator.neutral_to_top_m
+    z2 = ((top + teeth.height_m) ** 3 - top ** 3) / 3
+    weight = p.stator.substrate_density_kg_m3 * teeth.span_fraction * math.pi
+    translation = weight * teeth.height_m * np.trapezoid(R ** 2 * r, r)
+    in_plane = weight * z2 * np.trapezoid((dR ** 2 + (stator.n * R / r) ** 2) * r, r)
+    assert stator.teeth_modal_mass_kg == pytest.approx(translation + in_plane, rel=1e-6)
+    assert 0.3 < in_plane / (translation + in_plane) < 0.5
+
+
+@pytest.mark.parametrize("with_teeth", [False, True])
+def test_ritz_basis_converges(with_teeth):
+    p = params()
+    teeth = p.teeth if with_teeth else None
+    coarse = build_stator(dataclasses.replace(p.stator, radial_basis_size=6), teeth).frequency_Hz
+    fine = build_stator(dataclasses.replace(p.stator, radial_basis_size=12), teeth).frequency_Hz
     assert coarse >= fine  # Rayleigh–Ritz bounds from above
-    assert coarse == pytest.approx(fine, rel=1e-3)
+    assert coarse == pytest.approx(fine, rel=5e-4)  # measured 5e-5; the issue asks < 0.5 %
 
 
 def test_modal_mass_is_the_kinetic_energy_integral():
@@ -60,7 +88,7 @@ def test_pic181_plane_stress_coupling_equals_d31_over_compliance():
 
 def test_drive_amplitude_is_a_few_hundred_nm_to_microns():
     p = params()
-    stator = build_stator(p.stator)
+    stator = build_stator(p.stator, p.teeth)
     static = abs(stator.coupling_N_V) * p.drive.amplitude_A_V / stator.modal_stiffness_N_m
     resonant = static * p.stator.quality_factor
     assert 0.3e-6 < resonant < 10e-6

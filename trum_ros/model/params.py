@@ -30,11 +30,12 @@ class StatorParams:
         source="assumed: Fig 4.4 fixes the stator at its centre")
     outer_radius_m: float = param(
         6.5e-3, 1e-3, 0.2, description="outer radius of the stator",
-        source="assumed: 13 mm over 2.0 mm (plate 1.15 mm + teeth 0.85 mm): diameter/thickness = 6.5 "
-               "(design brief)")
+        source="assumed: 13 mm over 2.0 mm (plate 1.365 mm + teeth 0.635 mm): diameter/thickness = 6.5 "
+               "(design brief, chapter 8)")
     substrate_thickness_m: float = param(
-        0.9e-3, 1e-5, 0.02, description="thickness of the metal substrate plate",
-        source="assumed: chosen so the (0,4) mode computes near 120 kHz (Table 4.3: 122.5 kHz FEM)")
+        1.115e-3, 1e-5, 0.02, description="thickness of the metal substrate plate",
+        source="assumed: the one dimension fitted: with the teeth's inertia it puts the (0,4) mode at 121.4 kHz, "
+               "1 % below Table 4.3's 122.5 kHz FEM (133 kHz measured; 1.20 mm would give 134 kHz)")
     piezo_thickness_m: float = param(
         0.25e-3, 1e-5, 0.01, description="thickness of the PZT ring bonded under the substrate",
         source="assumed: typical TRUM PZT ring thickness")
@@ -107,8 +108,8 @@ class TeethParams:
                        source="assumed: the thesis gives no tooth count; 36 ≫ n + 1 keeps the perfect motor free "
                               "of a drive line")
     height_m: float = param(
-        0.85e-3, 0.0, 0.02, description="tooth height above the substrate",
-        source="assumed: amplifies the tip's tangential stroke (section 7.3.2); makes the stator 2.0 mm thick")
+        0.635e-3, 0.0, 0.02, description="tooth height above the substrate",
+        source="assumed: the rest of the 2.0 mm stator (13 mm / 6.5, chapter 8) over the substrate and PZT")
     span_fraction: float = param(0.7, 0.01, 1.0, unit="1",
                                  description="angular span of a tooth over the tooth pitch",
                                  source="assumed (section 7.3.3 sweeps it)")

@@ -8,6 +8,17 @@ modal mass M (5.27), stiffness K (5.36), electromechanical coupling Y (5.35) and
 capacitance C_p (5.41) of each electrode phase. Phase A's electrode covers θ ∈ [0, π) with
 polarisation sign(sin nθ), phase B covers θ ∈ [π, 2π) with sign(cos nθ): each phase drives
 only its own mode.
+
+The teeth (:class:`TeethParams`) are machined from the substrate and ride on its top face.
+They add no stiffness (slotted, they bend with the plate but carry no hoop stress) but
+their kinetic energy enters the mass matrix: every point of a tooth at height z above the
+neutral plane follows the plate's Kirchhoff kinematics through the tooth's height,
+u_z = w, u_r = −z·∂w/∂r, u_θ = −z·∂w/∂θ/r, i.e. each tooth moves as a rigid body that
+translates with the plate's surface and turns with its slope. Integrated over the tooth's
+height h_t from the top face z_top, the in-plane part weighs h_t·(z_c² + h_t²/12) with the
+centroid z_c = z_top + h_t/2: the centroid's tangential and radial motion and the tooth's
+rotary inertia. Over the N teeth the angular integral of sin² nθ (and cos² nθ) is the
+span fraction times π exactly unless N divides 2n, so both modes stay degenerate.
 """
 
 from __future__ import annotations
@@ -37,6 +48,7 @@ class StatorModel:
     frequency_Hz : sqrt(K/M)/2π.
     neutral_to_top_m : distance from the plate's neutral plane up to the substrate's top face.
     radial_coefficients : Ritz coefficients of R(r), normalised to R(r_o) = 1.
+    teeth_modal_mass_kg : the teeth's share of ``modal_mass_kg`` (0: massless teeth).
     """
 
     n: int
@@ -50,6 +62,7 @@ class StatorModel:
     inner_radius_m: float
     outer_radius_m: float
     rim_slope_per_m: float = math.nan
+    teeth_modal_mass_kg: float = 0.0
 
     @property
     def frequency_Hz(self) -> float:
@@ -109,8 +122,29 @@ def _layup(p: StatorParams):
     return pz, D11, D12, rho_h, piezo_mid_offset, top_offset
 
 
-def build_stator(p: StatorParams) -> StatorModel:
-    """Compute the modal model of the stator from geometry and materials (or take it as given)."""
+def _teeth_mass_matrix(teeth: TeethParams, density_kg_m3: float, top_offset_m: float, n: int, ri: float,
+                       ro: float, size: int) -> np.ndarray:
+    """Ritz mass matrix of the teeth riding on the top face (module docstring): vertical
+    translation plus the in-plane motion and rotary inertia of each tooth."""
+    x, w = np.polynomial.legendre.leggauss(_QUADRATURE_POINTS)
+    r = teeth.inner_radius_m + (x + 1) * (teeth.outer_radius_m - teeth.inner_radius_m) / 2
+    w = w * (teeth.outer_radius_m - teeth.inner_radius_m) / 2
+    phi, dphi, _ = _basis(r, ri, ro, size)
+    h = teeth.height_m
+    centroid = top_offset_m + h / 2
+    in_plane = h * (centroid ** 2 + h ** 2 / 12)          # ∫ z² dz over the tooth's height
+    wr = (w * r * math.pi * teeth.span_fraction)[:, None]  # ∫ sin² nθ over the teeth
+    tangential = n * phi / r[:, None]                      # ∂Φ/∂θ/r, up to cos nθ
+    return density_kg_m3 * (h * phi.T @ (wr * phi) + in_plane * (dphi.T @ (wr * dphi)
+                                                                 + tangential.T @ (wr * tangential)))
+
+
+def build_stator(p: StatorParams, teeth: TeethParams | None = None) -> StatorModel:
+    """Compute the modal model of the stator from geometry and materials (or take it as given).
+
+    ``teeth`` adds the teeth's inertia to the mass matrix (substrate density); None leaves
+    them massless, as the thesis assumes (section 5.3).
+    """
     n = p.nodal_diameters
     damping = lambda m, k: math.sqrt(k * m) / p.quality_factor  # c = 2ζ√(km), ζ = 1/(2Q)
     pz, D11, D12, rho_h, piezo_mid, top = _layup(p)
@@ -131,7 +165,10 @@ def build_stator(p: StatorParams) -> StatorModel:
     wr = (w * r * math.pi)[:, None]                   # ∫ sin² nθ dθ = π
     K = (D11 * (kr.T @ (wr * kr) + kt.T @ (wr * kt)) + D12 * (kr.T @ (wr * kt) + kt.T @ (wr * kr))
          + 4 * D66 * tw.T @ (wr * tw))
-    M = rho_h * phi.T @ (wr * phi)
+    M_plate = rho_h * phi.T @ (wr * phi)
+    M_teeth = (np.zeros_like(M_plate) if teeth is None else
+               _teeth_mass_matrix(teeth, p.substrate_density_kg_m3, top, n, ri, ro, p.radial_basis_size))
+    M = M_plate + M_teeth
     eigvals, eigvecs = eigh(K, M)
     a = eigvecs[:, 0]
     a = a / (_basis(np.array([ro]), ri, ro, p.radial_basis_size)[0][0] @ a)   # R(r_o) = 1
@@ -141,7 +178,7 @@ def build_stator(p: StatorParams) -> StatorModel:
     laplacian_R = (d2phi + dphi / r[:, None] - n ** 2 * phi / r[:, None] ** 2) @ a
     Y = pz.e31_eff_C_m2 * piezo_mid * 2.0 * float(np.sum(w * r * laplacian_R))
     Cp = pz.eps33_eff_F_m * (math.pi * (ro ** 2 - ri ** 2) / 2) / p.piezo_thickness_m
-    return StatorModel(n, m, k, damping(m, k), Y, Cp, top, a, ri, ro)
+    return StatorModel(n, m, k, damping(m, k), Y, Cp, top, a, ri, ro, teeth_modal_mass_kg=float(a @ M_teeth @ a))
 
 
 def tooth_tip_offset_m(stator: StatorModel, teeth: TeethParams) -> float:

@@ -33,7 +33,7 @@ class MotorSystem:
 
     @classmethod
     def from_params(cls, params: ModelParams) -> "MotorSystem":
-        stator = build_stator(params.stator)
+        stator = build_stator(params.stator, params.teeth)
         spring = build_spring(params.spring, params.rotor)
         nodes = build_nodes(stator, params.teeth, params.contact)
         packed = pack(params, stator, spring)
