@@ -18,6 +18,9 @@ CASES = {
     "conical face": ("hdd_cylinder_spring", ("rotor.face_cone_angle_rad=1e-4",)),
     "curved face, held spin": ("hdd_pull_spring", ("rotor.face_curvature_1_m=0.2",
                                                    "solver.prescribed_spin_rad_s=-50")),
+    "bearing, on a crash stop": ("thesis_case3", ("support.bearing_radial_stiffness_N_m=4e6",
+                                                  "support.bearing_tilt_stiffness_Nm_rad=20",
+                                                  "support.stroke_rad=0.1")),
 }
 
 #: components compared on a common scale: modal, rotor translation, rotor rotation, energies

@@ -21,7 +21,7 @@ S_E_DRIVE = 17    # ∫ (Y v)·dxi dt: work of the piezo on the modes
 S_D_MODAL = 18    # ∫ dxi·C·dxi dt
 S_D_FRICTION = 19  # ∫ friction dissipation
 S_D_CONTACT = 20  # ∫ contact-layer viscous dissipation
-S_D_SPRING = 21   # ∫ spring damping dissipation
+S_D_SPRING = 21   # ∫ dissipation of the support: spring, bearing and crash-stop damping
 S_W_LOAD = 22     # ∫ power of the external (and holding) wrench on the rotor
 N_STATE = 23
 
@@ -64,7 +64,10 @@ P_FORCE_Y = 34
 P_HOLD_SPIN = 35   # 1.0: body spin rate held constant (speed–torque points)
 P_FACE_FLOOR = 36  # lowest point of the face profile over the radii nodes can reach
 P_NODE_BLOCK = 37  # nodes per block of equal radius, rise and levers, angle increasing (0: none); teeth.node_block_length
-N_PARAMS = 38
+P_STOP_HALF = 38   # half the arm's stroke between its crash stops (0: free rotation)
+P_STOP_K = 39      # crash-stop stiffness, N·m/rad
+P_STOP_C = 40      # crash-stop damping, N·m·s/rad
+N_PARAMS = 41
 
 # --- auxiliary outputs of one right-hand-side evaluation --------------------------------
 A_FORCE = 0        # contact force on the rotor, stator frame (3)

@@ -175,6 +175,34 @@ class SpringParams:
 
 
 @dataclass
+class SupportParams:
+    """The rotor's support beside the spring: a ball-bearing pair on the shaft, and the
+    arm's crash stops (thesis Figs 4.5–4.6)."""
+
+    bearing_radial_stiffness_N_m: float = param(
+        0.0, 0.0, 1e9, description="radial stiffness of the bearings on the rotor's axis, added to the spring's "
+                                   "(0: no bearing)",
+        source="assumed 0: the thesis's model holds the rotor by the spring alone; a preloaded miniature "
+               "ball-bearing pair plausibly gives 1e6–2e7 N/m")
+    bearing_tilt_stiffness_Nm_rad: float = param(
+        0.0, 0.0, 1e4, description="tilt stiffness of the bearing pair, added to the spring's (0: no bearing)",
+        source="assumed 0 (no bearing); k_r·L²/2 of a pair L = 2–4 mm apart: plausibly 1–100 N·m/rad")
+    bearing_damping_ratio: float = param(
+        0.02, 0.0, 2.0, unit="1", description="damping ratio of each bearing mode (on the bearing's own stiffness)",
+        source="assumed: light structural damping, as the spring's; plausibly 0.005–0.1")
+    stroke_rad: float = param(
+        0.0, 0.0, 2 * math.pi, description="rotation of the arm between its two crash stops, centred on the "
+                                           "start angle (0: free rotation, a speed–torque bench)",
+        source="0: free; the servo runs use SERVO_STROKE_RAD (trum_ros.servo.loop)")
+    stop_stiffness_Nm_rad: float = param(
+        10.0, 1e-3, 1e6, description="angular stiffness of a crash stop once the arm presses into it",
+        source="assumed: an elastomer bumper, 0.5 mrad (10 µm at the tip) under a few mN·m; plausibly 1–100 N·m/rad")
+    stop_damping_ratio: float = param(
+        0.3, 0.0, 2.0, unit="1", description="damping ratio of the arm on a crash stop (on the axial inertia)",
+        source="assumed: an elastomer bumper absorbs most of the impact; plausibly 0.1–1")
+
+
+@dataclass
 class ContactParams:
     """Stator–rotor contact through the rotor's viscoelastic friction layer (5.63, 5.101)."""
 
@@ -291,6 +319,7 @@ class ModelParams:
     teeth: TeethParams = field(default_factory=TeethParams)
     rotor: RotorParams = field(default_factory=RotorParams)
     spring: SpringParams = field(default_factory=SpringParams)
+    support: SupportParams = field(default_factory=SupportParams)
     contact: ContactParams = field(default_factory=ContactParams)
     drive: DriveParams = field(default_factory=DriveParams)
     load: LoadParams = field(default_factory=LoadParams)
@@ -301,7 +330,7 @@ class ModelParams:
 
 _SECTION_TYPES = {name: cls for name, cls in (
     ("stator", StatorParams), ("teeth", TeethParams), ("rotor", RotorParams),
-    ("spring", SpringParams), ("contact", ContactParams), ("drive", DriveParams),
+    ("spring", SpringParams), ("support", SupportParams), ("contact", ContactParams), ("drive", DriveParams),
     ("load", LoadParams), ("imperfection", ImperfectionParams), ("solver", SolverParams),
     ("averaged", AveragedParams))}
 

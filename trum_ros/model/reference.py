@@ -128,7 +128,12 @@ def rhs_reference(y: np.ndarray, P: np.ndarray, nodes: np.ndarray) -> tuple[np.n
     omega = c["omega"]
     qdot = np.linalg.solve(E, omega)
     dy[L.S_ANG:L.S_ANG + 3] = qdot
-    Q = np.array([-P[L.P_KA] * a - P[L.P_CA] * qdot[0], -P[L.P_KA] * b - P[L.P_CA] * qdot[1], 0.0])
+    c_angle = y[L.S_ANG + 2]
+    depth = max(abs(c_angle) - P[L.P_STOP_HALF], 0.0) if P[L.P_STOP_HALF] > 0 else 0.0
+    side = np.sign(c_angle) if depth > 0 else 0.0
+    stop = -side * max(P[L.P_STOP_K] * depth + P[L.P_STOP_C] * side * qdot[2], 0.0)  # pushes, never pulls
+    stop_loss = -stop * qdot[2] - side * P[L.P_STOP_K] * depth * qdot[2]  # work done less the elastic energy stored
+    Q = np.array([-P[L.P_KA] * a - P[L.P_CA] * qdot[0], -P[L.P_KA] * b - P[L.P_CA] * qdot[1], stop])
     moment_ext = np.array([P[L.P_BIAS_X], P[L.P_BIAS_Y], P[L.P_LOAD_TZ]])
     moment = c["moment"] + np.linalg.solve(E.T, Q) + moment_ext
     wb = y[L.S_OMB:L.S_OMB + 3]
@@ -141,7 +146,7 @@ def rhs_reference(y: np.ndarray, P: np.ndarray, nodes: np.ndarray) -> tuple[np.n
         wdot[2] = 0.0
     dy[L.S_OMB:L.S_OMB + 3] = wdot
     dy[L.S_D_SPRING] = (P[L.P_CR] * (V[0] ** 2 + V[1] ** 2) + P[L.P_CZ] * V[2] ** 2
-                        + P[L.P_CA] * (qdot[0] ** 2 + qdot[1] ** 2))
+                        + P[L.P_CA] * (qdot[0] ** 2 + qdot[1] ** 2) + stop_loss)
     dy[L.S_W_LOAD] = external @ V + moment_ext @ omega + hold * wb[2]
 
     aux[L.A_FORCE:L.A_FORCE + 3] = c["force"]

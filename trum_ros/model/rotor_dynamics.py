@@ -2,7 +2,9 @@
 
 Its pose (rotation R = Rx(a)·Ry(b)·Rz(c) and the stator-frame angular velocity) and its
 rates: Newton (5.103–5.106) and Euler's equations in the body frame with their gyroscopic
-terms (5.114–5.116), the spring as in (5.128–5.133), from the contact's force and moment.
+terms (5.114–5.116), the spring as in (5.128–5.133) (with a bearing in parallel, see
+:func:`trum_ros.model.spring.with_bearing`), the arm's crash stops, from the contact's force
+and moment.
 """
 
 from __future__ import annotations
@@ -13,7 +15,7 @@ from numba import njit
 
 from trum_ros.model.layout import (
     P_BIAS_X, P_BIAS_Y, P_CA, P_CLEARANCE, P_CR, P_CZ, P_FORCE_X, P_FORCE_Y, P_HOLD_SPIN,
-    P_H_COM, P_I_AXIAL, P_I_TILT, P_KA, P_KR, P_KZ, P_LOAD_TZ, P_MASS, P_MISALIGN, P_PRELOAD,
+    P_H_COM, P_I_AXIAL, P_I_TILT, P_KA, P_KR, P_KZ, P_LOAD_TZ, P_MASS, P_MISALIGN, P_PRELOAD, P_STOP_C, P_STOP_HALF, P_STOP_K,
     S_ANG, S_D_SPRING, S_OMB, S_POS, S_VEL, S_W_LOAD,
 )
 
@@ -37,6 +39,35 @@ def rotor_pose_of(y, ca, sa, cb, sb, cc, sc):
     w1 = R10 * wb0 + R11 * wb1 + R12 * wb2
     w2 = R20 * wb0 + R21 * wb1 + R22 * wb2
     return (R00, R01, R02, R10, R11, R12, R20, R21, R22), w0, w1, w2
+
+
+@njit(nogil=True, inline="always")
+def stop_contact(c, P):
+    """The crash stop the spin angle ``c`` presses into: (+1 upper, −1 lower, 0 none) and
+    the penetration. The stops sit at ±``P[P_STOP_HALF]``; 0 means free rotation."""
+    half = P[P_STOP_HALF]
+    if half <= 0.0:
+        return 0.0, 0.0
+    if c > half:
+        return 1.0, c - half
+    if c < -half:
+        return -1.0, -half - c
+    return 0.0, 0.0
+
+
+@njit(nogil=True, inline="always")
+def crash_stop(c, cdot, P):
+    """Generalised torque of the crash stops on the spin angle and the power they dissipate.
+
+    A stiff, damped stop (Kelvin–Voigt, like the contact layer) that pushes but never pulls:
+    torque −side·max(k·δ + c·side·ċ, 0) at penetration δ.
+    """
+    side, depth = stop_contact(c, P)
+    if side == 0.0:
+        return 0.0, 0.0
+    elastic = P[P_STOP_K] * depth
+    push = max(elastic + P[P_STOP_C] * side * cdot, 0.0)
+    return -side * push, side * (push - elastic) * cdot
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -78,12 +109,14 @@ def rotor_rates(y, P, F0, F1, F2, M0, M1, M2, dy):
     dy[S_ANG] = adot
     dy[S_ANG + 1] = bdot
     dy[S_ANG + 2] = cdot
-    # tilt spring as generalised forces on (a, b), mapped to a moment: M = E^-T Q
+    # tilt spring and crash stops as generalised forces on (a, b, c), mapped to a moment: M = E^-T Q
     Qa = -P[P_KA] * a - P[P_CA] * adot
     Qb = -P[P_KA] * b - P[P_CA] * bdot
+    Qc, stop_loss = crash_stop(y[S_ANG + 2], cdot, P)
+    twist = (Qc - sb * Qa) / cb
     Ms0 = Qa
-    Ms1 = ca * Qb + sa * sb * Qa / cb
-    Ms2 = sa * Qb - ca * sb * Qa / cb
+    Ms1 = ca * Qb - sa * twist
+    Ms2 = sa * Qb + ca * twist
     Me0, Me1, Me2 = P[P_BIAS_X], P[P_BIAS_Y], P[P_LOAD_TZ]
     Mt0 = M0 + Ms0 + Me0
     Mt1 = M1 + Ms1 + Me1
@@ -102,7 +135,7 @@ def rotor_rates(y, P, F0, F1, F2, M0, M1, M2, dy):
     else:
         dy[S_OMB + 2] = Mb2 / Ia
     dy[S_D_SPRING] = (P[P_CR] * (V0 * V0 + V1 * V1) + P[P_CZ] * V2 * V2
-                      + P[P_CA] * (adot * adot + bdot * bdot))
+                      + P[P_CA] * (adot * adot + bdot * bdot) + stop_loss)
     dy[S_W_LOAD] = (P[P_FORCE_X] * V0 + P[P_FORCE_Y] * V1 + Me0 * w0 + Me1 * w1 + Me2 * w2
                     + hold * wb2)
 

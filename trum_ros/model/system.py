@@ -12,7 +12,7 @@ from trum_ros.model import layout as L
 from trum_ros.model.api import DriveCommand, LoadCommand
 from trum_ros.model.params import ModelParams
 from trum_ros.model.outputs import output_columns
-from trum_ros.model.spring import SpringModel, build_spring
+from trum_ros.model.spring import SpringModel, build_spring, with_bearing
 from trum_ros.model.stator import StatorModel, build_stator
 from trum_ros.model.teeth import ContactNodes, build_nodes, node_block_length
 from trum_ros.model.trajectory import Trajectory
@@ -27,14 +27,14 @@ class MotorSystem:
 
     params: ModelParams
     stator: StatorModel
-    spring: SpringModel
+    spring: SpringModel  #: the spring with the bearing in parallel (:func:`with_bearing`)
     nodes: ContactNodes
     packed: np.ndarray
 
     @classmethod
     def from_params(cls, params: ModelParams) -> "MotorSystem":
         stator = build_stator(params.stator, params.teeth)
-        spring = build_spring(params.spring, params.rotor)
+        spring = with_bearing(build_spring(params.spring, params.rotor), params.support, params.rotor)
         nodes = build_nodes(stator, params.teeth, params.contact)
         packed = pack(params, stator, spring)
         packed[L.P_NODE_BLOCK] = node_block_length(nodes.table, stator.n)
@@ -71,8 +71,8 @@ class MotorSystem:
         return y
 
     def stored_energy_J(self, y: np.ndarray, elastic_contact_J: float) -> float:
-        """Kinetic and potential energy of stator modes, rotor, spring, contact layer and
-        the electrode capacitance."""
+        """Kinetic and potential energy of stator modes, rotor, spring (and bearing), crash
+        stops, contact layer and the electrode capacitance."""
         P = self.packed
         xi, xid = y[L.S_XI:L.S_XI + 2], y[L.S_XID:L.S_XID + 2]
         stator = 0.5 * P[L.P_MODAL_M] * xid @ xid + 0.5 * P[L.P_MODAL_K] * xi @ xi
@@ -86,10 +86,12 @@ class MotorSystem:
         dz_eff = math.copysign(max(abs(dz) - 0.5 * P[L.P_CLEARANCE], 0.0), dz)
         spring = (0.5 * P[L.P_KR] * ((X[0] - P[L.P_MISALIGN]) ** 2 + X[1] ** 2) + 0.5 * P[L.P_KZ] * dz_eff ** 2
                   + P[L.P_PRELOAD] * dz + 0.5 * P[L.P_KA] * (a * a + b * b))
+        half = P[L.P_STOP_HALF]
+        stop = 0.5 * P[L.P_STOP_K] * max(abs(y[L.S_ANG + 2]) - half, 0.0) ** 2 if half > 0 else 0.0
         psi = y[L.S_PHASE]
         v = np.array([P[L.P_VA] * math.cos(psi), P[L.P_VB] * math.cos(psi + P[L.P_PHI])])
         capacitor = 0.5 * P[L.P_CAP] * v @ v
-        return float(stator + rotor + spring + elastic_contact_J + capacitor)
+        return float(stator + rotor + spring + stop + elastic_contact_J + capacitor)
 
     def trajectory(self, t_s: np.ndarray, states: np.ndarray, aux: np.ndarray) -> Trajectory:
         """Convert raw state and auxiliary samples to output quantities (columns of ``states``
@@ -163,6 +165,9 @@ def pack(p: ModelParams, stator: StatorModel, spring: SpringModel) -> np.ndarray
     P[L.P_FORCE_X], P[L.P_FORCE_Y] = p.load.force_x_N, p.load.force_y_N
     P[L.P_HOLD_SPIN] = 1.0 if math.isfinite(p.solver.prescribed_spin_rad_s) else 0.0
     P[L.P_FACE_FLOOR] = face_floor_m(p)
+    P[L.P_STOP_HALF] = 0.5 * p.support.stroke_rad
+    P[L.P_STOP_K] = p.support.stop_stiffness_Nm_rad
+    P[L.P_STOP_C] = 2 * p.support.stop_damping_ratio * math.sqrt(p.support.stop_stiffness_Nm_rad * p.rotor.inertia_axial_kg_m2)
     return P
 
 

@@ -14,8 +14,9 @@ from trum_ros.model.averaged.linearisation import N_COORDS, STIFF_MODAL_SLIP, ST
 from trum_ros.model.layout import (
     N_AUX_AVERAGED, P_CA, P_CR, P_CZ, P_C_CONTACT, P_HOLD_SPIN, P_H_COM, P_I_AXIAL, P_I_TILT,
     P_KA, P_KR, P_KZ, P_K_CONTACT, P_MASS, P_MODAL_C, P_MODAL_K, P_MODAL_M, P_OMEGA, S_ANG,
-    S_OMB, S_POS, S_VEL, S_XI, S_XID,
+    P_STOP_C, P_STOP_K, S_OMB, S_POS, S_VEL, S_XI, S_XID,
 )
+from trum_ros.model.rotor_dynamics import stop_contact
 
 
 #: γ of the two-stage Rosenbrock-W method ROS2 (Verwer et al. 1999): order 2 for any
@@ -44,13 +45,20 @@ _LATERAL_MOTION = (S_POS, S_POS + 1, S_VEL, S_VEL + 1, S_ANG, S_ANG + 1, S_OMB, 
 
 
 @njit(nogil=True, error_model="numpy", inline="always")
-def _factor_w(P, stiff, gh, A, pivots):
+def _stop_k(y, P):
+    """The crash stop's stiffness while the arm presses into one (0 otherwise)."""
+    return P[P_STOP_K] if stop_contact(y[S_ANG + 2], P)[0] != 0.0 else 0.0
+
+
+@njit(nogil=True, error_model="numpy", inline="always")
+def _factor_w(P, stiff, gh, A, pivots, y):
     """LU factors (partial pivoting, in place in ``A``, row swaps in ``pivots``) of the
     matrix :func:`_solve_w` solves with, for the step's approximate Jacobian J.
 
     J holds the fast linear parts of the averaged model: the rotor as six rigid-body
     coordinates (small tilt) on its spring, the envelopes with their own decay and
-    detuning, the normal contact's stiffness coupling all ten (:data:`~trum_ros.model.averaged.linearisation.N_STIFF`) and its
+    detuning, a crash stop the arm presses into (its stiffness and damping in the spin),
+    the normal contact's stiffness coupling all ten (:data:`~trum_ros.model.averaged.linearisation.N_STIFF`) and its
     damping of the rotor (the layer's c_V/k_R), and the friction's slip damping (rotor
     laterally and in spin, modal coordinates). The rest (the friction's couplings,
     gyroscopic and geometric terms) stays explicit. With u = ru + γh·w, the unknowns (w, x)
@@ -65,9 +73,10 @@ def _factor_w(P, stiff, gh, A, pivots):
     omega = P[P_OMEGA]
     hold = P[P_HOLD_SPIN] != 0.0
     mass = (P[P_MASS], P[P_MASS], P[P_MASS], P[P_I_TILT], P[P_I_TILT], P[P_I_AXIAL])
-    spring_k = (P[P_KR], P[P_KR], P[P_KZ], P[P_KA], P[P_KA], 0.0)
+    stop_k = _stop_k(y, P)
+    spring_k = (P[P_KR], P[P_KR], P[P_KZ], P[P_KA], P[P_KA], stop_k)
     lateral = stiff[STIFF_SLIP_LATERAL]
-    spin = 0.0 if hold else stiff[STIFF_SLIP_SPIN]
+    spin = 0.0 if hold else stiff[STIFF_SLIP_SPIN] + (P[P_STOP_C] if stop_k > 0.0 else 0.0)
     spring_c = (P[P_CR] + lateral, P[P_CR] + lateral, P[P_CZ], P[P_CA], P[P_CA], spin)
     relax = P[P_C_CONTACT] / P[P_K_CONTACT]
     for i in range(n):
@@ -121,7 +130,7 @@ def _solve_w(r, out, y, P, stiff, gh, A, pivots, b):
     rw = (r[S_VEL], r[S_VEL + 1], r[S_VEL + 2],
           cc * r[S_OMB] - sc * r[S_OMB + 1], sc * r[S_OMB] + cc * r[S_OMB + 1], r[S_OMB + 2])
     mass = (P[P_MASS], P[P_MASS], P[P_MASS], P[P_I_TILT], P[P_I_TILT], P[P_I_AXIAL])
-    spring_k = (P[P_KR], P[P_KR], P[P_KZ], P[P_KA], P[P_KA], 0.0)
+    spring_k = (P[P_KR], P[P_KR], P[P_KZ], P[P_KA], P[P_KA], _stop_k(y, P))
     for i in range(n):
         s = mass[i] * rw[i] - gh * spring_k[i] * ru[i] if i < 6 else 0.0
         weight = gh if i < 6 else 2.0 * gh
@@ -222,7 +231,7 @@ def integrate_averaged(y, P, nodes, gauss_x, gauss_w, t_s, t_end_s, dt, max_dt, 
         last = t_s + h >= t_end_s - 1e-15
         if last:
             h = t_end_s - t_s
-        _factor_w(P, stiff, _GAMMA * h, A, pivots)
+        _factor_w(P, stiff, _GAMMA * h, A, pivots, y)
         _solve_w(f0, k1, y, P, stiff, _GAMMA * h, A, pivots, b)
         for i in range(n_state):
             tmp[i] = y[i] + h * k1[i]
