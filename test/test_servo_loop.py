@@ -16,10 +16,10 @@ from trum_ros.model.parameter import ParameterError
 from trum_ros.model.params import load_params
 from trum_ros.resources import config_path
 from trum_ros.servo.controller import ServoParams, realtime_params
-from trum_ros.servo.loop import SCRIPT_TIMING, evaluate, run_in_process, seek_script
+from trum_ros.servo.loop import SCRIPT_TIMING, SERVO_MOTOR_OVERRIDES, evaluate, run_in_process, seek_script
 
-#: every run starts from rest
-OVERRIDES = ["solver.initial_spin_rad_s=0"]
+#: every run starts from rest, the arm between the HDD's crash stops (as `trum servo` runs)
+OVERRIDES = ["solver.initial_spin_rad_s=0", *SERVO_MOTOR_OVERRIDES]
 
 
 def _seek(config: str, length: float, dwell_s: float = 6e-3, **servo):
@@ -48,6 +48,25 @@ def test_ten_track_seek_settles_within_a_tenth_of_a_track_and_stays(mode, config
     assert np.all(np.abs(a["pes_track"][settled]) <= 0.1)
     assert settled.sum() >= 25  # stays for at least 1 ms of samples
     assert seek.overshoot_track < overshoot_track
+
+
+def test_a_seek_beyond_the_crash_stop_ends_pressed_on_it():
+    """Stops 10 mrad (2667 tracks) either side: a 4000-track seek runs into the stop at full
+    effort and rests there, pressed in by the stall torque over the stop's stiffness
+    (1.8 mN·m / 10 N·m/rad: 49 tracks), without divergence."""
+    sp = ServoParams()
+    params = load_params(None, [*OVERRIDES, "support.stroke_rad=0.02"])
+    record = run_in_process(AveragedStepper(params), sp, seek_script([4000.0], sp, 8e-3))
+    a = record.arrays()
+    stop_track = 0.01 * sp.track_per_rad
+    last = a["t_s"] >= a["t_s"][-1] - 2e-3
+    assert np.all(np.isfinite(a["head_track"]))
+    # the impact presses in by less than the static 49 tracks plus v·√(I/k) at the fastest speed
+    impact_track = np.max(np.abs(a["omega_z_rad_s"])) * math.sqrt(
+        params.rotor.inertia_axial_kg_m2 / params.support.stop_stiffness_Nm_rad) * sp.track_per_rad
+    assert np.all(np.abs(a["head_track"]) < stop_track + 49.0 + impact_track)
+    assert np.all((stop_track + 40.0 < np.abs(a["head_track"][last])) & (np.abs(a["head_track"][last]) < stop_track + 55.0))
+    assert np.max(np.abs(a["omega_z_rad_s"][last])) < 0.05
 
 
 def test_amplitude_mode_holds_the_rotor_still_on_the_track_with_the_drive_off():

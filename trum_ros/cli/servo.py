@@ -194,6 +194,10 @@ def _print(metrics: dict, as_json: bool) -> None:
 def run(args: argparse.Namespace, ros_args: list[str] | None = None) -> int:
     from trum_ros.model.params import load_params
 
+    from trum_ros.servo.loop import SERVO_MOTOR_OVERRIDES
+
+    # the arm between the HDD's crash stops, in-process and in a sim node alike
+    args.overrides = [*SERVO_MOTOR_OVERRIDES, *args.overrides]
     params = load_params(args.config, args.overrides)
     sp = servo_params(args, params.rotor.arm_length_m)
     if args.dwell is None:

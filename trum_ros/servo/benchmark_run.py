@@ -15,9 +15,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from trum_ros.model.parameter import ParameterError
-from trum_ros.model.params import ModelParams
+from trum_ros.model.params import ModelParams, load_params
 from trum_ros.servo.controller import DriveMap, ServoParams
 from trum_ros.servo.disturbances import Disturbances, NssDisturbanceParams
+from trum_ros.servo.loop import SERVO_MOTOR_OVERRIDES
 from trum_ros.servo.plugins import Controller, ControllerContext, load_controller, sensed_servo_params
 from trum_ros.servo.sectors import SectorTiming
 from trum_ros.servo.sensed_loop import (SETTLE_S, SensedMetrics, SensedRecord, TrumActuator, VcmActuator,
@@ -60,12 +61,17 @@ class BenchmarkRun:
     summary: dict
 
 
+def _motor(setup: BenchmarkSetup) -> ModelParams:
+    """The setup's motor, else the default one between the HDD's crash stops."""
+    return setup.motor or load_params(None, list(SERVO_MOTOR_OVERRIDES))
+
+
 def _actuator(setup: BenchmarkSetup):
     if setup.plant == "vcm-nss":
         return VcmActuator(vcm_plant(setup.vcm, setup.timing))
     from trum_ros.model.averaged import AveragedStepper
 
-    motor = setup.motor or ModelParams()
+    motor = _motor(setup)
     drive_map = DriveMap(setup.servo_params, motor.drive.frequency_Hz)
     return TrumActuator(AveragedStepper(motor), drive_map, setup.timing, setup.vcm.force_constant_N_A,
                         motor.rotor.arm_length_m)
@@ -93,7 +99,7 @@ def prepare_benchmark(setup: BenchmarkSetup) -> PreparedRun:
     """
     if setup.plant not in PLANTS:
         raise ParameterError(f"plant {setup.plant!r} is not one of {', '.join(PLANTS)}")
-    motor = setup.motor or ModelParams()
+    motor = _motor(setup)
     context = ControllerContext(setup.timing, setup.servo_params, motor.drive.frequency_Hz)
     controller = load_controller(setup.controller or DEFAULT_CONTROLLER[setup.plant], context)
     targets, follow_start = script_targets(setup.seeks, setup.timing, setup.dwell_s, setup.revolutions,

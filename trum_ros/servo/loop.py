@@ -23,6 +23,12 @@ from trum_ros.servo.controller import Measurement, ServoParams, TrackServo, real
 from trum_ros.servo.metrics import FollowingMetrics, SeekMetrics, following_metrics, seek_metrics
 from trum_ros.servo.sectors import SectorTiming
 
+#: the arm's rotation between the HDD's crash stops, centred on the start (``support.stroke_rad``).
+#: Assumed: a 2.5" drive's heads sweep r = 15–31 mm on the 20 mm arm, ≈ 0.8 rad (the servo
+#: report's average seek, 0.27 rad, is a third of it); the thesis gives no stroke
+HDD_STROKE_RAD = 0.8
+#: the motor overrides every servo run puts before its own (``--set`` can undo them)
+SERVO_MOTOR_OVERRIDES = (f"support.stroke_rad={HDD_STROKE_RAD}",)
 #: the seek lengths the benchmark reports (tracks)
 BENCHMARK_SEEKS = (1, 10, 100, 1000)
 #: timings of the servo node (and of the sim node it runs against)

@@ -23,7 +23,7 @@ from matplotlib.figure import Figure
 from trum_ros.model.params import load_params
 from trum_ros.resources import config_path
 from trum_ros.servo.controller import DRIVE_MODES, ServoParams
-from trum_ros.servo.loop import ScriptStep, evaluate, run_in_process, seek_script
+from trum_ros.servo.loop import HDD_STROKE_RAD, SERVO_MOTOR_OVERRIDES, ScriptStep, evaluate, run_in_process, seek_script
 from trum_ros.servo.metrics import metrics_dict
 from trum_ros.servo.sensed_report import plot_sensed, run_sensed_case, sensed_jobs, sensed_markdown
 from trum_ros.servo.speed_map import speed_map_at
@@ -35,8 +35,8 @@ CASES = (
     ("cylinder spring", "hdd_cylinder_spring.yaml", "none"),
     ("cylinder spring, case 4", "thesis_case4.yaml", "tilt 1e-5 rad + bias 2e-4 N·m about y"),
 )
-#: every run starts from rest
-OVERRIDES = ("solver.initial_spin_rad_s=0",)
+#: every run starts from rest, the arm between the HDD's crash stops
+OVERRIDES = ("solver.initial_spin_rad_s=0", *SERVO_MOTOR_OVERRIDES)
 #: an average seek: a third of a 2.5" drive's stroke (heads over r = 15–31 mm with a 20 mm
 #: arm: ≈ 0.8 rad; a third is 0.27 rad)
 AVERAGE_SEEK_RAD = 0.27
@@ -219,13 +219,13 @@ The plots are of the {p.drive_mode} mode:
 
 | | TRUM here ({p.drive_mode} drive) | VCM |
 |---|---|---|
-| speed, torque | no-load ≈ 130 rad/s (1240 rpm), stall ≈ 1.8 mN·m | thesis reference: 900 rpm at 4 N·mm |
+| speed, torque | no-load ≈ 82 rad/s (784 rpm), stall ≈ 1.8 mN·m | thesis reference: 900 rpm at 4 N·mm |
 | single-track seek | {_ms(main[0][0]['seeks'][0]['settle_write_s'])} ms (pull spring, write) | about 1 ms (typical drive) |
 | average seek | {_ms(average[p.drive_mode]['settle_write_s'])} ms (write) | 8–13 ms (typical drive) |
 
 The TRUM gives less torque than the VCM (1.8 against 4 mN·m at the thesis's figures); its
 speed is not the limit in any of these seeks (the average seek peaks at
-{peak_speed:.0f} rad/s of its 130). A long seek follows the PTOS profile at
+{peak_speed:.0f} rad/s of its 82). A long seek follows the PTOS profile at
 {p.profile_acceleration_track_s2 / p.track_per_rad:.0f} rad/s², half of the ≈ 3000 rad/s² the motor gives
 at full effort: at full effort the average seek would still take ≈ 2·√(θ/a) ≈ 19 ms, twice
 the VCM's. Short seeks are the TRUM's strength: the single-track seek settles in under the
@@ -254,8 +254,9 @@ lead cancels part of the lag and the loop closes at ωn = {omega_n:.0f} rad/s
   direction is the sign of φ. The speed maps are measured on the default motor and used
   unchanged on the other configs (the speed feedback covers the difference). The friction
   hold (`hold_band_track`) is off, see the controller's docstring for why.
-* Model: the averaged integrator at its default numerics, `solver.initial_spin_rad_s=0`;
-  the motor's parameters are the configs' own (`config/*.yaml`).
+* Model: the averaged integrator at its default numerics, `solver.initial_spin_rad_s=0`,
+  the arm between crash stops {HDD_STROKE_RAD:g} rad apart (`support.stroke_rad`, assumed);
+  the motor's other parameters are the configs' own (`config/*.yaml`).
 
 ## Servo parameters ({p.drive_mode} mode; the others differ only in `drive_mode`)
 

@@ -9,12 +9,12 @@ speed it is. Measured on the default motor, driven at 121 kHz (:func:`measure_sp
 
 * at the drive frequency the no-load speed spans six decades over 0.1–50 V (≈ V² below
   1 V, steeper above);
-* at 50 V it falls only 5× from 121 to 128 kHz, and further above the resonance it is not
+* at 50 V it falls only 5.6× from 121 to 128 kHz, and further above the resonance it is not
   unique: the contact stiffens the resonance as the amplitude falls, so the speed jumps
   (at 126 kHz: 3.2·10⁶ tracks/s at 8 V, 3.7·10⁴ at 4 V), at 132 and 136 kHz it came out the
   same, and at 140 kHz 30 V ran slower than 16 V. So the frequency curve goes on at
-  128 kHz by lowering the voltage: with the frequency alone no speed below ≈ 26 rad/s
-  (7·10⁶ tracks/s) is reliably there, and no settling to a tenth of a track.
+  128 kHz by lowering the voltage: with the frequency alone no speed below ≈ 14 rad/s
+  (3.8·10⁶ tracks/s) is reliably there, and no settling to a tenth of a track.
 
 The curves are stored relative to the drive frequency and the speeds as measured
 (:data:`MEASURED_SPEEDS`); ``python -m trum_ros.servo.speed_map`` measures the two curves
@@ -157,9 +157,9 @@ def measure_speed_map(params: ModelParams, curve: Sequence[tuple[float, float]],
 #: ``python -m trum_ros.servo.speed_map``; another config's motor uses them unchanged at its
 #: own drive frequency (the servo's speed feedback covers the difference)
 MEASURED_SPEEDS = {
-    "amplitude": (3.4001e7, 1.2798e7, 1.3166e6, 1.8198e5, 21800, 2887.1, 604.76, 144.61, 35.751, 5.7023),
-    "frequency": (3.4001e7, 1.7874e7, 1.0068e7, 6.9137e6, 4.6975e6, 3.1095e6, 2.1241e6, 47668, 3608.6, 700.41,
-                  164.82, 40.591, 6.4675),
+    "amplitude": (2.1578e7, 8.9604e6, 1.447e6, 2.0088e5, 30024, 3972.3, 810.95, 192.44, 47.484, 7.5695),
+    "frequency": (2.1578e7, 1.0033e7, 5.5891e6, 3.8206e6, 2.5302e6, 1.5991e6, 1.0229e6, 5.8575e5, 6311.4, 1080.4,
+                  247.63, 60.602, 9.6388),
 }
 
 
