@@ -14,6 +14,8 @@ from conftest import params
 from trum_ros.analysis.speed_torque import no_load_speed_rad_s
 from trum_ros.analysis.studies import speed_torque_study, thesis_cases_study, vibration_metrics, with_values
 from trum_ros.analysis.sweep import InProcessRunner
+from trum_ros.model.params import ModelParams
+from trum_ros.model.stator import build_stator
 
 QUICK = ("contact.nodes_per_tooth=4", "contact.nodes_radial=2")
 #: Speed–torque points need fewer still: 72 nodes change the torque by ~5 %, not its trends.
@@ -53,11 +55,17 @@ def test_efficiency_peaks_at_an_intermediate_preload_and_power_peaks_lower():
         assert point["efficiency"] == pytest.approx(point["output_power_W"] / point["input_power_W"])
 
 
-def test_tooth_height_up_raises_no_load_speed():
-    short, tall = (no_load_speed_rad_s(params("hdd_pull_spring", *TINY, f"teeth.height_m={h}"), guess,
-                                       tolerance_rad_s=1.0)
-                   for h, guess in ((0.6e-3, -100.0), (1.1e-3, -150.0)))
-    assert abs(tall) > 1.2 * abs(short)
+def test_tooth_height_up_raises_no_load_speed_at_the_same_detuning():
+    """Taller teeth lengthen the lever arm but, with their inertia, lower the mode: driven the
+    same 0.4 kHz below each one's own mode, 0.85 mm teeth run faster than 0.4 mm ones, but
+    far less than the massless teeth of section 7.3.2 would (measured 86.6 against 82.3 rad/s;
+    the crest speed at resonance: 0.88 against 0.76 m/s)."""
+    def at_height(h: float) -> ModelParams:
+        p = params("hdd_pull_spring", *TINY, f"teeth.height_m={h}")
+        return with_values(p, {"drive.frequency_Hz": build_stator(p.stator, p.teeth).frequency_Hz - 0.4e3})
+    short, tall = (no_load_speed_rad_s(at_height(h), guess, tolerance_rad_s=1.0)
+                   for h, guess in ((0.4e-3, -60.0), (0.85e-3, -70.0)))
+    assert abs(tall) > 1.02 * abs(short)
 
 
 @functools.lru_cache(maxsize=None)

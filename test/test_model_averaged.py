@@ -135,7 +135,7 @@ def test_drive_line_amplitude_at_the_arm_tip_agrees():
 
 
 def test_detuning_has_the_resonance_shape_and_never_blows_up():
-    free = 121425.49  # computed (0,4) frequency
+    free = 121414.49  # computed (0,4) frequency, teeth included
     freqs = [100e3, 115e3, 119e3, 120e3, free, 122e3, 123e3, 125e3, 140e3]
     amps = []
     for f in freqs:
@@ -182,7 +182,7 @@ def test_step_refinement_converges():
 
 def _steps_s(*overrides):
     """Step lengths over 10 ms of steady spin on the default motor."""
-    stepper = AveragedStepper(params("hdd_pull_spring", "solver.initial_spin_rad_s=-128", *overrides))
+    stepper = AveragedStepper(params("hdd_pull_spring", "solver.initial_spin_rad_s=-81", *overrides))
     stepper.advance(20e-3)
     return np.diff(stepper.integrate(10e-3)[0])
 
