@@ -109,7 +109,7 @@ spring:  # Preload spring: axial, radial and angular stiffness and damping (5.12
   damping_ratio: 0.02  # assumed: light structural damping
   # axial force pressing the rotor onto the teeth [N]
   preload_N: 1.0  # design brief: 1 N preload
-support:  # The rotor's support beside the spring: a ball-bearing pair on the shaft, and the
+support:  # The rotor's support beside the spring: bearings on the shaft, the arm's crash stops.
   # radial stiffness of the bearings on the rotor's axis, added to the spring's (0: no bearing) [N/m]
   bearing_radial_stiffness_N_m: 0.0  # assumed 0: the thesis's model holds the rotor by the spring alone; a preloaded miniature ball-bearing pair plausibly gives 1e6–2e7 N/m
   # tilt stiffness of the bearing pair, added to the spring's (0: no bearing) [N·m/rad]
@@ -117,7 +117,7 @@ support:  # The rotor's support beside the spring: a ball-bearing pair on the sh
   # damping ratio of each bearing mode (on the bearing's own stiffness) [1]
   bearing_damping_ratio: 0.02  # assumed: light structural damping, as the spring's; plausibly 0.005–0.1
   # rotation of the arm between its two crash stops, centred on the start angle (0: free rotation, a speed–torque bench) [rad]
-  stroke_rad: 0.0  # 0: free; the servo runs use SERVO_STROKE_RAD (trum_ros.servo.loop)
+  stroke_rad: 0.0  # 0: free; the servo runs use HDD_STROKE_RAD (trum_ros.servo.loop, assumed 0.8 rad)
   # angular stiffness of a crash stop once the arm presses into it [N·m/rad]
   stop_stiffness_Nm_rad: 10.0  # assumed: an elastomer bumper, 0.5 mrad (10 µm at the tip) under a few mN·m; plausibly 1–100 N·m/rad
   # damping ratio of the arm on a crash stop (on the axial inertia) [1]

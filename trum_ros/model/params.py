@@ -176,8 +176,11 @@ class SpringParams:
 
 @dataclass
 class SupportParams:
-    """The rotor's support beside the spring: a ball-bearing pair on the shaft, and the
-    arm's crash stops (thesis Figs 4.5–4.6)."""
+    """The rotor's support beside the spring: bearings on the shaft, the arm's crash stops.
+
+    The thesis's assembly (Figs 4.5–4.6) runs the rotor on a shaft in ball bearings; its
+    model, and this one by default, holds it by the spring alone and lets it turn freely.
+    """
 
     bearing_radial_stiffness_N_m: float = param(
         0.0, 0.0, 1e9, description="radial stiffness of the bearings on the rotor's axis, added to the spring's "
@@ -193,7 +196,7 @@ class SupportParams:
     stroke_rad: float = param(
         0.0, 0.0, 2 * math.pi, description="rotation of the arm between its two crash stops, centred on the "
                                            "start angle (0: free rotation, a speed–torque bench)",
-        source="0: free; the servo runs use SERVO_STROKE_RAD (trum_ros.servo.loop)")
+        source="0: free; the servo runs use HDD_STROKE_RAD (trum_ros.servo.loop, assumed 0.8 rad)")
     stop_stiffness_Nm_rad: float = param(
         10.0, 1e-3, 1e6, description="angular stiffness of a crash stop once the arm presses into it",
         source="assumed: an elastomer bumper, 0.5 mrad (10 µm at the tip) under a few mN·m; plausibly 1–100 N·m/rad")
