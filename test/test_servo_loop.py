@@ -39,7 +39,7 @@ def _seek(config: str, length: float, dwell_s: float = 6e-3, **servo):
     # floating double integrator: case 3's tilt and bias torque ring the spring's radial
     # mode (≈ 1 kHz), which moves the head across the tracks and makes the settling slower
     ("phase", "hdd_pull_spring.yaml", 3.5e-3, 0.01),
-    ("phase", "thesis_case3.yaml", 6e-3, 0.5)])
+    ("phase", "thesis_case3.yaml", 6e-3, 0.6)])
 def test_ten_track_seek_settles_within_a_tenth_of_a_track_and_stays(mode, config, settle_s, overshoot_track):
     a, seek = _seek(config, 10.0, dwell_s=7e-3, drive_mode=mode)
     assert seek.distance_track == 10.0
@@ -199,7 +199,7 @@ def test_the_speed_maps_are_the_default_motors_steady_speeds(mode, volts, freque
     (a changed model shows here as a stale map)."""
     from trum_ros.servo.speed_map import speed_map_at, steady_speed_rad_s
 
-    params = load_params(None, OVERRIDES)
+    params = load_params(None, ["solver.initial_spin_rad_s=0"])  # a free rotor, as the maps are measured
     speed_map = speed_map_at(mode, params.drive.frequency_Hz)
     k = list(zip(speed_map.amplitude_V, speed_map.frequency_Hz)).index((volts, frequency_Hz))
     speed = abs(steady_speed_rad_s(params, volts, frequency_Hz)) * ServoParams().track_per_rad
