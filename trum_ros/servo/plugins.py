@@ -15,8 +15,10 @@ frequency mode). Two kinds plug in:
   ``dt`` or as a tuple (A, B, C, D, dt), and optionally a filter at Ts/2 on its held output.
 
 Built-ins (:data:`BUILTINS`, ``trum servo --controller NAME``): ``nss-pid``, the NSS
-benchmark's example (:func:`nss_pid`, for the VCM), and ``ptos``, the project's seek and
-track-following law (:class:`PtosController`, for the TRUM). ``module:attr`` names an
+benchmark's example (:func:`nss_pid`, for the VCM), ``ptos``, the project's seek and
+track-following law (:class:`PtosController`, for the TRUM), and ``trum-pi``, its linear
+zone as an LTI controller (:func:`trum_pi`). LTI controllers run in the compiled loop
+(:mod:`trum_ros.servo.inloop`). ``module:attr`` names an
 object, an LTI system or a factory taking a :class:`ControllerContext`.
 """
 
@@ -33,7 +35,8 @@ import numpy as np
 
 from trum_ros.model.parameter import ParameterError
 from trum_ros.model.params import ModelParams
-from trum_ros.servo.controller import ServoParams, TrackServo
+from trum_ros.servo.controller import DriveMap, ServoParams, TrackServo
+from trum_ros.servo.inloop import LtiMatrices
 from trum_ros.servo.sectors import SectorTiming
 from trum_ros.servo.speed_estimator import AlphaBetaSpeed, SpeedEstimatorParams
 
@@ -71,7 +74,8 @@ class _Discrete:
         ss = control.ss(system)
         if ss.ninputs != 1 or ss.noutputs != 1:
             raise ParameterError(f"{name}: one input and one output are needed, got {ss.ninputs}×{ss.noutputs}")
-        self.a, self.b, self.c = np.asarray(ss.A), np.asarray(ss.B)[:, 0], np.asarray(ss.C)[0]
+        self.a, self.b, self.c = (np.ascontiguousarray(m, dtype=float) for m in (ss.A, np.asarray(ss.B)[:, 0],
+                                                                                 np.asarray(ss.C)[0]))
         self.d, self.dt = float(np.asarray(ss.D)[0, 0]), float(ss.dt)
         self.x = np.zeros(self.a.shape[0])
 
@@ -80,7 +84,7 @@ class _Discrete:
 
     def step(self, value: float) -> float:
         out = float(self.c @ self.x) + self.d * value
-        self.x = self.a @ self.x + self.b * value
+        self.x[:] = self.a @ self.x + self.b * value  # in place: lti_matrices() hands this array out
         return out
 
 
@@ -111,6 +115,15 @@ class LtiController:
         if self.filter is not None:
             self.filter.reset()
 
+    def lti_matrices(self) -> LtiMatrices:
+        """The controller as arrays for the compiled loop (:mod:`trum_ros.servo.inloop`),
+        its states the ones :meth:`step` advances."""
+        main, filt = self.main, self.filter
+        if filt is None:
+            return LtiMatrices(main.a, main.b, main.c, main.d, main.x, False, np.zeros((0, 0)), np.zeros(0),
+                               np.zeros(0), 0.0, np.zeros(0))
+        return LtiMatrices(main.a, main.b, main.c, main.d, main.x, True, filt.a, filt.b, filt.c, filt.d, filt.x)
+
     def step(self, pes_track: float, sector: int) -> float | np.ndarray:
         u = self.main.step(-pes_track)
         if self.filter is None:
@@ -131,6 +144,32 @@ def nss_pid(context: ControllerContext) -> LtiController:
     pid = control.tf(np.polyadd(np.polyadd(p * np.array([1, -1, 0]), i * np.array([0, 1, 0])),
                                 d * np.array([1, -2, 1])), [1, -1, 0], ts) / 1.665e3
     return LtiController(pid, notch)
+
+
+#: the zero of :func:`trum_pi`'s integral (rad/s): assumed a fifth of its crossover, the
+#: PTOS's linear-zone slope ``source_position_gain_1_s`` (5000 1/s), so that it adds little
+#: phase lag there; measured on a 2-track step under the NSS disturbances: the PES within
+#: |PES| below 0.09 track from 18 ms after it on (the PTOS: 0.07)
+TRUM_PI_ZERO_RAD_S = 1000.0
+
+
+def trum_pi(context: ControllerContext) -> LtiController:
+    """An LTI controller for the TRUM in a speed-source drive mode: the PTOS's linear zone
+    (speed command ``source_position_gain_1_s`` × error, as a fraction of the speed map's
+    fastest speed) with an integral (:data:`TRUM_PI_ZERO_RAD_S`), at Ts from −PES (the
+    run's tracks) to the effort.
+
+    Raises
+    ------
+    ParameterError
+        The servo parameters' drive mode is ``phase`` (no speed map).
+    """
+    sp, ts = context.servo_params, context.timing.sample_period_s
+    speed_map = DriveMap(sp, context.drive_frequency_Hz).speed_map
+    if speed_map is None:
+        raise ParameterError("trum-pi needs a speed-source drive mode (amplitude or frequency), not phase")
+    kp = sp.source_position_gain_1_s * (context.timing.track_pitch_m / sp.track_pitch_m) / speed_map.top_speed_track_s
+    return LtiController(control.tf([kp, kp * (TRUM_PI_ZERO_RAD_S * ts - 1.0)], [1.0, -1.0], ts))
 
 
 #: the PTOS gains on the sensed PES, over :class:`ServoParams`' defaults: measured on a
@@ -177,7 +216,8 @@ class PtosController:
 
 
 #: controller factories by name
-BUILTINS: dict[str, Callable[[ControllerContext], Controller]] = {"nss-pid": nss_pid, "ptos": PtosController}
+BUILTINS: dict[str, Callable[[ControllerContext], Controller]] = {"nss-pid": nss_pid, "ptos": PtosController,
+                                                                   "trum-pi": trum_pi}
 
 
 def load_controller(spec: str, context: ControllerContext) -> Controller:

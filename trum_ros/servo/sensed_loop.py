@@ -26,8 +26,11 @@ from dataclasses import dataclass
 import control
 import numpy as np
 
-from trum_ros.model.api import LoadCommand
+from trum_ros.model.api import DivergenceError, LoadCommand
+from trum_ros.model.resolved.integrator import describe_divergence
+from trum_ros.model.system import DIVERGENCE_LIMITS
 from trum_ros.servo.controller import DriveMap, head_angle_rad
+from trum_ros.servo import inloop
 from trum_ros.servo.disturbances import Disturbances, force_torque_Nm
 from trum_ros.servo.loop import seek_script
 from trum_ros.servo.metrics import SeekMetrics, seek_metrics
@@ -61,6 +64,18 @@ class VcmActuator:
         """One sample: each output value (plus the force disturbance) over a hold period."""
         for value in np.asarray(u, dtype=float) + force_A:
             self.x = self.a @ self.x + self.b * value
+
+    def run_compiled(self, loop: SensedLoop, lti: inloop.LtiMatrices, open_loop: bool = False) -> None:
+        """Every remaining sample of ``loop`` in the compiled loop (:func:`~trum_ros.servo.inloop.run_vcm`)
+        with the LTI controller ``lti``; with ``open_loop`` the loop's u is replayed instead."""
+        k, d = loop.samples, loop.disturbances
+        n = loop.targets.size
+        a, b, c = (np.ascontiguousarray(m, dtype=float) for m in (self.a, self.b, self.c))
+        inloop.run_vcm(a, b, c, self.x, *lti.args(), np.asarray(loop.targets[k:], dtype=float), d.runout_m[k:n],
+                       d.flutter_m[k:n], d.noise_m[k:n], np.ascontiguousarray(d.force_A[k:n]),
+                       loop.timing.track_pitch_m, loop.pes_quantum_track, open_loop, loop.pes[k:], loop.true_error[k:],
+                       loop.u[k:])
+        loop.samples = n
 
 
 class TrumActuator:
@@ -114,6 +129,42 @@ class TrumActuator:
             self.drive = self.drive_map(float(effort))
             self.stepper.set_drive(self.drive)
             self._read(self.stepper.advance(hold - delay))
+
+    def run_compiled(self, loop: SensedLoop, lti: inloop.LtiMatrices, open_loop: bool = False) -> None:
+        """Every remaining sample of ``loop`` in the compiled loop (:func:`~trum_ros.servo.inloop.run_trum`,
+        the averaged model only) with the LTI controller ``lti``; with ``open_loop`` the
+        loop's u is replayed instead.
+
+        Raises
+        ------
+        DivergenceError
+            The model diverged (the samples before it are in ``loop``).
+        """
+        st, timing, k, d = self.stepper, self.timing, loop.samples, loop.disturbances
+        n = loop.targets.size
+        a = st.params.averaged
+        hold, delay = timing.hold_period_s, timing.computation_delay_s
+        settings = np.array([delay, hold - delay, a.time_step_s, a.quiet_time_step_s, a.tolerance,
+                             DIVERGENCE_LIMITS[1], DIVERGENCE_LIMITS[2], a.output_rate_Hz, *st.system.output_constants,
+                             self.origin_rad, self.arm_length_m])
+        state = np.array([st.t_s, st._next_dt, float(st._quiet), float(st._fresh), self.angle_rad, self.torque_Nm])
+        torque = np.ascontiguousarray(force_torque_Nm(d.force_A[k:n], self.force_constant_N_A, self.arm_length_m))
+        status, done = inloop.run_trum(
+            st.state, st.system.packed, st.system.nodes.table, st.gauss_x, st.gauss_w, state, st._f0, st._aux0,
+            st._stiff0, settings, *inloop.drive_tables(self.drive_map), self.base_load.torque_z_Nm, torque, *lti.args(),
+            np.asarray(loop.targets[k:], dtype=float), d.runout_m[k:n], d.flutter_m[k:n], d.noise_m[k:n],
+            loop.timing.track_pitch_m, loop.pes_quantum_track, open_loop, loop.pes[k:], loop.true_error[k:],
+            loop.u[k:])
+        loop.samples = k + done
+        st.t_s, st._next_dt, st._quiet, st._fresh = float(state[0]), float(state[1]), bool(state[2]), bool(state[3])
+        self.angle_rad, self.torque_Nm = float(state[4]), float(state[5])
+        if done:
+            self.drive = self.drive_map(float(loop.u[loop.samples - 1, -1]))
+        if status == inloop.STEP_TOO_SMALL:
+            raise DivergenceError(f"averaged integration diverged at t = {st.t_s:.9g} s: the step fell below 1 ns; "
+                                  f"state {np.array2string(st.state[:16], precision=4)}")
+        if status == inloop.DIVERGED:
+            raise DivergenceError("averaged " + describe_divergence(st.system, st.t_s, st.state))
 
 
 @dataclass
@@ -222,11 +273,22 @@ class SensedLoop:
                             self.u[:n].copy())
 
 
+def _compiles(actuator, loop: SensedLoop) -> bool:
+    """Whether ``loop`` can run compiled on ``actuator``: an LTI controller (one with
+    ``lti_matrices()`` and no ``seek``) and the VCM or the TRUM's averaged model."""
+    if getattr(loop.controller, "lti_matrices", None) is None or loop._seek is not None:
+        return False
+    return isinstance(actuator, VcmActuator) or (isinstance(actuator, TrumActuator)
+                                                 and getattr(actuator.stepper, "model", None) == "averaged")
+
+
 def run_sensed(actuator, controller: Controller, timing: SectorTiming, disturbances: Disturbances,
-               targets: np.ndarray, pes_quantum_track: float = 0.0) -> SensedRecord:
+               targets: np.ndarray, pes_quantum_track: float = 0.0, compiled: bool = True) -> SensedRecord:
     """Run the loop (:class:`SensedLoop`) over ``targets`` (tracks, one per sample) with
     ``actuator`` (:class:`VcmActuator` or :class:`TrumActuator`); the other parameters
-    are :class:`SensedLoop`'s.
+    are :class:`SensedLoop`'s. An LTI controller on the VCM or the averaged TRUM runs in
+    the compiled loop (:mod:`trum_ros.servo.inloop`) unless ``compiled`` is false; any
+    other controller is called once per sample.
 
     Raises
     ------
@@ -236,6 +298,9 @@ def run_sensed(actuator, controller: Controller, timing: SectorTiming, disturban
     """
     actuator.reset()
     loop = SensedLoop(controller, timing, disturbances, targets, pes_quantum_track)
+    if compiled and _compiles(actuator, loop):
+        actuator.run_compiled(loop, controller.lti_matrices())
+        return loop.record()
     for k in range(targets.size):
         actuator.advance(loop.sample(actuator.position_m()), disturbances.force_A[k])
     return loop.record()

@@ -1,0 +1,83 @@
+"""The compiled sensed loop (trum_ros.servo.inloop) against the loop that calls the
+controller object once per sample: the same PES, u and true error for the same LTI
+controller, disturbances and seed, on the VCM and on the TRUM's averaged model."""
+
+from __future__ import annotations
+
+import control
+import numpy as np
+import pytest
+
+from trum_ros.model.averaged import AveragedStepper
+from trum_ros.model.parameter import ParameterError
+from trum_ros.model.params import ModelParams
+from trum_ros.servo.controller import DriveMap
+from trum_ros.servo.disturbances import Disturbances, NssDisturbanceParams
+from trum_ros.servo.plugins import (ControllerContext, LtiController, load_controller, nss_pid,
+                                    sensed_servo_params, trum_pi)
+from trum_ros.servo.sectors import SectorTiming
+from trum_ros.servo.sensed_loop import TrumActuator, VcmActuator, run_sensed
+from trum_ros.servo.vcm_plant import VcmParams, vcm_plant
+
+TIMING = SectorTiming()
+
+
+def _targets(samples: int, step_at: int, tracks: float) -> np.ndarray:
+    targets = np.zeros(samples)
+    targets[step_at:] = tracks
+    return targets
+
+
+def _assert_same(fast, slow) -> None:
+    scale = np.abs(slow.pes_track).max()
+    np.testing.assert_allclose(fast.pes_track, slow.pes_track, rtol=0, atol=1e-12 * scale)
+    np.testing.assert_allclose(fast.true_error_track, slow.true_error_track, rtol=0, atol=1e-12 * scale)
+    np.testing.assert_allclose(fast.u, slow.u, rtol=0, atol=1e-12 * np.abs(slow.u).max())
+
+
+@pytest.mark.parametrize("quantum", [0.0, 1 / 64])
+def test_the_compiled_loop_gives_the_vcm_the_same_pes(quantum):
+    targets = _targets(3 * 220, 300, 2.0)
+    d = Disturbances.nss(NssDisturbanceParams(), TIMING, targets.size, 5)
+    actuator, controller = VcmActuator(vcm_plant(VcmParams(), TIMING)), nss_pid(ControllerContext(TIMING))
+    slow = run_sensed(actuator, controller, TIMING, d, targets, quantum, compiled=False)
+    fast = run_sensed(actuator, controller, TIMING, d, targets, quantum)
+    _assert_same(fast, slow)
+    assert np.abs(slow.pes_track[-100:]).max() < 0.3  # it follows the new track: a loop that can fail
+    # the controller's and the plant's states end where the slow loop left them
+    slow_x = actuator.x.copy()
+    run_sensed(actuator, controller, TIMING, d, targets, quantum, compiled=False)
+    np.testing.assert_allclose(actuator.x, slow_x, rtol=1e-12, atol=1e-20)
+
+
+def test_without_the_output_filter_one_value_is_held_over_both_halves():
+    ts = TIMING.sample_period_s
+    controller = LtiController(control.tf([1e-3, -0.9e-3], [1.0, -0.5], ts))
+    targets = _targets(220, 50, 1.0)
+    d = Disturbances.nss(NssDisturbanceParams(), TIMING, targets.size, 2)
+    actuator = VcmActuator(vcm_plant(VcmParams(), TIMING))
+    fast = run_sensed(actuator, controller, TIMING, d, targets)
+    _assert_same(fast, run_sensed(actuator, controller, TIMING, d, targets, compiled=False))
+    np.testing.assert_array_equal(fast.u[:, 0], fast.u[:, 1])
+
+
+def test_the_compiled_loop_gives_the_trum_the_same_pes():
+    motor = ModelParams()
+    context = ControllerContext(TIMING, sensed_servo_params(), motor.drive.frequency_Hz)
+    controller = load_controller("trum-pi", context)
+    targets = _targets(160, 40, 1.0)
+    d = Disturbances.nss(NssDisturbanceParams(), TIMING, targets.size, 3)
+    actuator = TrumActuator(AveragedStepper(motor), DriveMap(context.servo_params, motor.drive.frequency_Hz), TIMING,
+                            VcmParams().force_constant_N_A, motor.rotor.arm_length_m)
+    slow = run_sensed(actuator, controller, TIMING, d, targets, compiled=False)
+    slow_state = actuator.stepper.state.copy()
+    fast = run_sensed(actuator, controller, TIMING, d, targets)
+    _assert_same(fast, slow)
+    np.testing.assert_allclose(actuator.stepper.state, slow_state, rtol=1e-9, atol=1e-15)
+    assert slow.true_error_track[-1] > -0.9  # the head has moved towards the new track
+
+
+def test_trum_pi_needs_a_speed_map():
+    context = ControllerContext(TIMING, sensed_servo_params(drive_mode="phase"))
+    with pytest.raises(ParameterError, match="speed-source"):
+        trum_pi(context)
