@@ -19,7 +19,7 @@ from trum_ros.model.runs import stepper_class
 from trum_ros.model.system import MotorSystem
 
 HELP = ("benchmark the resolved integrator against scipy.integrate.solve_ivp on the NumPy reference, "
-        "or the averaged integrator against the resolved one")
+        "the averaged integrator against the resolved one, or the sensed servo loop at 26.4 kHz")
 #: Fewer contact nodes and shorter runs: what the test gives every bench example.
 _QUICK_RESOLVED = ("--nodes-radial", "1", "--nodes-per-tooth", "2")
 _QUICK_AVERAGED = ("--resolved-ms", "1", "--set", "contact.nodes_per_tooth=2", "--set", "contact.nodes_radial=1")
@@ -35,12 +35,17 @@ EXAMPLES = (
             replace={"--averaged-ms": "5"}, quick=_QUICK_AVERAGED),
     Example("trum bench averaged --set averaged.output_rate_Hz=20000", "samples up to 10 kHz, no drive line",
             quick=("--averaged-ms", "5", *_QUICK_AVERAGED)),
+    Example("trum bench servo", "the compiled servo loop on the VCM (1000 revolutions) and the TRUM (20)",
+            quick=("--vcm-revolutions", "2", "--trum-revolutions", "1", "--python-revolutions", "0")),
+    Example("trum bench servo --trum-revolutions 1000 --json", "the issue's 8.33 s on the TRUM, as JSON",
+            replace={"--trum-revolutions": "1"}, quick=("--vcm-revolutions", "2", "--python-revolutions", "0")),
 )
 EPILOG = render_epilog(EXAMPLES)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("model", choices=("resolved", "averaged"), help="integrator to benchmark")
+    parser.add_argument("model", choices=("resolved", "averaged", "servo"),
+                        help="integrator to benchmark, or the sensed servo loop")
     parser.add_argument("--config", default=None, help="parameter YAML (default: packaged default)")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                         help="averaged: override one parameter of both models, e.g. "
@@ -60,6 +65,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="averaged: simulated ms of the averaged model (default 500)")
     parser.add_argument("--resolved-ms", type=positive_float, default=20.0,
                         help="averaged: simulated ms of the resolved model beside it (default 20)")
+    parser.add_argument("--vcm-revolutions", type=int, default=1000,
+                        help="servo: revolutions (220 samples each) of track following on the VCM (default 1000)")
+    parser.add_argument("--trum-revolutions", type=int, default=20,
+                        help="servo: revolutions on the TRUM's averaged model (default 20; 1000 is 8.33 s simulated)")
+    parser.add_argument("--python-revolutions", type=int, default=1,
+                        help="servo: revolutions of the per-sample Python loop beside each, for the ratio (default 1)")
     parser.add_argument("--json", action="store_true", help="print the figures as JSON")
 
 
@@ -122,9 +133,39 @@ def run_averaged(args: argparse.Namespace) -> int:
     return 0
 
 
+#: why the sim node's figures are null
+NODE_NOT_MEASURED = "the sim node does not run an in-loop controller yet (issue 16, the sim-node part)"
+
+
+def run_servo(args: argparse.Namespace) -> int:
+    from trum_ros.servo.loop_speed import loop_speed
+
+    motor = load_params(args.config, args.overrides)
+    vcm = loop_speed("vcm", args.vcm_revolutions, args.python_revolutions).as_dict()
+    trum = loop_speed("trum", args.trum_revolutions, args.python_revolutions, motor).as_dict()
+    figures = {"trum_in_process_rtf": trum["rtf"], "vcm_in_process_rtf": vcm["rtf"],
+               "trum_in_process_cpu_rtf": trum["cpu_rtf"], "vcm_in_process_cpu_rtf": vcm["cpu_rtf"],
+               "node_realtime_rtf_mean": None, "node_realtime_rtf_p1": None, "node_reason": NODE_NOT_MEASURED,
+               "vcm": vcm, "trum": trum}
+    if args.json:
+        print(json.dumps(figures, indent=2))
+        return 0
+    for f in (vcm, trum):
+        python = "" if f["python_path_rtf"] is None else f", per-sample Python loop {f['python_path_rtf']:.4g}x"
+        print(f"{f['plant']:4s} {f['controller']:8s} {f['simulated_s']:7.3f} s simulated: {f['rtf']:9.4g}x real time "
+              f"(per CPU second {f['cpu_rtf']:.4g}x; with generating the disturbances {f['rtf_with_disturbances']:.4g}x, "
+              f"{f['cpu_rtf_with_disturbances']:.4g}x){python}")
+        split = ", ".join(f"{k} {v:.3g}" for k, v in f["us_per_sample_cpu"].items())
+        print(f"     CPU µs per sample: {split}")
+    print(f"sim node in realtime: not measured ({NODE_NOT_MEASURED})")
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
     if args.model == "averaged":
         return run_averaged(args)
+    if args.model == "servo":
+        return run_servo(args)
     y0 = _steady_state(args.config)
     params = load_params(args.config, [f"contact.nodes_radial={args.nodes_radial}",
                                        f"contact.nodes_per_tooth={args.nodes_per_tooth}"])

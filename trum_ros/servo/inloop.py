@@ -102,10 +102,13 @@ def _sense(position_m, target_track, runout_m, flutter_m, noise_m, pitch_m, quan
 
 
 @njit(cache=True, nogil=True)
-def run_vcm(plant_a, plant_b, plant_c, plant_x, a, b, c, d, x, has_filter, fa, fb, fc, fd, fx, targets, runout_m,
-            flutter_m, noise_m, force_A, pitch_m, quantum_track, open_loop, pes_out, error_out, u_out):
-    """The loop on the VCM's sampled plant (state ``plant_x``, advanced in place) over every
-    target; writes the sensed PES, the true error and u (given, if ``open_loop``)."""
+def run_vcm(a_rows, a_columns, a_values, plant_b, plant_c, plant_x, a, b, c, d, x, has_filter, fa, fb, fc, fd, fx,
+            targets, runout_m, flutter_m, noise_m, force_A, pitch_m, quantum_track, open_loop, pes_out, error_out,
+            u_out):
+    """The loop on the VCM's sampled plant (its A as compressed rows, :func:`sparse_rows`;
+    state ``plant_x``, advanced in place) over every target; writes the sensed PES, the
+    true error and u (given, if ``open_loop``). The plant's modes are 2×2 blocks: a dense
+    A would be five times the work."""
     n_plant = plant_x.shape[0]
     scratch, fscratch = np.empty(x.shape[0]), np.empty(fx.shape[0])
     plant_next = np.empty(n_plant)
@@ -121,8 +124,8 @@ def run_vcm(plant_a, plant_b, plant_c, plant_x, a, b, c, d, x, has_filter, fa, f
             value = u_out[k, j] + force_A[k, j]
             for i in range(n_plant):
                 s = 0.0
-                for m in range(n_plant):
-                    s += plant_a[i, m] * plant_x[m]
+                for m in range(a_rows[i], a_rows[i + 1]):
+                    s += a_values[m] * plant_x[a_columns[m]]
                 plant_next[i] = s + plant_b[i] * value
             for i in range(n_plant):
                 plant_x[i] = plant_next[i]
@@ -255,6 +258,13 @@ def run_trum(y, P, nodes, gauss_x, gauss_w, stepper_state, f0, aux0, stiff0, set
     return status, done
 
 
+def sparse_rows(matrix: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``matrix``'s nonzero entries row by row: (row starts, their columns, their values)."""
+    rows, columns = np.nonzero(matrix)
+    starts = np.searchsorted(rows, np.arange(matrix.shape[0] + 1))
+    return starts.astype(np.int64), columns.astype(np.int64), np.ascontiguousarray(matrix[rows, columns], dtype=float)
+
+
 def drive_tables(drive_map) -> tuple[np.ndarray, np.ndarray]:
     """The :class:`~trum_ros.servo.controller.DriveMap` as :func:`_drive` reads it."""
     p, speed_map = drive_map.params, drive_map.speed_map
@@ -264,3 +274,11 @@ def drive_tables(drive_map) -> tuple[np.ndarray, np.ndarray]:
     log_speed, log_amplitude = speed_map._log_table
     return params, np.array([speed_map.speed_track_s, speed_map.amplitude_V, speed_map.frequency_Hz,
                              log_speed, log_amplitude])
+
+
+@njit(cache=True, nogil=True)
+def run_controller(pes, a, b, c, d, x, has_filter, fa, fb, fc, fd, fx, u_out):
+    """The controller alone over given sensed PES samples (its cost, for ``trum bench servo``)."""
+    scratch, fscratch = np.empty(x.shape[0]), np.empty(fx.shape[0])
+    for k in range(pes.shape[0]):
+        _control(pes[k], a, b, c, d, x, has_filter, fa, fb, fc, fd, fx, scratch, fscratch, u_out[k])

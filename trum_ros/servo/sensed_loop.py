@@ -70,8 +70,8 @@ class VcmActuator:
         with the LTI controller ``lti``; with ``open_loop`` the loop's u is replayed instead."""
         k, d = loop.samples, loop.disturbances
         n = loop.targets.size
-        a, b, c = (np.ascontiguousarray(m, dtype=float) for m in (self.a, self.b, self.c))
-        inloop.run_vcm(a, b, c, self.x, *lti.args(), np.asarray(loop.targets[k:], dtype=float), d.runout_m[k:n],
+        b, c = (np.ascontiguousarray(m, dtype=float) for m in (self.b, self.c))
+        inloop.run_vcm(*inloop.sparse_rows(self.a), b, c, self.x, *lti.args(), np.asarray(loop.targets[k:], dtype=float), d.runout_m[k:n],
                        d.flutter_m[k:n], d.noise_m[k:n], np.ascontiguousarray(d.force_A[k:n]),
                        loop.timing.track_pitch_m, loop.pes_quantum_track, open_loop, loop.pes[k:], loop.true_error[k:],
                        loop.u[k:])
