@@ -153,8 +153,8 @@ def run_servo(args: argparse.Namespace) -> int:
     for f in (vcm, trum):
         python = "" if f["python_path_rtf"] is None else f", per-sample Python loop {f['python_path_rtf']:.4g}x"
         print(f"{f['plant']:4s} {f['controller']:8s} {f['simulated_s']:7.3f} s simulated: {f['rtf']:9.4g}x real time "
-              f"(per CPU second {f['cpu_rtf']:.4g}x; with generating the disturbances {f['rtf_with_disturbances']:.4g}x, "
-              f"{f['cpu_rtf_with_disturbances']:.4g}x){python}")
+              f"(per CPU second {f['cpu_rtf']:.4g}x; with generating the disturbances "
+              f"{f['rtf_with_disturbances']:.4g}x, {f['cpu_rtf_with_disturbances']:.4g}x){python}")
         split = ", ".join(f"{k} {v:.3g}" for k, v in f["us_per_sample_cpu"].items())
         print(f"     CPU µs per sample: {split}")
     print(f"sim node in realtime: not measured ({NODE_NOT_MEASURED})")

@@ -170,8 +170,8 @@ def _grow(rows):
 
 
 @njit(cache=True, nogil=True)
-def run_trum(y, P, nodes, gauss_x, gauss_w, stepper_state, f0, aux0, stiff0, settings, drive_params, speed_table, base_torque_Nm,
-             torque_Nm, a, b, c, d, x, has_filter, fa, fb, fc, fd, fx, targets, runout_m, flutter_m, noise_m,
+def run_trum(y, P, nodes, gauss_x, gauss_w, stepper_state, f0, aux0, stiff0, settings, drive_params, speed_table,
+             base_torque_Nm, torque_Nm, a, b, c, d, x, has_filter, fa, fb, fc, fd, fx, targets, runout_m, flutter_m, noise_m,
              pitch_m, quantum_track, open_loop, pes_out, error_out, u_out):
     """The loop on the TRUM's averaged model over every target, each output value's hold
     as :class:`~trum_ros.servo.sensed_loop.TrumActuator` advances it.
@@ -198,8 +198,8 @@ def run_trum(y, P, nodes, gauss_x, gauss_w, stepper_state, f0, aux0, stiff0, set
     angle, torque_now = stepper_state[4], stepper_state[5]
     status, done = DONE, 0
     for k in range(targets.shape[0]):
-        pes_out[k], error_out[k] = _sense((angle - origin) * head_arm, targets[k], runout_m[k], flutter_m[k], noise_m[k],
-                                          pitch_m, quantum_track)
+        pes_out[k], error_out[k] = _sense((angle - origin) * head_arm, targets[k], runout_m[k], flutter_m[k],
+                                          noise_m[k], pitch_m, quantum_track)
         if not open_loop:
             _control(pes_out[k], a, b, c, d, x, has_filter, fa, fb, fc, fd, fx, scratch, fscratch, u_out[k])
         for j in range(u_out.shape[1]):

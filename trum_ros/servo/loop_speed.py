@@ -84,28 +84,29 @@ class LoopSpeed:
                 "python_path_samples": self.python_samples, "python_path_rtf": python_rtf}
 
 
-def _actuator(plant: str, timing: SectorTiming, context: ControllerContext, motor: ModelParams):
+def plant_and_controller(plant: str, timing: SectorTiming, motor: ModelParams):
+    """The actuator of ``plant`` (``vcm`` or ``trum``, from rest) and its LTI controller (:data:`CONTROLLERS`)."""
+    context = ControllerContext(timing, sensed_servo_params(), motor.drive.frequency_Hz)
+    controller = load_controller(CONTROLLERS[plant], context)
     if plant == "vcm":
-        return VcmActuator(vcm_plant(VcmParams(), timing))
+        return VcmActuator(vcm_plant(VcmParams(), timing)), controller
     from trum_ros.model.averaged import AveragedStepper
 
     return TrumActuator(AveragedStepper(motor), DriveMap(context.servo_params, motor.drive.frequency_Hz), timing,
-                        VcmParams().force_constant_N_A, motor.rotor.arm_length_m)
+                        VcmParams().force_constant_N_A, motor.rotor.arm_length_m), controller
 
 
 def loop_speed(plant: str, revolutions: int, python_revolutions: int, motor: ModelParams | None = None,
                seed: int = 1) -> LoopSpeed:
     """Time ``revolutions`` of track following on ``plant`` (``vcm`` or ``trum``), its parts,
     and ``python_revolutions`` of the per-sample loop (0: not timed)."""
-    timing, motor = SectorTiming(), motor or ModelParams()
-    context = ControllerContext(timing, sensed_servo_params(), motor.drive.frequency_Hz)
-    controller = load_controller(CONTROLLERS[plant], context)
+    timing = SectorTiming()
+    actuator, controller = plant_and_controller(plant, timing, motor or ModelParams())
     n = revolutions * timing.sectors_per_revolution
     targets = np.zeros(n)
-    disturbances_clock, run_clock, model_clock, control_clock, python_clock = Clock(), Clock(), Clock(), Clock(), Clock()
+    disturbances_clock, run_clock, model_clock, control_clock, python_clock = (Clock() for _ in range(5))
     d = disturbances_clock.time(lambda: Disturbances.nss(NssDisturbanceParams(), timing, n, seed))
-    actuator = _actuator(plant, timing, context, motor)
-    _compile(actuator, controller, timing, d)
+    warm_up_loop(actuator, controller, timing, d)
     record = run_clock.time(lambda: run_sensed(actuator, controller, timing, d, targets))
     # the plant alone: the run's u replayed open loop
     actuator.reset()
@@ -122,11 +123,12 @@ def loop_speed(plant: str, revolutions: int, python_revolutions: int, motor: Mod
                      model_clock, control_clock, m, python_clock)
 
 
-def _compile(actuator, controller, timing: SectorTiming, d: Disturbances) -> None:
-    """Load (or compile) every kernel the timed runs call, on two samples."""
-    record = run_sensed(actuator, controller, timing, d, np.zeros(2))
+def warm_up_loop(actuator, controller, timing: SectorTiming, disturbances: Disturbances) -> None:
+    """Two samples of every kernel a run of ``controller`` (an LTI controller) on
+    ``actuator`` calls: the closed loop, the plant replayed open loop, the controller alone."""
+    record = run_sensed(actuator, controller, timing, disturbances, np.zeros(2))
     actuator.reset()
-    replay = SensedLoop(controller, timing, d, np.zeros(2))
+    replay = SensedLoop(controller, timing, disturbances, np.zeros(2))
     replay.u[:] = record.u
     actuator.run_compiled(replay, controller.lti_matrices(), open_loop=True)
     inloop.run_controller(record.pes_track, *controller.lti_matrices().args(), np.empty_like(record.u))

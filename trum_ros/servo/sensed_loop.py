@@ -68,14 +68,12 @@ class VcmActuator:
     def run_compiled(self, loop: SensedLoop, lti: inloop.LtiMatrices, open_loop: bool = False) -> None:
         """Every remaining sample of ``loop`` in the compiled loop (:func:`~trum_ros.servo.inloop.run_vcm`)
         with the LTI controller ``lti``; with ``open_loop`` the loop's u is replayed instead."""
-        k, d = loop.samples, loop.disturbances
-        n = loop.targets.size
         b, c = (np.ascontiguousarray(m, dtype=float) for m in (self.b, self.c))
-        inloop.run_vcm(*inloop.sparse_rows(self.a), b, c, self.x, *lti.args(), np.asarray(loop.targets[k:], dtype=float), d.runout_m[k:n],
-                       d.flutter_m[k:n], d.noise_m[k:n], np.ascontiguousarray(d.force_A[k:n]),
-                       loop.timing.track_pitch_m, loop.pes_quantum_track, open_loop, loop.pes[k:], loop.true_error[k:],
-                       loop.u[k:])
-        loop.samples = n
+        force = np.ascontiguousarray(loop.disturbances.force_A[loop.samples:loop.targets.size])
+        targets, runout, flutter, noise, pitch, quantum = loop.remaining_inputs()
+        inloop.run_vcm(*inloop.sparse_rows(self.a), b, c, self.x, *lti.args(), targets, runout, flutter, noise, force,
+                       pitch, quantum, open_loop, *loop.remaining_outputs())
+        loop.samples = loop.targets.size
 
 
 class TrumActuator:
@@ -140,21 +138,19 @@ class TrumActuator:
         DivergenceError
             The model diverged (the samples before it are in ``loop``).
         """
-        st, timing, k, d = self.stepper, self.timing, loop.samples, loop.disturbances
-        n = loop.targets.size
+        st, timing, k = self.stepper, self.timing, loop.samples
         a = st.params.averaged
         hold, delay = timing.hold_period_s, timing.computation_delay_s
         settings = np.array([delay, hold - delay, a.time_step_s, a.quiet_time_step_s, a.tolerance,
                              DIVERGENCE_LIMITS[1], DIVERGENCE_LIMITS[2], a.output_rate_Hz, *st.system.output_constants,
                              self.origin_rad, self.arm_length_m])
         state = np.array([st.t_s, st._next_dt, float(st._quiet), float(st._fresh), self.angle_rad, self.torque_Nm])
-        torque = np.ascontiguousarray(force_torque_Nm(d.force_A[k:n], self.force_constant_N_A, self.arm_length_m))
+        torque = np.ascontiguousarray(force_torque_Nm(loop.disturbances.force_A[k:loop.targets.size],
+                                                      self.force_constant_N_A, self.arm_length_m))
         status, done = inloop.run_trum(
             st.state, st.system.packed, st.system.nodes.table, st.gauss_x, st.gauss_w, state, st._f0, st._aux0,
             st._stiff0, settings, *inloop.drive_tables(self.drive_map), self.base_load.torque_z_Nm, torque, *lti.args(),
-            np.asarray(loop.targets[k:], dtype=float), d.runout_m[k:n], d.flutter_m[k:n], d.noise_m[k:n],
-            loop.timing.track_pitch_m, loop.pes_quantum_track, open_loop, loop.pes[k:], loop.true_error[k:],
-            loop.u[k:])
+            *loop.remaining_inputs(), open_loop, *loop.remaining_outputs())
         loop.samples = k + done
         st.t_s, st._next_dt, st._quiet, st._fresh = float(state[0]), float(state[1]), bool(state[2]), bool(state[3])
         self.angle_rad, self.torque_Nm = float(state[4]), float(state[5])
@@ -259,6 +255,19 @@ class SensedLoop:
         self.pes[k], self.true_error[k] = sensed, error_m / pitch
         self.samples = k + 1
         return self.u[k]
+
+    def remaining_inputs(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float, float]:
+        """From the next sample on, as the compiled loop (:mod:`trum_ros.servo.inloop`) takes
+        them: targets, runout, flutter, noise, the track pitch and the PES quantum."""
+        k, n, d = self.samples, self.targets.size, self.disturbances
+        return (np.asarray(self.targets[k:], dtype=float), d.runout_m[k:n], d.flutter_m[k:n], d.noise_m[k:n],
+                self.timing.track_pitch_m, self.pes_quantum_track)
+
+    def remaining_outputs(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The records from the next sample on, which the compiled loop fills: sensed PES,
+        true error, u."""
+        k = self.samples
+        return self.pes[k:], self.true_error[k:], self.u[k:]
 
     @property
     def done(self) -> bool:
