@@ -107,5 +107,11 @@ setup(
             'replay = trum_ros.cli.ros_entry:replay',
             'servo = trum_ros.cli.ros_entry:servo',
         ],
+        # controllers by name for `trum servo --controller` and the plug-in loader
+        'trum_ros.controllers': [
+            'nss-pid = trum_ros.servo.plugins:nss_pid',
+            'ptos = trum_ros.servo.plugins:PtosController',
+            'trum-pi = trum_ros.servo.plugins:trum_pi',
+        ],
     },
 )

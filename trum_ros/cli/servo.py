@@ -114,8 +114,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     sensed.add_argument("--plant", choices=PLANTS, default=None,
                         help="run the sensed loop on the TRUM model or on the NSS benchmark's VCM")
     sensed.add_argument("--controller", default=None, metavar="NAME|MODULE:ATTR",
-                        help=f"built-in ({', '.join(BUILTINS)}; default ptos on trum, nss-pid on vcm-nss) or "
-                             "an importable controller, LTI system or factory")
+                        help=f"built-in ({', '.join(BUILTINS)}; default ptos on trum, nss-pid on vcm-nss), "
+                             "a name in the trum_ros.controllers entry-point group, or an importable controller, "
+                             "LTI system or factory; LTI controllers run in the compiled loop")
     sensed.add_argument("--disturbances", choices=("nss", "none"), default="nss",
                         help="the NSS benchmark's runout, flutter, sensor noise and force disturbance (default), "
                              "or none")

@@ -19,13 +19,16 @@ benchmark's example (:func:`nss_pid`, for the VCM), ``ptos``, the project's seek
 track-following law (:class:`PtosController`, for the TRUM), and ``trum-pi``, its linear
 zone as an LTI controller (:func:`trum_pi`). LTI controllers run in the compiled loop
 (:mod:`trum_ros.servo.inloop`). ``module:attr`` names an
-object, an LTI system or a factory taking a :class:`ControllerContext`.
+object, an LTI system or a factory taking a :class:`ControllerContext`; other packages
+register theirs by name in the ``trum_ros.controllers`` entry-point group (as setup.py
+registers the built-ins).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import importlib
+from importlib.metadata import entry_points
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
@@ -220,9 +223,30 @@ BUILTINS: dict[str, Callable[[ControllerContext], Controller]] = {"nss-pid": nss
                                                                    "trum-pi": trum_pi}
 
 
+#: the entry-point group other packages register controllers in (name = module:attr)
+ENTRY_POINT_GROUP = "trum_ros.controllers"
+
+
+def _resolve(spec: str) -> object:
+    """The object ``spec`` names: an entry point of :data:`ENTRY_POINT_GROUP`, or ``module:attr``."""
+    registered = entry_points(group=ENTRY_POINT_GROUP, name=spec)
+    try:
+        if registered:
+            return next(iter(registered)).load()
+        module_name, sep, attr = spec.partition(":")
+        if not sep:
+            known = sorted({*BUILTINS, *entry_points(group=ENTRY_POINT_GROUP).names})
+            raise ParameterError(f"controller {spec!r}: one of {', '.join(known)}, an entry point of "
+                                 f"{ENTRY_POINT_GROUP} or module:attr")
+        return getattr(importlib.import_module(module_name), attr)
+    except (ImportError, AttributeError) as err:
+        raise ParameterError(f"controller {spec!r}: {err}") from None
+
+
 def load_controller(spec: str, context: ControllerContext) -> Controller:
-    """A built-in by name, or ``module:attr``: a controller object, an LTI system, or a
-    factory called with ``context`` that returns one of those.
+    """A built-in by name, an entry point of :data:`ENTRY_POINT_GROUP` by name, or
+    ``module:attr``: a controller object, an LTI system, or a factory called with
+    ``context`` that returns one of those.
 
     Raises
     ------
@@ -232,13 +256,7 @@ def load_controller(spec: str, context: ControllerContext) -> Controller:
     """
     if spec in BUILTINS:
         return BUILTINS[spec](context)
-    module_name, sep, attr = spec.partition(":")
-    if not sep:
-        raise ParameterError(f"controller {spec!r}: one of {', '.join(BUILTINS)} or module:attr")
-    try:
-        obj = getattr(importlib.import_module(module_name), attr)
-    except (ImportError, AttributeError) as err:
-        raise ParameterError(f"controller {spec!r}: {err}") from None
+    obj = _resolve(spec)
     if isinstance(obj, type) or (callable(obj) and not isinstance(obj, (Controller, control.LTI))):
         obj = obj(context)
     if isinstance(obj, control.LTI):
