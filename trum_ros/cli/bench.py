@@ -157,6 +157,9 @@ def run_servo(args: argparse.Namespace) -> int:
               f"{f['rtf_with_disturbances']:.4g}x, {f['cpu_rtf_with_disturbances']:.4g}x){python}")
         split = ", ".join(f"{k} {v:.3g}" for k, v in f["us_per_sample_cpu"].items())
         print(f"     CPU µs per sample: {split}")
+        if f["model_evaluations_per_sample"] is not None:
+            print(f"     the model: {f['model_evaluations_per_sample']:.1f} right-hand-side evaluations per sample "
+                  f"at {f['model_evaluation_us_cpu']:.1f} CPU µs each")
     print(f"sim node in realtime: not measured ({NODE_NOT_MEASURED})")
     return 0
 

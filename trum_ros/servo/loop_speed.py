@@ -52,7 +52,8 @@ class Clock:
 class LoopSpeed:
     """One plant's figures: simulated seconds, the run's and each part's clocks, and the
     per-sample loop in Python (the same controller object called once per sample) over
-    ``python_samples``."""
+    ``python_samples``; on the TRUM the CPU seconds of one evaluation of the averaged
+    model's right-hand side, the unit its cost comes in."""
 
     plant: str
     controller: str
@@ -64,6 +65,7 @@ class LoopSpeed:
     control: Clock
     python_samples: int
     python: Clock
+    evaluation_cpu_s: float | None = None
 
     def as_dict(self) -> dict:
         """Real-time factors (simulated s per wall s and per CPU s) of the loop with its
@@ -81,7 +83,10 @@ class LoopSpeed:
                 "cpu_rtf_with_disturbances": self.simulated_s / (self.run.cpu_s + self.disturbances.cpu_s),
                 "us_per_sample_wall": {k: 1e6 * c.wall_s / n for k, c in parts.items()},
                 "us_per_sample_cpu": {k: 1e6 * c.cpu_s / n for k, c in parts.items()},
-                "python_path_samples": self.python_samples, "python_path_rtf": python_rtf}
+                "python_path_samples": self.python_samples, "python_path_rtf": python_rtf,
+                "model_evaluation_us_cpu": None if self.evaluation_cpu_s is None else 1e6 * self.evaluation_cpu_s,
+                "model_evaluations_per_sample": (None if self.evaluation_cpu_s is None else
+                                                 self.model.cpu_s / n / self.evaluation_cpu_s)}
 
 
 def plant_and_controller(plant: str, timing: SectorTiming, motor: ModelParams):
@@ -119,8 +124,21 @@ def loop_speed(plant: str, revolutions: int, python_revolutions: int, motor: Mod
     m = python_revolutions * timing.sectors_per_revolution
     if m:
         python_clock.time(lambda: run_sensed(actuator, controller, timing, d, targets[:m], compiled=False))
+    evaluation = None if plant == "vcm" else _evaluation_cpu_s(actuator.stepper)
     return LoopSpeed(plant, CONTROLLERS[plant], n, n * timing.sample_period_s, run_clock, disturbances_clock,
-                     model_clock, control_clock, m, python_clock)
+                     model_clock, control_clock, m, python_clock, evaluation)
+
+
+def _evaluation_cpu_s(stepper, repeats: int = 200) -> float:
+    """CPU seconds of one evaluation of the averaged model's right-hand side at the stepper's state."""
+    from trum_ros.model.averaged.contact import rhs_averaged
+
+    f, aux, stiff = stepper._f0.copy(), stepper._aux0.copy(), stepper._stiff0.copy()
+    args = (stepper.state.copy(), stepper.system.packed, stepper.system.nodes.table, stepper.gauss_x, stepper.gauss_w,
+            f, aux, stiff)
+    clock = Clock()
+    clock.time(lambda: [rhs_averaged(*args) for _ in range(repeats)])
+    return clock.cpu_s / repeats
 
 
 def warm_up_loop(actuator, controller, timing: SectorTiming, disturbances: Disturbances) -> None:
