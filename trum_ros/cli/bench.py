@@ -141,7 +141,7 @@ def run_servo(args: argparse.Namespace) -> int:
     from trum_ros.servo.loop_speed import loop_speed
 
     motor = load_params(args.config, args.overrides)
-    vcm = loop_speed("vcm", args.vcm_revolutions, args.python_revolutions).as_dict()
+    vcm = loop_speed("vcm", args.vcm_revolutions, args.python_revolutions, repeats=3).as_dict()
     trum = loop_speed("trum", args.trum_revolutions, args.python_revolutions, motor).as_dict()
     figures = {"trum_in_process_rtf": trum["rtf"], "vcm_in_process_rtf": vcm["rtf"],
                "trum_in_process_cpu_rtf": trum["cpu_rtf"], "vcm_in_process_cpu_rtf": vcm["cpu_rtf"],

@@ -55,14 +55,24 @@ class LtiMatrices:
     filter_x: np.ndarray
 
     def args(self) -> tuple:
-        """The kernels' controller arguments."""
-        return (self.a, self.b, self.c, self.d, self.x, self.has_filter, self.filter_a, self.filter_b,
-                self.filter_c, self.filter_d, self.filter_x)
+        """The kernels' controller arguments (each A as :func:`sparse_rows`: the notch
+        filters' state space is block triangular, 24 of 64 entries)."""
+        return (*sparse_rows(self.a), self.b, self.c, self.d, self.x, self.has_filter, *sparse_rows(self.filter_a),
+                self.filter_b, self.filter_c, self.filter_d, self.filter_x)
+
+
+def sparse_rows(matrix: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``matrix``'s nonzero entries row by row: (row starts, their columns, their values).
+    A product over them skips only exact zeros: it is the dense product's sum."""
+    rows, columns = np.nonzero(matrix)
+    starts = np.searchsorted(rows, np.arange(matrix.shape[0] + 1))
+    return starts.astype(np.int64), columns.astype(np.int64), np.ascontiguousarray(matrix[rows, columns], dtype=float)
 
 
 @njit(nogil=True, inline="always")
-def _lti_step(a, b, c, d, x, scratch, value):
-    """One sample of x⁺ = A·x + B·v, out = C·x + D·v; returns out, advances ``x``."""
+def _lti_step(a_rows, a_columns, a_values, b, c, d, x, scratch, value):
+    """One sample of x⁺ = A·x + B·v, out = C·x + D·v (A as :func:`sparse_rows`); returns
+    out, advances ``x``."""
     n = x.shape[0]
     out = 0.0
     for i in range(n):
@@ -70,8 +80,8 @@ def _lti_step(a, b, c, d, x, scratch, value):
     out += d * value
     for i in range(n):
         s = 0.0
-        for j in range(n):
-            s += a[i, j] * x[j]
+        for m in range(a_rows[i], a_rows[i + 1]):
+            s += a_values[m] * x[a_columns[m]]
         scratch[i] = s + b[i] * value
     for i in range(n):
         x[i] = scratch[i]
@@ -79,13 +89,13 @@ def _lti_step(a, b, c, d, x, scratch, value):
 
 
 @njit(nogil=True, inline="always")
-def _control(pes, a, b, c, d, x, has_filter, fa, fb, fc, fd, fx, scratch, fscratch, u):
+def _control(pes, ar, ac, av, b, c, d, x, has_filter, far, fac, fav, fb, fc, fd, fx, scratch, fscratch, u):
     """The controller's outputs for one sample into ``u`` (one value per output; without
     the filter the one value is held over every output)."""
-    value = _lti_step(a, b, c, d, x, scratch, -pes)
+    value = _lti_step(ar, ac, av, b, c, d, x, scratch, -pes)
     if has_filter:
         for j in range(u.shape[0]):
-            u[j] = _lti_step(fa, fb, fc, fd, fx, fscratch, value)
+            u[j] = _lti_step(far, fac, fav, fb, fc, fd, fx, fscratch, value)
     else:
         for j in range(u.shape[0]):
             u[j] = value
@@ -102,9 +112,9 @@ def _sense(position_m, target_track, runout_m, flutter_m, noise_m, pitch_m, quan
 
 
 @njit(cache=True, nogil=True)
-def run_vcm(a_rows, a_columns, a_values, plant_b, plant_c, plant_x, a, b, c, d, x, has_filter, fa, fb, fc, fd, fx,
-            targets, runout_m, flutter_m, noise_m, force_A, pitch_m, quantum_track, open_loop, pes_out, error_out,
-            u_out):
+def run_vcm(a_rows, a_columns, a_values, plant_b, plant_c, plant_x, ar, ac, av, b, c, d, x, has_filter, far, fac,
+            fav, fb, fc, fd, fx, targets, runout_m, flutter_m, noise_m, force_A, pitch_m, quantum_track, open_loop,
+            pes_out, error_out, u_out):
     """The loop on the VCM's sampled plant (its A as compressed rows, :func:`sparse_rows`;
     state ``plant_x``, advanced in place) over every target; writes the sensed PES, the
     true error and u (given, if ``open_loop``). The plant's modes are 2×2 blocks: a dense
@@ -119,7 +129,8 @@ def run_vcm(a_rows, a_columns, a_values, plant_b, plant_c, plant_x, a, b, c, d, 
         pes_out[k], error_out[k] = _sense(position, targets[k], runout_m[k], flutter_m[k], noise_m[k], pitch_m,
                                           quantum_track)
         if not open_loop:
-            _control(pes_out[k], a, b, c, d, x, has_filter, fa, fb, fc, fd, fx, scratch, fscratch, u_out[k])
+            _control(pes_out[k], ar, ac, av, b, c, d, x, has_filter, far, fac, fav, fb, fc, fd, fx, scratch, fscratch,
+                     u_out[k])
         for j in range(u_out.shape[1]):
             value = u_out[k, j] + force_A[k, j]
             for i in range(n_plant):
@@ -171,8 +182,8 @@ def _grow(rows):
 
 @njit(cache=True, nogil=True)
 def run_trum(y, P, nodes, gauss_x, gauss_w, stepper_state, f0, aux0, stiff0, settings, drive_params, speed_table,
-             base_torque_Nm, torque_Nm, a, b, c, d, x, has_filter, fa, fb, fc, fd, fx, targets, runout_m, flutter_m, noise_m,
-             pitch_m, quantum_track, open_loop, pes_out, error_out, u_out):
+             base_torque_Nm, torque_Nm, ar, ac, av, b, c, d, x, has_filter, far, fac, fav, fb, fc, fd, fx, targets,
+             runout_m, flutter_m, noise_m, pitch_m, quantum_track, open_loop, pes_out, error_out, u_out):
     """The loop on the TRUM's averaged model over every target, each output value's hold
     as :class:`~trum_ros.servo.sensed_loop.TrumActuator` advances it.
 
@@ -201,7 +212,8 @@ def run_trum(y, P, nodes, gauss_x, gauss_w, stepper_state, f0, aux0, stiff0, set
         pes_out[k], error_out[k] = _sense((angle - origin) * head_arm, targets[k], runout_m[k], flutter_m[k],
                                           noise_m[k], pitch_m, quantum_track)
         if not open_loop:
-            _control(pes_out[k], a, b, c, d, x, has_filter, fa, fb, fc, fd, fx, scratch, fscratch, u_out[k])
+            _control(pes_out[k], ar, ac, av, b, c, d, x, has_filter, far, fac, fav, fb, fc, fd, fx, scratch, fscratch,
+                     u_out[k])
         for j in range(u_out.shape[1]):
             if torque_Nm[k, j] != torque_now:  # a new load: the carried evaluation is stale
                 torque_now = torque_Nm[k, j]
@@ -258,13 +270,6 @@ def run_trum(y, P, nodes, gauss_x, gauss_w, stepper_state, f0, aux0, stiff0, set
     return status, done
 
 
-def sparse_rows(matrix: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``matrix``'s nonzero entries row by row: (row starts, their columns, their values)."""
-    rows, columns = np.nonzero(matrix)
-    starts = np.searchsorted(rows, np.arange(matrix.shape[0] + 1))
-    return starts.astype(np.int64), columns.astype(np.int64), np.ascontiguousarray(matrix[rows, columns], dtype=float)
-
-
 def drive_tables(drive_map) -> tuple[np.ndarray, np.ndarray]:
     """The :class:`~trum_ros.servo.controller.DriveMap` as :func:`_drive` reads it."""
     p, speed_map = drive_map.params, drive_map.speed_map
@@ -277,8 +282,9 @@ def drive_tables(drive_map) -> tuple[np.ndarray, np.ndarray]:
 
 
 @njit(cache=True, nogil=True)
-def run_controller(pes, a, b, c, d, x, has_filter, fa, fb, fc, fd, fx, u_out):
+def run_controller(pes, ar, ac, av, b, c, d, x, has_filter, far, fac, fav, fb, fc, fd, fx, u_out):
     """The controller alone over given sensed PES samples (its cost, for ``trum bench servo``)."""
     scratch, fscratch = np.empty(x.shape[0]), np.empty(fx.shape[0])
     for k in range(pes.shape[0]):
-        _control(pes[k], a, b, c, d, x, has_filter, fa, fb, fc, fd, fx, scratch, fscratch, u_out[k])
+        _control(pes[k], ar, ac, av, b, c, d, x, has_filter, far, fac, fav, fb, fc, fd, fx, scratch, fscratch,
+                 u_out[k])

@@ -48,6 +48,18 @@ class Clock:
         return result
 
 
+def fastest(call: Callable[[], object], repeats: int) -> tuple[Clock, object]:
+    """The clock of the fastest of ``repeats`` runs of ``call`` (by CPU seconds: other work
+    on the host only slows a run down) and that run's result."""
+    best, result = None, None
+    for _ in range(repeats):
+        clock = Clock()
+        outcome = clock.time(call)
+        if best is None or clock.cpu_s < best.cpu_s:
+            best, result = clock, outcome
+    return best, result
+
+
 @dataclass
 class LoopSpeed:
     """One plant's figures: simulated seconds, the run's and each part's clocks, and the
@@ -102,28 +114,32 @@ def plant_and_controller(plant: str, timing: SectorTiming, motor: ModelParams):
 
 
 def loop_speed(plant: str, revolutions: int, python_revolutions: int, motor: ModelParams | None = None,
-               seed: int = 1) -> LoopSpeed:
+               seed: int = 1, repeats: int = 1) -> LoopSpeed:
     """Time ``revolutions`` of track following on ``plant`` (``vcm`` or ``trum``), its parts,
-    and ``python_revolutions`` of the per-sample loop (0: not timed)."""
+    and ``python_revolutions`` of the per-sample loop (0: not timed), each the fastest of
+    ``repeats`` runs."""
     timing = SectorTiming()
     actuator, controller = plant_and_controller(plant, timing, motor or ModelParams())
     n = revolutions * timing.sectors_per_revolution
     targets = np.zeros(n)
-    disturbances_clock, run_clock, model_clock, control_clock, python_clock = (Clock() for _ in range(5))
-    d = disturbances_clock.time(lambda: Disturbances.nss(NssDisturbanceParams(), timing, n, seed))
+    disturbances_clock, d = fastest(lambda: Disturbances.nss(NssDisturbanceParams(), timing, n, seed), repeats)
     warm_up_loop(actuator, controller, timing, d)
-    record = run_clock.time(lambda: run_sensed(actuator, controller, timing, d, targets))
-    # the plant alone: the run's u replayed open loop
-    actuator.reset()
-    replay = SensedLoop(controller, timing, d, targets)
-    replay.u[:] = record.u
-    model_clock.time(lambda: actuator.run_compiled(replay, controller.lti_matrices(), open_loop=True))
-    controller.reset()
-    u = np.empty_like(record.u)
-    control_clock.time(lambda: inloop.run_controller(record.pes_track, *controller.lti_matrices().args(), u))
+    run_clock, record = fastest(lambda: run_sensed(actuator, controller, timing, d, targets), repeats)
+
+    def replay() -> None:  # the plant alone: the run's u replayed open loop
+        actuator.reset()
+        loop = SensedLoop(controller, timing, d, targets)
+        loop.u[:] = record.u
+        actuator.run_compiled(loop, controller.lti_matrices(), open_loop=True)
+
+    def control() -> None:  # the controller alone, over the run's PES
+        controller.reset()
+        inloop.run_controller(record.pes_track, *controller.lti_matrices().args(), np.empty_like(record.u))
+
+    model_clock, control_clock = fastest(replay, repeats)[0], fastest(control, repeats)[0]
     m = python_revolutions * timing.sectors_per_revolution
-    if m:
-        python_clock.time(lambda: run_sensed(actuator, controller, timing, d, targets[:m], compiled=False))
+    python_clock = fastest(lambda: run_sensed(actuator, controller, timing, d, targets[:m], compiled=False),
+                           repeats if m else 0)[0] or Clock()
     evaluation = None if plant == "vcm" else _evaluation_cpu_s(actuator.stepper)
     return LoopSpeed(plant, CONTROLLERS[plant], n, n * timing.sample_period_s, run_clock, disturbances_clock,
                      model_clock, control_clock, m, python_clock, evaluation)
