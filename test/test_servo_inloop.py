@@ -8,6 +8,7 @@ import control
 import numpy as np
 import pytest
 
+from trum_ros.model.api import DivergenceError
 from trum_ros.model.averaged import AveragedStepper
 from trum_ros.model.parameter import ParameterError
 from trum_ros.model.params import ModelParams
@@ -16,7 +17,8 @@ from trum_ros.servo.disturbances import Disturbances, NssDisturbanceParams
 from trum_ros.servo.plugins import (ControllerContext, LtiController, load_controller, nss_pid,
                                     sensed_servo_params, trum_pi)
 from trum_ros.servo.sectors import SectorTiming
-from trum_ros.servo.sensed_loop import TrumActuator, VcmActuator, run_sensed
+from trum_ros.servo import sensed_loop
+from trum_ros.servo.sensed_loop import SensedLoop, TrumActuator, VcmActuator, run_sensed
 from trum_ros.servo.vcm_plant import VcmParams, vcm_plant
 
 TIMING = SectorTiming()
@@ -81,3 +83,29 @@ def test_trum_pi_needs_a_speed_map():
     context = ControllerContext(TIMING, sensed_servo_params(drive_mode="phase"))
     with pytest.raises(ParameterError, match="speed-source"):
         trum_pi(context)
+
+
+def test_replaying_the_runs_u_open_loop_retraces_its_pes():
+    """What ``trum bench servo`` times as the plant's cost is the run's own trajectory."""
+    targets = _targets(2 * 220, 100, 1.0)
+    d = Disturbances.nss(NssDisturbanceParams(), TIMING, targets.size, 4)
+    actuator, controller = VcmActuator(vcm_plant(VcmParams(), TIMING)), nss_pid(ControllerContext(TIMING))
+    closed = run_sensed(actuator, controller, TIMING, d, targets)
+    actuator.reset()
+    replay = SensedLoop(controller, TIMING, d, targets)
+    replay.u[:] = closed.u
+    actuator.run_compiled(replay, controller.lti_matrices(), open_loop=True)
+    np.testing.assert_array_equal(replay.record().pes_track, closed.pes_track)
+
+
+def test_a_diverging_trum_stops_the_compiled_loop_with_the_models_error(monkeypatch):
+    motor = ModelParams()
+    context = ControllerContext(TIMING, sensed_servo_params(), motor.drive.frequency_Hz)
+    actuator = TrumActuator(AveragedStepper(motor), DriveMap(context.servo_params, motor.drive.frequency_Hz), TIMING,
+                            VcmParams().force_constant_N_A, motor.rotor.arm_length_m)
+    targets = _targets(20, 0, 1.0)
+    # bounds the rotor's lateral offset leaves at once under a full drive
+    monkeypatch.setattr(sensed_loop, "DIVERGENCE_LIMITS", (1.0, 1e-12, 1.0))
+    with pytest.raises(DivergenceError, match="averaged integration diverged"):
+        run_sensed(actuator, load_controller("trum-pi", context), TIMING, Disturbances.none(TIMING, targets.size),
+                   targets)
