@@ -43,6 +43,8 @@ EXAMPLES = (
             "a perturbed VCM of the benchmark", quick=("--revolutions", "3")),
     Example("trum servo --plant trum --seeks 10 --revolutions 20", "the PTOS seek on the TRUM, disturbed",
             replace={"--revolutions": "2"}),
+    Example("trum servo --plant trum --controller trum-pi --revolutions 20",
+            "an LTI controller on the TRUM: the compiled loop", replace={"--revolutions": "2"}),
     Example("trum servo --plant trum --seeks 10 --disturbance-gain rro=0,noise=2 --seed 7",
             "no runout, twice the sensor noise", quick=("--revolutions", "2")),
     Example("trum servo --plant vcm-nss --controller nss-pid --disturbances none", "the loop undisturbed",

@@ -160,7 +160,9 @@ def trum_pi(context: ControllerContext) -> LtiController:
     """An LTI controller for the TRUM in a speed-source drive mode: the PTOS's linear zone
     (speed command ``source_position_gain_1_s`` × error, as a fraction of the speed map's
     fastest speed) with an integral (:data:`TRUM_PI_ZERO_RAD_S`), at Ts from −PES (the
-    run's tracks) to the effort.
+    run's tracks) to the effort. For track following: a linear law saturates on a long
+    seek (measured on a 10-track seek under the NSS disturbances: 7 tracks of overshoot,
+    settled in 3.3 ms; following over 2 revolutions: PES 3σ 10 % of track).
 
     Raises
     ------
