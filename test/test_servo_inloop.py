@@ -11,7 +11,7 @@ import pytest
 from trum_ros.model.api import DivergenceError
 from trum_ros.model.averaged import AveragedStepper
 from trum_ros.model.parameter import ParameterError
-from trum_ros.model.params import ModelParams
+from trum_ros.model.params import ModelParams, load_params
 from trum_ros.servo.controller import DriveMap
 from trum_ros.servo.disturbances import Disturbances, NssDisturbanceParams
 from trum_ros.servo.plugins import (ControllerContext, LtiController, load_controller, nss_pid,
@@ -109,3 +109,16 @@ def test_a_diverging_trum_stops_the_compiled_loop_with_the_models_error(monkeypa
     with pytest.raises(DivergenceError, match="averaged integration diverged"):
         run_sensed(actuator, load_controller("trum-pi", context), TIMING, Disturbances.none(TIMING, targets.size),
                    targets)
+
+
+def test_a_hold_of_many_steps_grows_the_step_rows_and_stays_the_same():
+    """0.1 µs steps: each 10 µs interval takes 100 steps, past the compiled loop's first 64 rows."""
+    motor = load_params(None, ["averaged.time_step_s=1e-7", "averaged.quiet_time_step_s=1e-7"])
+    context = ControllerContext(TIMING, sensed_servo_params(), motor.drive.frequency_Hz)
+    controller = load_controller("trum-pi", context)
+    actuator = TrumActuator(AveragedStepper(motor), DriveMap(context.servo_params, motor.drive.frequency_Hz), TIMING,
+                            VcmParams().force_constant_N_A, motor.rotor.arm_length_m)
+    targets = _targets(4, 0, 1.0)
+    d = Disturbances.nss(NssDisturbanceParams(), TIMING, targets.size, 3)
+    slow = run_sensed(actuator, controller, TIMING, d, targets, compiled=False)
+    _assert_same(run_sensed(actuator, controller, TIMING, d, targets), slow)
