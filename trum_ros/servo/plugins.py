@@ -18,19 +18,18 @@ Built-ins (:data:`BUILTINS`, ``trum servo --controller NAME``): ``nss-pid``, the
 benchmark's example (:func:`nss_pid`, for the VCM), ``ptos``, the project's seek and
 track-following law (:class:`PtosController`, for the TRUM), and ``trum-pi``, its linear
 zone as an LTI controller (:func:`trum_pi`). LTI controllers run in the compiled loop
-(:mod:`trum_ros.servo.inloop`). ``module:attr`` names an
-object, an LTI system or a factory taking a :class:`ControllerContext`; other packages
-register theirs by name in the ``trum_ros.controllers`` entry-point group (as setup.py
-registers the built-ins).
+(:mod:`trum_ros.servo.inloop`). ``module:attr`` names an object, an LTI system or a factory
+taking a :class:`ControllerContext`; other packages register theirs by name in the
+``trum_ros.controllers`` entry-point group (as setup.py registers the built-ins).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import importlib
-from importlib.metadata import entry_points
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from importlib.metadata import entry_points
 from typing import Protocol, runtime_checkable
 
 import control

@@ -29,8 +29,8 @@ import numpy as np
 from trum_ros.model.api import DivergenceError, LoadCommand
 from trum_ros.model.resolved.integrator import describe_divergence
 from trum_ros.model.system import DIVERGENCE_LIMITS
-from trum_ros.servo.controller import DriveMap, head_angle_rad
 from trum_ros.servo import inloop
+from trum_ros.servo.controller import DriveMap, head_angle_rad
 from trum_ros.servo.disturbances import Disturbances, force_torque_Nm
 from trum_ros.servo.loop import seek_script
 from trum_ros.servo.metrics import SeekMetrics, seek_metrics
