@@ -43,6 +43,8 @@ EXAMPLES = (
             "a perturbed VCM of the benchmark", quick=("--revolutions", "3")),
     Example("trum servo --plant trum --seeks 10 --revolutions 20", "the PTOS seek on the TRUM, disturbed",
             replace={"--revolutions": "2"}),
+    Example("trum servo --plant trum --controller trum-pi --revolutions 20",
+            "an LTI controller on the TRUM: the compiled loop", replace={"--revolutions": "2"}),
     Example("trum servo --plant trum --seeks 10 --disturbance-gain rro=0,noise=2 --seed 7",
             "no runout, twice the sensor noise", quick=("--revolutions", "2")),
     Example("trum servo --plant vcm-nss --controller nss-pid --disturbances none", "the loop undisturbed",
@@ -114,8 +116,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     sensed.add_argument("--plant", choices=PLANTS, default=None,
                         help="run the sensed loop on the TRUM model or on the NSS benchmark's VCM")
     sensed.add_argument("--controller", default=None, metavar="NAME|MODULE:ATTR",
-                        help=f"built-in ({', '.join(BUILTINS)}; default ptos on trum, nss-pid on vcm-nss) or "
-                             "an importable controller, LTI system or factory")
+                        help=f"built-in ({', '.join(BUILTINS)}; default ptos on trum, nss-pid on vcm-nss), "
+                             "a name in the trum_ros.controllers entry-point group, or an importable controller, "
+                             "LTI system or factory; LTI controllers run in the compiled loop")
     sensed.add_argument("--disturbances", choices=("nss", "none"), default="nss",
                         help="the NSS benchmark's runout, flutter, sensor noise and force disturbance (default), "
                              "or none")
