@@ -51,6 +51,7 @@ stator:  # Annular stator: metal substrate with a PZT ring bonded underneath, cl
   # polynomial terms of the Rayleigh–Ritz radial shape R(r) [1]
   radial_basis_size: 6  # assumed: 6 converges the (0,4) frequency to < 0.1 %
   # quality factor Q of the stator's mode (sets the modal damping) [1]
+  # plausible [50, 500] (log): PZT-on-steel stators pressed by a rotor: Q ≈ 50–500 (free ones 500–2000); the thesis gives none
   quality_factor: 120.0  # assumed: loaded PZT stator Q; the thesis gives none. Sets ~1 µm wave amplitude at 100 Vpp
   # natural frequency of the mode given directly (another motor); 0: computed by Rayleigh–Ritz from the geometry and materials [Hz]
   modal_frequency_Hz: 0.0  # 0: this motor is computed
@@ -74,6 +75,7 @@ teeth:  # Teeth on the top face of the substrate, tips shaped by the surface fun
   # outer radius of the teeth [m]
   outer_radius_m: 0.0065  # assumed: teeth reach the stator rim
   # rms of a random per-tooth height error (an imperfection) [m]
+  # plausible [0, 1e-07]: lapped tips are flat to ≈ 0.1–1 µm; the friction layer wears in to them, leaving a scatter below the contact's tens of nm of penetration
   height_error_rms_m: 0.0  # the perfect motor
   # random seed of the per-tooth height errors [1]
   height_error_seed: 0  # any: no errors by default
@@ -85,8 +87,10 @@ rotor:  # Rigid rotor plus actuator arm, 6 DOF (section 5.6).
   # moment of inertia about the spin axis [kg·m²]
   inertia_axial_kg_m2: 6e-07  # section 4.4: 600 g·mm²
   # moment of inertia about a diameter (tilt) [kg·m²]
+  # plausible [2e-07, 4.5e-07]: a flat body has I_x + I_y = I_axial; the arm makes the two unequal (the model takes one): 1/3 to 3/4 of I_axial
   inertia_tilt_kg_m2: 3e-07  # assumed: flat axisymmetric rotor+arm, perpendicular-axis theorem I_tilt = I_axial/2
   # height of the centre of mass above the contact face [m]
+  # plausible [0, 0.002]: a rotor disc about 1 mm thick with the arm on top: 0–2 mm above its face
   com_height_m: 0.0005  # assumed
   # slope of a conical contact face (0: flat) [rad]
   face_cone_angle_rad: 0.0  # assumed flat (a conical rotor face is in Table 4.1)
@@ -106,13 +110,16 @@ spring:  # Preload spring: axial, radial and angular stiffness and damping (5.12
   # tilt stiffness (−1: the preset's) [N·m/rad]
   angular_stiffness_Nm_rad: -1.0  # Table 4.5 via the preset
   # damping ratio of each spring mode [1]
+  # plausible [0.005, 0.1] (log): a steel flexure alone 0.1–1 %; its clamps, the arm's pivot and air add up to a few %
   damping_ratio: 0.02  # assumed: light structural damping
   # axial force pressing the rotor onto the teeth [N]
   preload_N: 1.0  # design brief: 1 N preload
 contact:  # Stator–rotor contact through the rotor's viscoelastic friction layer (5.63, 5.101).
   # k_R: contact pressure per penetration (5.63) [N/m³]
+  # plausible [5e+11, 2e+13] (log): E/t of polymer friction layers: E 0.1–2 GPa, t 0.1–0.2 mm
   stiffness_N_m3: 2000000000000.0  # assumed: E/t of a friction layer, E = 0.2 GPa, t = 0.1 mm
   # c_V: contact pressure per penetration rate (5.63) [Pa·s/m]
+  # plausible [50000, 2e+06] (log): c_V = η·k_R/ω: polymer loss factors η 0.02–0.2 between the 25 kHz contact modes and the 120 kHz wave, at the default k_R
   damping_Pa_s_m: 200000.0  # assumed: a contact damping time c_V/k_R = 0.1 µs (≈ 1/80 wave period)
   # Coulomb friction coefficient μ [1]
   friction_coefficient: 0.3  # section 7.2: μ = 0.3
@@ -148,8 +155,10 @@ imperfection:  # Assembly imperfections (chapter 6): each is zero for the perfec
   # rotor tilt about y at t = 0 [rad]
   initial_tilt_y_rad: 0.0  # the perfect motor (chapter 6's cases: 1e-5 rad)
   # offset of the spring's anchor along x: the rotor axis off the stator axis [m]
+  # plausible [0, 5e-06]: shaft-to-bore fits of a precision assembly: a few µm
   radial_misalignment_m: 0.0  # the perfect motor
   # free play of the axial spring (the preload still acts) [m]
+  # plausible [0, 2e-06]: free play of a preloaded spring's seat: 0–2 µm
   axial_clearance_m: 0.0  # the perfect motor
 solver:  # Numerics of the resolved integrator.
   # RK4 steps per drive period [1]

@@ -7,9 +7,10 @@ import pytest
 import yaml
 
 from conftest import CONFIG_DIR, config
-from trum_ros.model.parameter import default_of, spec_of
+from trum_ros.model.parameter import Plausible, default_of, param, spec_of
 from trum_ros.model.params import (_SECTION_TYPES, ModelParams, ParameterError, default_config_yaml, load_params,
-                                   parameter_sources, params_from_dict, params_to_dict, params_to_yaml)
+                                   parameter_sources, params_from_dict, params_to_dict, params_to_yaml,
+                                   uncertain_parameters)
 
 CONFIGS = sorted(p.stem for p in CONFIG_DIR.glob("*.yaml"))
 
@@ -92,6 +93,32 @@ def test_every_parameter_says_what_it_means_its_unit_and_its_source(section):
         default = default_of(f)
         if isinstance(default, (int, float, list)) and not isinstance(default, bool):
             assert spec.unit_of(f.name), f"{key}: a number without a unit (unit='1' if dimensionless)"
+
+
+def test_uncertain_parameters_have_a_plausible_range_around_their_default_inside_the_allowed_one():
+    uncertain = uncertain_parameters()
+    # the unmeasured ones issue 17 names; none of them has a thesis or datasheet value
+    assert {"contact.stiffness_N_m3", "contact.damping_Pa_s_m", "spring.damping_ratio", "rotor.com_height_m",
+            "stator.quality_factor"} <= set(uncertain)
+    sources = parameter_sources()
+    defaults = params_to_dict(ModelParams())
+    for key, plausible in uncertain.items():
+        section, name = key.split(".")
+        spec = spec_of(next(f for f in dataclasses.fields(_SECTION_TYPES[section]) if f.name == name))
+        assert plausible.lo <= defaults[section][name] <= plausible.hi, key
+        assert (spec.lo is None or spec.lo <= plausible.lo) and (spec.hi is None or plausible.hi <= spec.hi), key
+        assert plausible.why.strip() and "Table" not in sources[key], key
+    assert uncertain["contact.stiffness_N_m3"].log_uniform and not uncertain["rotor.com_height_m"].log_uniform
+    assert uncertain["contact.damping_Pa_s_m"].from_unit(0.5) == pytest.approx(math.sqrt(5e4 * 2e6))
+
+
+def test_a_plausible_range_must_be_a_range_inside_the_allowed_one():
+    with pytest.raises(ValueError, match="lo < hi"):
+        Plausible(2.0, 1.0, "why")
+    with pytest.raises(ValueError, match="reason"):
+        Plausible(1.0, 2.0, "")
+    with pytest.raises(ValueError, match="leaves the allowed range"):
+        param(1.0, 0.0, 10.0, source="assumed", plausible=Plausible(0.5, 20.0, "why"))
 
 
 def test_the_default_config_is_the_defaults_as_the_code_writes_them():

@@ -34,6 +34,40 @@ UNIT_SUFFIXES = {
 
 
 @dataclass(frozen=True)
+class Plausible:
+    """The values an unmeasured parameter could plausibly take, and why.
+
+    Attributes
+    ----------
+    lo, hi : the closed plausible range (lo < hi).
+    why : the reason for the range (its source or the physical argument).
+    """
+
+    lo: float
+    hi: float
+    why: str
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.lo) and math.isfinite(self.hi) and self.lo < self.hi) or not self.why:
+            raise ValueError(f"plausible range [{self.lo}, {self.hi}] needs finite lo < hi and a reason")
+
+    @property
+    def log_uniform(self) -> bool:
+        """Whether the range spans a decade or more of positive values (then it is sampled
+        uniformly in its logarithm)."""
+        return self.lo > 0 and self.hi / self.lo >= 10.0
+
+    def from_unit(self, u: float) -> float:
+        """The value at ``u`` ∈ [0, 1] of the range (log-uniform or uniform)."""
+        if self.log_uniform:
+            return float(self.lo * (self.hi / self.lo) ** u)
+        return float(self.lo + (self.hi - self.lo) * u)
+
+    def __str__(self) -> str:
+        return f"[{self.lo:g}, {self.hi:g}]" + (" (log)" if self.log_uniform else "")
+
+
+@dataclass(frozen=True)
 class ParamSpec:
     """What a parameter means and what it accepts (the metadata of a :func:`param` field).
 
@@ -48,6 +82,8 @@ class ParamSpec:
     choices : the allowed values of a text.
     read_only : a ROS parameter that is read once, at start.
     nan_means : what NaN stands for, where NaN is an allowed value.
+    plausible : the plausible range of a parameter without a thesis or datasheet value
+        (None: the default is given, or the parameter is not uncertain).
     """
 
     description: str
@@ -58,6 +94,7 @@ class ParamSpec:
     choices: tuple[str, ...] | None = None
     read_only: bool = False
     nan_means: str = ""
+    plausible: Plausible | None = None
 
     def unit_of(self, name: str) -> str:
         """The unit of field ``name``: the explicit one or its suffix's ("" if neither)."""
@@ -78,9 +115,17 @@ class ParamSpec:
 
 def param(default: Any, lo: float | None = None, hi: float | None = None, *, source: str,
           description: str = "", unit: str | None = None, choices: tuple[str, ...] | None = None,
-          read_only: bool = False, nan_means: str = "") -> Any:
-    """A dataclass field with its :class:`ParamSpec` (see there for the arguments)."""
-    meta = {"spec": ParamSpec(description, source, lo, hi, unit, choices, read_only, nan_means)}
+          read_only: bool = False, nan_means: str = "", plausible: Plausible | None = None) -> Any:
+    """A dataclass field with its :class:`ParamSpec` (see there for the arguments).
+
+    Raises
+    ------
+    ValueError
+        The plausible range leaves the allowed range.
+    """
+    if plausible is not None and ((lo is not None and plausible.lo < lo) or (hi is not None and plausible.hi > hi)):
+        raise ValueError(f"plausible range {plausible} leaves the allowed range [{lo}, {hi}]")
+    meta = {"spec": ParamSpec(description, source, lo, hi, unit, choices, read_only, nan_means, plausible)}
     if isinstance(default, list):
         return field(default_factory=lambda: list(default), metadata=meta)
     return field(default=default, metadata=meta)

@@ -17,7 +17,7 @@ from typing import Any
 
 import yaml
 
-from trum_ros.model.parameter import ParameterError, build, param, spec_of
+from trum_ros.model.parameter import ParameterError, Plausible, build, param, spec_of
 
 
 
@@ -80,7 +80,9 @@ class StatorParams:
         source="assumed: 6 converges the (0,4) frequency to < 0.1 %")
     quality_factor: float = param(
         120.0, 2.0, 1e5, unit="1", description="quality factor Q of the stator's mode (sets the modal damping)",
-        source="assumed: loaded PZT stator Q; the thesis gives none. Sets ~1 µm wave amplitude at 100 Vpp")
+        source="assumed: loaded PZT stator Q; the thesis gives none. Sets ~1 µm wave amplitude at 100 Vpp",
+        plausible=Plausible(50.0, 500.0, "PZT-on-steel stators pressed by a rotor: Q ≈ 50–500 (free ones "
+                                         "500–2000); the thesis gives none"))
     modal_frequency_Hz: float = param(
         0.0, 0.0, 1e7, description="natural frequency of the mode given directly (another motor); "
                                    "0: computed by Rayleigh–Ritz from the geometry and materials",
@@ -118,7 +120,11 @@ class TeethParams:
                                   source="assumed: teeth reach the stator rim")
     height_error_rms_m: float = param(0.0, 0.0, 1e-5, description="rms of a random per-tooth height error "
                                                                   "(an imperfection)",
-                                      source="the perfect motor")
+                                      source="the perfect motor",
+                                      plausible=Plausible(0.0, 100e-9, "lapped tips are flat to ≈ 0.1–1 µm; the "
+                                                                       "friction layer wears in to them, leaving a "
+                                                                       "scatter below the contact's tens of nm of "
+                                                                       "penetration"))
     height_error_seed: int = param(0, 0, 2 ** 31 - 1, unit="1",
                                    description="random seed of the per-tooth height errors",
                                    source="any: no errors by default")
@@ -137,9 +143,13 @@ class RotorParams:
                                        source="section 4.4: 600 g·mm²")
     inertia_tilt_kg_m2: float = param(
         300e-9, 1e-12, 1.0, description="moment of inertia about a diameter (tilt)",
-        source="assumed: flat axisymmetric rotor+arm, perpendicular-axis theorem I_tilt = I_axial/2")
+        source="assumed: flat axisymmetric rotor+arm, perpendicular-axis theorem I_tilt = I_axial/2",
+        plausible=Plausible(200e-9, 450e-9, "a flat body has I_x + I_y = I_axial; the arm makes the two unequal "
+                                            "(the model takes one): 1/3 to 3/4 of I_axial"))
     com_height_m: float = param(0.5e-3, -0.05, 0.05, description="height of the centre of mass above the contact "
-                                                                 "face", source="assumed")
+                                                                 "face", source="assumed",
+                                plausible=Plausible(0.0, 2e-3, "a rotor disc about 1 mm thick with the arm on top: "
+                                                               "0–2 mm above its face"))
     face_cone_angle_rad: float = param(
         0.0, -0.7, 0.7, description="slope of a conical contact face (0: flat)",
         source="assumed flat (a conical rotor face is in Table 4.1)")
@@ -168,7 +178,9 @@ class SpringParams:
     angular_stiffness_Nm_rad: float = param(-1.0, -1.0, 1e4, description="tilt stiffness (−1: the preset's)",
                                             source="Table 4.5 via the preset")
     damping_ratio: float = param(0.02, 0.0, 2.0, unit="1", description="damping ratio of each spring mode",
-                                 source="assumed: light structural damping")
+                                 source="assumed: light structural damping",
+                                 plausible=Plausible(0.005, 0.1, "a steel flexure alone 0.1–1 %; its clamps, the "
+                                                                 "arm's pivot and air add up to a few %"))
     preload_N: float = param(1.0, 0.0, 100.0, description="axial force pressing the rotor onto the teeth",
                              source="design brief: 1 N preload")
 
@@ -178,9 +190,14 @@ class ContactParams:
     """Stator–rotor contact through the rotor's viscoelastic friction layer (5.63, 5.101)."""
 
     stiffness_N_m3: float = param(2.0e12, 1e6, 1e18, description="k_R: contact pressure per penetration (5.63)",
-                                  source="assumed: E/t of a friction layer, E = 0.2 GPa, t = 0.1 mm")
+                                  source="assumed: E/t of a friction layer, E = 0.2 GPa, t = 0.1 mm",
+                                  plausible=Plausible(5e11, 2e13, "E/t of polymer friction layers: E 0.1–2 GPa, "
+                                                                  "t 0.1–0.2 mm"))
     damping_Pa_s_m: float = param(2.0e5, 0.0, 1e12, description="c_V: contact pressure per penetration rate (5.63)",
-                                  source="assumed: a contact damping time c_V/k_R = 0.1 µs (≈ 1/80 wave period)")
+                                  source="assumed: a contact damping time c_V/k_R = 0.1 µs (≈ 1/80 wave period)",
+                                  plausible=Plausible(5e4, 2e6, "c_V = η·k_R/ω: polymer loss factors η 0.02–0.2 "
+                                                                "between the 25 kHz contact modes and the 120 kHz "
+                                                                "wave, at the default k_R"))
     friction_coefficient: float = param(0.3, 0.0, 2.0, unit="1", description="Coulomb friction coefficient μ",
                                         source="section 7.2: μ = 0.3")
     slip_regularization_m_s: float = param(
@@ -233,9 +250,12 @@ class ImperfectionParams:
                                       source="the perfect motor (chapter 6's cases: 1e-5 rad)")
     radial_misalignment_m: float = param(
         0.0, -1e-3, 1e-3, description="offset of the spring's anchor along x: the rotor axis off the stator axis",
-        source="the perfect motor")
+        source="the perfect motor",
+        plausible=Plausible(0.0, 5e-6, "shaft-to-bore fits of a precision assembly: a few µm"))
     axial_clearance_m: float = param(0.0, 0.0, 1e-4, description="free play of the axial spring (the preload "
-                                                                 "still acts)", source="the perfect motor")
+                                                                 "still acts)", source="the perfect motor",
+                                     plausible=Plausible(0.0, 2e-6, "free play of a preloaded spring's seat: "
+                                                                    "0–2 µm"))
 
 
 @dataclass
@@ -403,6 +423,13 @@ def parameter_sources() -> dict[str, str]:
     return out
 
 
+def uncertain_parameters() -> dict[str, Plausible]:
+    """Map ``section.key`` to the plausible range of every parameter that has one (the
+    parameters without a thesis or datasheet value; `trum sweep uncertainty` samples them)."""
+    return {f"{name}.{f.name}": spec_of(f).plausible for name, cls in _SECTION_TYPES.items()
+            for f in dataclasses.fields(cls) if spec_of(f).plausible is not None}
+
+
 def _yaml_scalar(value: Any) -> str:
     """One value as YAML text (NaN as .nan, lists inline)."""
     if isinstance(value, float) and math.isnan(value):
@@ -426,6 +453,8 @@ def params_to_yaml(params: ModelParams, header: str = "") -> str:
             spec = spec_of(f)
             unit = spec.unit_of(f.name)
             lines.append(f"  # {spec.description}" + (f" [{unit}]" if unit else ""))
+            if spec.plausible is not None:
+                lines.append(f"  # plausible {spec.plausible}: {spec.plausible.why}")
             lines.append(f"  {f.name}: {_yaml_scalar(getattr(section, f.name))}  # {spec.source}")
     return "\n".join(lines) + "\n"
 
