@@ -52,6 +52,8 @@ BAD = [
      "unknown parameter nope.x"),
     (["sweep", "monte-carlo", "--out", "{tmp}", "--workers", "-1"], "zero or positive"),
     (["sweep", "cases", "--out", "{tmp}", "--workers", "0", "--config", "x.yaml"], "--set, not --config"),
+    (["sweep", "uncertainty", "--out", "{tmp}", "--workers", "0", "--cases", "case1,case9"], "choose from case1"),
+    (["sweep", "uncertainty", "--out", "{tmp}", "--workers", "0", "--samples", "0"], "at least 1"),
     (["sim", "--model", "x"], "invalid choice: 'x'"),
     (["sim", "--record", "a.mcap", "--no-record"], "not allowed with argument --record"),
     (["sim", "--publish-rate", "0"], "must be a positive number"),

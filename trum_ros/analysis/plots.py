@@ -4,7 +4,8 @@ Figures of one run follow the thesis: time signal and spectrum per DOF (Figs 6.3
 X–Y trajectories of the rotor's lateral displacement and tilt rate (Figs 6.51–6.58), and
 rotor speed, stator modal amplitude and axial height over time (Figs 7.1–7.4). Figures of
 studies: speed–, efficiency– and power–torque curves (Figs 7.8–7.14), case bar charts
-(Tables 6.6–6.7) and Monte Carlo histograms with the parameter ranking.
+(Tables 6.6–6.7), Monte Carlo histograms with the parameter ranking, and the uncertainty
+study's bands beside the thesis and its tornado charts.
 """
 
 from __future__ import annotations
@@ -194,4 +195,86 @@ def plot_trends(summary: Sequence[Mapping[str, float]], label: str, path: Path) 
         ax.plot(values, [abs(s[key]) * scale for s in summary], "o-")
         ax.set(xlabel=label, ylabel=ylabel)
         ax.grid(alpha=0.3)
+    return _save(fig, path)
+
+
+def plot_bands(outputs: Mapping[str, Mapping[str, np.ndarray]], titles: Mapping[str, str],
+               references: Mapping[str, Sequence[tuple[str, float, float]]], title: str, path: Path) -> Path:
+    """Histograms of each output over the samples, one colour per group (case), on a log
+    axis where the values span a decade, with the thesis's values as shaded bands.
+
+    Parameters
+    ----------
+    outputs : output name -> {group: sample values}.
+    titles : output name -> panel title.
+    references : output name -> [(label, low, high)] drawn as bands (a line where low = high).
+    title : figure title.
+    path : PNG to write.
+    """
+    n = len(outputs)
+    columns = min(n, 4)
+    rows = -(-n // columns)
+    fig = Figure(figsize=(4.4 * columns, 3.6 * rows))
+    axes = np.asarray(fig.subplots(rows, columns)).ravel()
+    for ax, (name, groups) in zip(axes, outputs.items()):
+        finite = np.concatenate([v[np.isfinite(v)] for v in groups.values()] or [np.array([])])
+        refs = list(references.get(name, ()))
+        span = np.concatenate([finite, np.array([v for r in refs for v in r[1:]])])
+        log = span.size > 1 and span.min() > 0 and span.max() / span.min() >= 10
+        if span.size == 0:
+            ax.set_title(titles[name], fontsize=9)
+            continue
+        lo, hi = span.min(), span.max()
+        bins = (np.geomspace(lo, hi, 16) if log else np.linspace(lo, hi, 16)) if hi > lo else 8
+        for group, values in groups.items():
+            ax.hist(values[np.isfinite(values)], bins=bins, alpha=0.55, label=group)
+        for k, (label, low, high) in enumerate(refs):
+            colour = f"C{k + 5}"
+            if high > low:
+                ax.axvspan(low, high, color=colour, alpha=0.15, label=label)
+            else:
+                ax.axvline(low, color=colour, ls="--", lw=1.0, label=label)
+        if log:
+            ax.set_xscale("log")
+        ax.set(ylabel="samples")
+        ax.set_title(titles[name], fontsize=9)
+        ax.legend(fontsize=6)
+    for ax in axes[n:]:
+        ax.set_visible(False)
+    fig.suptitle(title)
+    return _save(fig, path)
+
+
+def plot_tornado(ranks: Mapping[str, Mapping[str, float]], titles: Mapping[str, str], samples: int, title: str,
+                 path: Path) -> Path:
+    """Tornado charts: per output, each parameter's Spearman ρ, largest |ρ| on top, with
+    the band |ρ| < 1.96/√(n − 1) that uncorrelated inputs fall in 95 % of the time.
+
+    Parameters
+    ----------
+    ranks : output name -> {parameter key: ρ}.
+    titles : output name -> panel title.
+    samples : the n the correlations were computed from.
+    title : figure title.
+    path : PNG to write.
+    """
+    n = len(ranks)
+    columns = min(n, 4)
+    rows = -(-n // columns)
+    fig = Figure(figsize=(4.4 * columns, 3.4 * rows))
+    axes = np.asarray(fig.subplots(rows, columns)).ravel()
+    noise = 1.96 / np.sqrt(max(samples - 1, 1))
+    for ax, (name, rho) in zip(axes, ranks.items()):
+        keys = [key for key in rho if np.isfinite(rho[key])][::-1]
+        values = [rho[key] for key in keys]
+        ax.barh([key.split(".")[-1] for key in keys], values,
+                color=["tab:red" if v > 0 else "tab:blue" for v in values])
+        ax.axvspan(-noise, noise, color="0.8", alpha=0.5)
+        ax.axvline(0.0, color="k", lw=0.6)
+        ax.set(xlim=(-1, 1), xlabel="Spearman ρ")
+        ax.set_title(titles[name], fontsize=9)
+        ax.tick_params(axis="y", labelsize=7)
+    for ax in axes[n:]:
+        ax.set_visible(False)
+    fig.suptitle(title)
     return _save(fig, path)

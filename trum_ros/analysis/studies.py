@@ -29,6 +29,7 @@ from trum_ros.analysis.speed_torque import no_load_speed_rad_s
 from trum_ros.analysis.sweep import DaskRunner, InProcessRunner, Progress, held_spin_point
 from trum_ros.model.params import ModelParams, ParameterError, params_from_dict, params_to_dict
 from trum_ros.model.runs import run_model
+from trum_ros.model.trajectory import Trajectory
 
 Runner = InProcessRunner | DaskRunner
 ProgressFactory = Callable[[str], Progress | None]
@@ -120,7 +121,13 @@ def speed_torque_study(params: ModelParams, key: str, values: Sequence[float], r
 # --- vibration of one run (Tables 6.2–6.7) ----------------------------------------------
 
 def vibration_metrics(params: ModelParams, model: str, *, duration_s: float, settle_s: float) -> dict:
-    """Run ``params`` and measure the arm tip's ripple and ultrasonic amplitudes.
+    """Run ``params`` and measure the arm tip's ripple and ultrasonic amplitudes after
+    ``settle_s`` (:func:`trajectory_vibration`)."""
+    return trajectory_vibration(run_model(model, params, duration_s)[0].window(settle_s))
+
+
+def trajectory_vibration(traj: Trajectory) -> dict:
+    """The arm tip's ripple and ultrasonic amplitudes in a run's window ``traj``.
 
     Returns
     -------
@@ -130,7 +137,6 @@ def vibration_metrics(params: ModelParams, model: str, *, duration_s: float, set
     ripple ``rotor_ripple_x_nm``, ``rotor_ripple_y_nm`` and its tilt's drive line
     ``tilt_drive_urad``, and the mean speed ``omega_z_rad_s``.
     """
-    traj = run_model(model, params, duration_s)[0].window(settle_s)
     fs = traj.sample_rate_Hz
     f_drive = float(np.median(traj.drive_frequency_Hz))
     tip = detrend(traj.arm_tip_vibration_m, axis=0)

@@ -14,14 +14,17 @@ from trum_ros.analysis.studies import (DEFAULT_DISTRIBUTIONS, SPEED_TORQUE_PARAM
                                        VIBRATION_OUTPUTS, Distribution)
 from trum_ros.analysis.spectrum import RIPPLE_BAND_HZ
 from trum_ros.analysis.sweep import make_runner
+from trum_ros.analysis.uncertainty import DESIGNS, OUTPUTS, STARTS, THESIS_REFERENCES, draw_uncertain, uncertainty_study
+from trum_ros.analysis.uncertainty_report import summary_markdown
 from trum_ros.cli.arguments import UsageError, finite_float, nonnegative_float, nonnegative_int, positive_float
 from trum_ros.cli.examples import Example, render_epilog
-from trum_ros.model.params import ModelParams, load_params
+from trum_ros.model.params import ModelParams, load_params, uncertain_parameters
 from trum_ros.model.runs import MODELS
 from trum_ros.progress import ProgressLine
 from trum_ros.resources import config_path
 
-HELP = "parameter studies: speed-torque families, the thesis cases, Monte Carlo tolerances"
+HELP = ("parameter studies: speed-torque families, the thesis cases, Monte Carlo tolerances, bands over the "
+        "uncertain parameters")
 #: The test's quick motor (72 contact nodes) and short vibration runs.
 _FEW_NODES = ("--set", "contact.nodes_per_tooth=2", "--set", "contact.nodes_radial=1")
 _SHORT_RUNS = ("--duration", "0.003", "--settle", "0.001")
@@ -38,24 +41,31 @@ EXAMPLES = (
             replace={"--samples": "2", "--scheduler": TEST_SCHEDULER}, quick=(*_SHORT_RUNS, *_FEW_NODES)),
     Example("trum sweep monte-carlo --samples 8 --workers 0 --set contact.nodes_per_tooth=4 --out runs/mc_small",
             replace={"--samples": "2"}, quick=(*_SHORT_RUNS, "--set", "contact.nodes_radial=1")),
+    Example("trum sweep uncertainty --samples 24 --seed 1 --workers 2 --out runs/uncertainty",
+            replace={"--samples": "1", "--workers": "0"},
+            quick=("--cases", "case1", *_SHORT_RUNS, "--off-duration", "0.001", "--set", "contact.nodes_radial=1")),
 )
 EPILOG = render_epilog(EXAMPLES, """\
-Every study writes results.json, CSV tables, PNG figures and index.html into --out.
+Every study writes results.json, CSV tables, PNG figures and index.html into --out;
+uncertainty also summary.md (docs/uncertainty.md explains it).
 The same --seed gives the same numbers in process (--workers 0), on the local cluster
 and on a remote scheduler.""")
 
-STUDIES = ("speed-torque", "cases", "monte-carlo")
+STUDIES = ("speed-torque", "cases", "monte-carlo", "uncertainty")
+#: the studies that run the thesis cases (config/thesis_case1..4.yaml)
+CASE_STUDIES = ("cases", "uncertainty")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("study", choices=STUDIES, help="which study")
     parser.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
     parser.add_argument("--config", type=Path, default=None,
-                        help="base parameter YAML (default: hdd_pull_spring; the cases study uses "
-                             "the thesis_case1..4 configs)")
+                        help="base parameter YAML (default: hdd_pull_spring; the cases and uncertainty "
+                             "studies use the thesis_case1..4 configs)")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                         help="override one parameter of every run (repeatable)")
-    parser.add_argument("--model", choices=MODELS, default="resolved", help="integrator (default resolved)")
+    parser.add_argument("--model", choices=MODELS, default=None,
+                        help="integrator (default resolved; averaged for uncertainty)")
     where = parser.add_mutually_exclusive_group()
     where.add_argument("--workers", type=nonnegative_int, default=None, metavar="N",
                        help="LocalCluster worker processes (default: CPU count; 0: in process)")
@@ -69,22 +79,33 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     st.add_argument("--speeds", type=nonnegative_int, default=6, metavar="N", help="speeds per curve, stall to no load (default 6)")
     st.add_argument("--guess", type=finite_float, default=-100.0, metavar="RAD_S",
                     help="start of the no-load speed search; its sign is the spin direction (default -100)")
-    vib = parser.add_argument_group("cases and monte-carlo")
+    vib = parser.add_argument_group("cases, monte-carlo and uncertainty")
     vib.add_argument("--duration", type=positive_float, default=None, metavar="SECONDS",
-                     help="run length (default 0.03 for cases, 0.02 for monte-carlo)")
+                     help="run length (default 0.03 for cases, 0.02 for monte-carlo; uncertainty: the drive-on "
+                          "part, 0.02)")
     vib.add_argument("--settle", type=nonnegative_float, default=0.005, metavar="SECONDS",
                      help="settling skipped before measuring (default 0.005)")
     vib.add_argument("--initial-spin", type=finite_float, default=-100.0, metavar="RAD_S",
-                     help="rotor spin at t = 0, near the no-load speed to skip the spin-up (default -100)")
+                     help="rotor spin at t = 0, near the no-load speed to skip the spin-up (default -100; "
+                          "uncertainty: its warm start)")
     vib.add_argument("--scatter-rms", type=nonnegative_float, default=10e-9, metavar="M",
                      help="cases: tooth-height scatter RMS of the second set of runs (default 10e-9; 0: none)")
     vib.add_argument("--scatter-seed", type=nonnegative_int, default=7, help="cases: seed of that scatter (default 7)")
-    vib.add_argument("--samples", type=nonnegative_int, default=32, metavar="N", help="monte-carlo: samples (default 32)")
-    vib.add_argument("--seed", type=nonnegative_int, default=0, help="monte-carlo: seed of the draws (default 0)")
+    vib.add_argument("--samples", type=nonnegative_int, default=32, metavar="N",
+                     help="monte-carlo, uncertainty: samples (default 32)")
+    vib.add_argument("--seed", type=nonnegative_int, default=0,
+                     help="monte-carlo, uncertainty: seed of the draws (default 0)")
     vib.add_argument("--dist", action="append", default=[], metavar="KEY=KIND:A:B",
                      help="monte-carlo: a drawn parameter, KIND normal (A mean, B SD) or uniform "
                           "(A low, B high); repeatable; default: "
                           + "; ".join(str(d) for d in DEFAULT_DISTRIBUTIONS))
+    unc = parser.add_argument_group("uncertainty (every parameter with a plausible range, sampled within it)")
+    unc.add_argument("--design", choices=DESIGNS, default="lhs",
+                     help="Latin hypercube or scrambled Sobol (best with a power-of-2 --samples); default lhs")
+    unc.add_argument("--cases", default=",".join(THESIS_CASES), metavar="C1,C2,...",
+                     help=f"thesis cases to run (default {','.join(THESIS_CASES)})")
+    unc.add_argument("--off-duration", type=positive_float, default=0.01, metavar="SECONDS",
+                     help="drive-off run after the drive-on one, for the switch-off transient (default 0.01)")
 
 
 def command_line(args: argparse.Namespace) -> str:
@@ -108,6 +129,9 @@ def command_line(args: argparse.Namespace) -> str:
         parts += ["--samples", str(args.samples), "--seed", str(args.seed)]
         for dist in args.dist:
             parts += ["--dist", dist]
+    if args.study == "uncertainty":
+        parts += ["--samples", str(args.samples), "--seed", str(args.seed), "--design", args.design,
+                  "--cases", args.cases, "--off-duration", repr(args.off_duration)]
     return shlex.join(parts)
 
 
@@ -149,7 +173,8 @@ def _duration(args: argparse.Namespace) -> float:
     UsageError
         The measured window is shorter than one period of the band's top frequency.
     """
-    duration = {"cases": 0.03, "monte-carlo": 0.02}[args.study] if args.duration is None else args.duration
+    duration = {"cases": 0.03, "monte-carlo": 0.02, "uncertainty": 0.02}[args.study] if args.duration is None \
+        else args.duration
     if duration - args.settle < 1.0 / RIPPLE_BAND_HZ[1]:
         raise UsageError(f"--duration {duration:g} s leaves {max(0.0, duration - args.settle) * 1e3:.3g} ms after "
                          f"--settle {args.settle:g} s; the ripple band ({RIPPLE_BAND_HZ[0]:g}-{RIPPLE_BAND_HZ[1]:g} Hz) "
@@ -169,6 +194,12 @@ def _check(args: argparse.Namespace, base: ModelParams) -> None:
         _swept(args, base)
         return
     _duration(args)
+    if args.study == "uncertainty":
+        if args.samples < 1:
+            raise UsageError(f"--samples {args.samples}: need at least 1")
+        for case in _case_params(args).values():
+            for values in draw_uncertain(uncertain_parameters(), args.samples, args.seed, args.design):
+                studies.with_values(case, values)
     if args.study == "monte-carlo":
         if args.samples < 1:
             raise UsageError(f"--samples {args.samples}: need at least 1")
@@ -194,10 +225,27 @@ def _speed_torque(args: argparse.Namespace, runner, base: ModelParams) -> tuple[
     return result, sections, images
 
 
+def _chosen_cases(args: argparse.Namespace) -> list[str]:
+    """The thesis cases a study runs: all for cases, --cases for uncertainty.
+
+    Raises
+    ------
+    UsageError
+        An unknown or no case.
+    """
+    if args.study != "uncertainty":
+        return list(THESIS_CASES)
+    chosen = [c.strip() for c in args.cases.split(",") if c.strip()]
+    unknown = [c for c in chosen if c not in THESIS_CASES]
+    if unknown or not chosen:
+        raise UsageError(f"--cases {args.cases!r}: choose from {', '.join(THESIS_CASES)}")
+    return chosen
+
+
 def _case_params(args: argparse.Namespace) -> dict[str, ModelParams]:
     spin = [f"solver.initial_spin_rad_s={args.initial_spin}"]
-    return {case: load_params(config_path(f"{name}.yaml"), spin + args.overrides)
-            for case, (name, _, _) in THESIS_CASES.items()}
+    return {case: load_params(config_path(f"{THESIS_CASES[case][0]}.yaml"), spin + args.overrides)
+            for case in _chosen_cases(args)}
 
 
 def _cases(args: argparse.Namespace, runner, _base: ModelParams) -> tuple[dict, list[tuple[str, str]], list[Path]]:
@@ -245,7 +293,39 @@ def _monte_carlo(args: argparse.Namespace, runner, base: ModelParams) -> tuple[d
     return result, sections, images
 
 
-_RUNNERS = {"speed-torque": _speed_torque, "cases": _cases, "monte-carlo": _monte_carlo}
+def _uncertainty(args: argparse.Namespace, runner, _base: ModelParams) -> tuple[dict, list[tuple[str, str]], list[Path]]:
+    from trum_ros.analysis import plots, report
+
+    result = uncertainty_study(_case_params(args), runner, samples=args.samples, seed=args.seed, design=args.design,
+                               model=args.model, warm_spin_rad_s=args.initial_spin, on_s=_duration(args),
+                               settle_s=args.settle, off_s=args.off_duration, progress=_progress(args.quiet))
+    rows = result["rows"]
+    report.write_csv(args.out / "samples.csv", rows)
+    bands = [{"start": start, "case": case, "output": name, **stats}
+             for start, by_case in result["statistics"].items() for case, by_name in by_case.items()
+             for name, stats in by_name.items()]
+    report.write_csv(args.out / "bands.csv", bands)
+    ranking = [{"start": start, "output": name, "parameter": key, "spearman_rho": rho}
+               for start, by_name in result["ranking"].items() for name, ranks in by_name.items()
+               for key, rho in ranks.items()]
+    report.write_csv(args.out / "ranking.csv", ranking)
+    images = []
+    for start in STARTS:
+        outputs = {name: {case: np.array([r[name] for r in rows if r["start"] == start and r["case"] == case])
+                          for case in result["cases"]} for name in OUTPUTS}
+        images.append(plots.plot_bands(outputs, OUTPUTS, THESIS_REFERENCES, f"{start} start: {args.samples} samples",
+                                       args.out / f"bands_{start}.png"))
+        images.append(plots.plot_tornado(result["ranking"][start], OUTPUTS, args.samples,
+                                         f"{start} start: sensitivities (pooled over the cases)",
+                                         args.out / f"tornado_{start}.png"))
+    (args.out / "summary.md").write_text(summary_markdown(result, command_line(args)) + "\n", encoding="utf-8")
+    sections = [("Bands (median, 5-95 %)", report.html_table(bands)),
+                ("Sensitivities (Spearman rank correlation, pooled over the cases)", report.html_table(ranking)),
+                ("Runs", report.html_table(rows))]
+    return result, sections, images
+
+
+_RUNNERS = {"speed-torque": _speed_torque, "cases": _cases, "monte-carlo": _monte_carlo, "uncertainty": _uncertainty}
 
 _INTROS = {
     "speed-torque": "Held-spin speed-torque points from stall to the no-load speed for each value of one "
@@ -255,12 +335,17 @@ _INTROS = {
              "seeded tooth-height scatter (the perfect-period cases have no drive line by symmetry).",
     "monte-carlo": "Random assembly tolerances drawn from the listed distributions; arm-tip ripple and drive-line "
                    "amplitudes, and the inputs ranked by Spearman rank correlation with each output.",
+    "uncertainty": "The parameters without a thesis or datasheet value sampled within their plausible ranges, on "
+                   "each thesis case, warm (near the running speed) and cold (from rest), each followed by a "
+                   "switch-off; bands (median, 5-95 %) beside the thesis and the sensitivities (summary.md).",
 }
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.study == "cases" and args.config is not None:
-        raise UsageError("the cases study runs config/thesis_case1..4.yaml; change them with --set, not --config")
+    if args.study in CASE_STUDIES and args.config is not None:
+        raise UsageError(f"the {args.study} study runs config/thesis_case1..4.yaml; change them with --set, not --config")
+    if args.model is None:
+        args.model = "averaged" if args.study == "uncertainty" else "resolved"
     base = load_params(args.config, args.overrides)
     _check(args, base)
     from trum_ros.analysis import report
