@@ -227,7 +227,7 @@ def plot_bands(outputs: Mapping[str, Mapping[str, np.ndarray]], titles: Mapping[
         lo, hi = span.min(), span.max()
         bins = (np.geomspace(lo, hi, 16) if log else np.linspace(lo, hi, 16)) if hi > lo else 8
         for group, values in groups.items():
-            ax.hist(values[np.isfinite(values)], bins=bins, alpha=0.55, label=group)
+            ax.hist(values[np.isfinite(values)], bins=bins, histtype="step", lw=1.4, label=group)
         for k, (label, low, high) in enumerate(refs):
             colour = f"C{k + 5}"
             if high > low:

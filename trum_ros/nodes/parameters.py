@@ -6,7 +6,7 @@ declared alike (:func:`declare_fields` declares a whole dataclass). For the ``si
 every field of :class:`~trum_ros.model.params.ModelParams` but the ``drive`` and ``load``
 sections (commands arrive on ``cmd/drive`` and ``cmd/load`` only) becomes a parameter with
 its dotted name (``spring.preload_N``), its type, a description that says where the default
-comes from, and its range as a ``FloatingPointRange`` or ``IntegerRange``. The config file
+comes from (and, for an unmeasured one, its plausible range), and its range as a ``FloatingPointRange`` or ``IntegerRange``. The config file
 gives the defaults; ``--ros-args -p spring.preload_N:=1.5`` overrides them.
 """
 
@@ -48,6 +48,8 @@ def descriptor(name: str, f: dataclasses.Field, additional_constraints: str = ""
     text = spec.description + (f" [{unit}]" if unit and unit != "1" else "")
     if spec.source:
         text += f" (default: {spec.source})"
+    if spec.plausible is not None:
+        text += f"; plausible {spec.plausible}: {spec.plausible.why}"
     desc = ParameterDescriptor(name=name, description=text.strip(), read_only=spec.read_only,
                                additional_constraints="; ".join(
                                    c for c in (spec.allowed() if spec.choices else "", additional_constraints) if c))
