@@ -55,8 +55,10 @@ def test_the_study_gives_the_same_numbers_in_process_and_on_a_two_worker_cluster
         distributed = uncertainty_study(case, runner, **kwargs)
     # bit for bit: repr writes every float exactly, and NaN (no ripple line) as nan
     assert repr(distributed["rows"]) == repr(local["rows"])
+    assert repr(distributed["nominal"]) == repr(local["nominal"])
     assert repr(distributed["ranking"]) == repr(local["ranking"])
-    assert len(local["rows"]) == 4 * 2 and local["failed"] == 0
+    assert len(local["rows"]) == 4 * 2 and len(local["nominal"]) == 2 and local["failed"] == 0
+    assert local["nominal"][0]["contact.damping_Pa_s_m"] == 2e5  # the case's own value, undrawn
     warm = [row for row in local["rows"] if row["start"] == "warm"]
     cold = [row for row in local["rows"] if row["start"] == "cold"]
     # a warm start runs near its initial speed, a cold one is still spinning up

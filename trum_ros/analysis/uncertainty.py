@@ -13,7 +13,8 @@ case (Table 6.1: its spring and imperfections), and runs every (sample, case) tw
 Each run gives the arm tip's ripple (largest line of the across-track tip x in
 100–3000 Hz) and its frequency, the drive line at the tip, the largest tilt after
 ``settle_s`` (:func:`run_metrics`) and, after the switch-off, the largest tilt and its
-growth rate. The statistics are the median and the 5–95 % band per (case, start); the
+growth rate. The statistics are the median and the 5–95 % band per (case, start), beside the run
+with every parameter at the case's own value (``nominal``); the
 sensitivities are Spearman rank correlations of each output with each parameter, pooled
 over the cases with the output ranked within its case (so the cases' different levels do
 not count as an effect). The draws depend only on the seed, the design and the sample
@@ -64,6 +65,14 @@ THESIS_REFERENCES: dict[str, tuple[tuple[str, float, float], ...]] = {
                             ("thesis experiments (1-4x the simulated 6.7 nm)", 6.7, 26.8)),
     "ultrasonic_radial_nm": (("thesis model, cases 3-4 rotor x (Tables 6.4-6.5)", 1.184, 1.79),
                              ("thesis experiments (Table 6.6)", 2.5, 3.2)),
+}
+
+
+#: Combinations of sampled parameters ranked beside them: name -> (numerator, denominator).
+#: The contact's damping time c_V/k_R sets the damping of its modes (ζ = ω·c_V/(2·k_R)),
+#: which neither parameter does alone while both are drawn.
+DERIVED_INPUTS: dict[str, tuple[str, str]] = {
+    "contact.damping_time_s": ("contact.damping_Pa_s_m", "contact.stiffness_N_m3"),
 }
 
 
@@ -186,30 +195,43 @@ def uncertainty_study(case_params: Mapping[str, ModelParams], runner: Runner, *,
     Returns
     -------
     dict with ``parameters`` (key -> default, range, log or not, why), ``rows`` (one per
-    sample, case and start: the drawn values and :func:`run_metrics`), ``statistics``
-    (start -> case -> output -> :func:`band`), ``ranking`` (start -> output -> {key: ρ}),
-    ``failed`` (runs that stopped) and the study's settings.
+    sample, case and start: the drawn values and :func:`run_metrics`), ``nominal`` (the
+    same for each case's own values, undrawn), ``statistics`` (start -> case -> output ->
+    :func:`band` of the samples plus ``default``, the nominal run's value), ``ranking``
+    (start -> output -> {key: ρ}), ``failed`` (runs that stopped) and the study's settings.
+    The rows and the ranking also hold the :data:`DERIVED_INPUTS` whose parameters are drawn.
     """
     ranges = dict(uncertain_parameters() if ranges is None else ranges)
     draws = draw_uncertain(ranges, samples, seed, design)
     grid = [(i, case, start) for i in range(samples) for case in case_params for start in STARTS]
     measure = functools.partial(run_metrics, model=model, warm_spin_rad_s=warm_spin_rad_s, on_s=on_s,
                                 settle_s=settle_s, off_s=off_s)
+    nominal_grid = [(case, start) for case in case_params for start in STARTS]
     tasks = [(with_values(case_params[case], draws[i]), start) for i, case, start in grid]
-    results = runner.map(measure, tasks, progress("uncertainty runs"))
-    rows = [{"sample": i, "case": case, "start": start, **draws[i], **r} for (i, case, start), r in zip(grid, results)]
+    results = runner.map(measure, tasks + [(case_params[case], start) for case, start in nominal_grid],
+                         progress("uncertainty runs"))
+    derived = {name: keys for name, keys in DERIVED_INPUTS.items() if set(keys) <= set(ranges)}
+    combined = [{name: d[a] / d[b] for name, (a, b) in derived.items()} for d in draws]
+    rows = [{"sample": i, "case": case, "start": start, **draws[i], **combined[i], **r}
+            for (i, case, start), r in zip(grid, results)]
+    nominal = [{"case": case, "start": start, **{key: _value(case_params[case], key) for key in ranges}, **r}
+               for (case, start), r in zip(nominal_grid, results[len(grid):])]
     statistics = {start: {case: {name: band(np.array([r[name] for r in rows if r["start"] == start
                                                       and r["case"] == case])) for name in OUTPUTS}
                           for case in case_params} for start in STARTS}
-    ranking = {start: {name: pooled_rank_correlations([r for r in rows if r["start"] == start], list(ranges), name)
+    for row in nominal:
+        for name in OUTPUTS:
+            statistics[row["start"]][row["case"]][name]["default"] = row[name]
+    inputs = [*ranges, *derived]
+    ranking = {start: {name: pooled_rank_correlations([r for r in rows if r["start"] == start], inputs, name)
                        for name in OUTPUTS} for start in STARTS}
     defaults = ModelParams()
     parameters = {key: {"default": _value(defaults, key), "lo": p.lo, "hi": p.hi, "log_uniform": p.log_uniform,
                         "why": p.why} for key, p in ranges.items()}
     return {"model": model, "design": design, "seed": seed, "samples": samples, "cases": list(case_params),
             "warm_spin_rad_s": warm_spin_rad_s, "on_s": on_s, "settle_s": settle_s, "off_s": off_s,
-            "parameters": parameters, "rows": rows, "statistics": statistics, "ranking": ranking,
-            "failed": sum(1 for r in rows if r["error"])}
+            "parameters": parameters, "rows": rows, "nominal": nominal, "statistics": statistics,
+            "ranking": ranking, "failed": sum(1 for r in rows + nominal if r["error"])}
 
 
 def _value(params: ModelParams, key: str) -> float:

@@ -16,9 +16,8 @@ def _g(value: float) -> str:
 
 
 def _band(stats: Mapping[str, float]) -> str:
-    if stats["n"] == 0:
-        return "– (no value)"
-    return f"{_g(stats['median'])} [{_g(stats['p05'])}, {_g(stats['p95'])}]"
+    text = "– (no value)" if stats["n"] == 0 else f"{_g(stats['median'])} [{_g(stats['p05'])}, {_g(stats['p95'])}]"
+    return text + f"; default {_g(stats['default'])}"
 
 
 def _references(name: str) -> str:
@@ -37,7 +36,8 @@ def summary_markdown(result: Mapping, command: str) -> str:
     runs = len(result["rows"])
     lines = ["# Uncertainty study", "", f"`{command}`", "",
              f"{result['samples']} samples ({result['design']}, seed {result['seed']}) × {len(cases)} cases × "
-             f"{len(STARTS)} starts = {runs} runs of the {result['model']} model; {result['failed']} stopped early "
+             f"{len(STARTS)} starts = {runs} runs of the {result['model']} model, and one per case and start at "
+             f"the case's own values; {result['failed']} stopped early "
              f"(their values are left out). Warm start at {result['warm_spin_rad_s']:g} rad/s, cold from rest; "
              f"drive on {1e3 * result['on_s']:g} ms (measured after {1e3 * result['settle_s']:g} ms), then off "
              f"{1e3 * result['off_s']:g} ms.", "", "## Uncertain parameters", ""]
@@ -45,7 +45,7 @@ def summary_markdown(result: Mapping, command: str) -> str:
                     [[f"`{key}`", _g(p["default"]), f"{_g(p['lo'])} – {_g(p['hi'])}",
                       "log-uniform" if p["log_uniform"] else "uniform", p["why"]]
                      for key, p in result["parameters"].items()])
-    lines += ["", "## Bands: median [5 %, 95 %]", ""]
+    lines += ["", "## Bands: median [5 %, 95 %] of the samples; the run at the case's own values", ""]
     for start in STARTS:
         lines += [f"### {start} start", ""]
         lines += _table(["output", *cases, "thesis"],

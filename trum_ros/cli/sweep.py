@@ -301,6 +301,7 @@ def _uncertainty(args: argparse.Namespace, runner, _base: ModelParams) -> tuple[
                                settle_s=args.settle, off_s=args.off_duration, progress=_progress(args.quiet))
     rows = result["rows"]
     report.write_csv(args.out / "samples.csv", rows)
+    report.write_csv(args.out / "nominal.csv", result["nominal"])
     bands = [{"start": start, "case": case, "output": name, **stats}
              for start, by_case in result["statistics"].items() for case, by_name in by_case.items()
              for name, stats in by_name.items()]
@@ -321,6 +322,7 @@ def _uncertainty(args: argparse.Namespace, runner, _base: ModelParams) -> tuple[
     (args.out / "summary.md").write_text(summary_markdown(result, command_line(args)) + "\n", encoding="utf-8")
     sections = [("Bands (median, 5-95 %)", report.html_table(bands)),
                 ("Sensitivities (Spearman rank correlation, pooled over the cases)", report.html_table(ranking)),
+                ("Runs at the cases' own values", report.html_table(result["nominal"])),
                 ("Runs", report.html_table(rows))]
     return result, sections, images
 
