@@ -124,11 +124,12 @@ def run_metrics(params: ModelParams, start: str, *, model: str, warm_spin_rad_s:
     -------
     dict with the :func:`~trum_ros.analysis.studies.trajectory_vibration` metrics of the
     drive-on window after ``settle_s``, ``ripple_line_Hz`` (their ``ripple_frequency_Hz``,
-    NaN where the band's largest value sits at its edge: no line), ``tilt_peak_urad`` (the largest tilt there),
-    ``off_tilt_peak_urad`` and ``off_tilt_rate_1_s`` (the largest tilt after the
+    NaN where the band's largest value sits at its edge: no line), ``tilt_peak_urad`` (the
+    largest tilt there), ``off_tilt_peak_urad`` and ``off_tilt_rate_1_s`` (the largest tilt after the
     switch-off, and ln(largest tilt in the off window's last third / in its first third)
     over the two thirds between them: > 0 grows, < 0 decays), ``off_omega_z_rad_s`` (the
-    spin at the end) and ``error`` ("" or why the run stopped; its metrics are then NaN).
+    spin at the end) and ``error`` ("" or why the run stopped; it then holds only the
+    :data:`OUTPUTS`, NaN, and the study fills in the other keys as NaN).
     """
     spin = warm_spin_rad_s if start == "warm" else 0.0
     params = with_values(params, {"solver.initial_spin_rad_s": spin})
@@ -212,6 +213,8 @@ def uncertainty_study(case_params: Mapping[str, ModelParams], runner: Runner, *,
                          progress("uncertainty runs"))
     derived = {name: keys for name, keys in DERIVED_INPUTS.items() if set(keys) <= set(ranges)}
     combined = [{name: d[a] / d[b] for name, (a, b) in derived.items()} for d in draws]
+    keys = list(dict.fromkeys(key for r in results for key in r))  # a stopped run lacks some
+    results = [{key: r.get(key, math.nan) for key in keys} for r in results]
     rows = [{"sample": i, "case": case, "start": start, **draws[i], **combined[i], **r}
             for (i, case, start), r in zip(grid, results)]
     nominal = [{"case": case, "start": start, **{key: _value(case_params[case], key) for key in ranges}, **r}

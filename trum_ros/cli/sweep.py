@@ -14,7 +14,8 @@ from trum_ros.analysis.studies import (DEFAULT_DISTRIBUTIONS, SPEED_TORQUE_PARAM
                                        VIBRATION_OUTPUTS, Distribution)
 from trum_ros.analysis.spectrum import RIPPLE_BAND_HZ
 from trum_ros.analysis.sweep import make_runner
-from trum_ros.analysis.uncertainty import DESIGNS, OUTPUTS, STARTS, THESIS_REFERENCES, draw_uncertain, uncertainty_study
+from trum_ros.analysis.uncertainty import (DESIGNS, OUTPUTS, STARTS, THESIS_REFERENCES, draw_uncertain,
+                                           uncertainty_study)
 from trum_ros.analysis.uncertainty_report import summary_markdown
 from trum_ros.cli.arguments import UsageError, finite_float, nonnegative_float, nonnegative_int, positive_float
 from trum_ros.cli.examples import Example, render_epilog
@@ -293,7 +294,8 @@ def _monte_carlo(args: argparse.Namespace, runner, base: ModelParams) -> tuple[d
     return result, sections, images
 
 
-def _uncertainty(args: argparse.Namespace, runner, _base: ModelParams) -> tuple[dict, list[tuple[str, str]], list[Path]]:
+def _uncertainty(args: argparse.Namespace, runner,
+                 _base: ModelParams) -> tuple[dict, list[tuple[str, str]], list[Path]]:
     from trum_ros.analysis import plots, report
 
     result = uncertainty_study(_case_params(args), runner, samples=args.samples, seed=args.seed, design=args.design,
@@ -345,7 +347,8 @@ _INTROS = {
 
 def run(args: argparse.Namespace) -> int:
     if args.study in CASE_STUDIES and args.config is not None:
-        raise UsageError(f"the {args.study} study runs config/thesis_case1..4.yaml; change them with --set, not --config")
+        raise UsageError(f"the {args.study} study runs config/thesis_case1..4.yaml; change them with --set, "
+                         "not --config")
     if args.model is None:
         args.model = "averaged" if args.study == "uncertainty" else "resolved"
     base = load_params(args.config, args.overrides)
