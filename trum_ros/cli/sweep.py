@@ -55,6 +55,8 @@ and on a remote scheduler.""")
 STUDIES = ("speed-torque", "cases", "monte-carlo", "uncertainty")
 #: the studies that run the thesis cases (config/thesis_case1..4.yaml)
 CASE_STUDIES = ("cases", "uncertainty")
+#: the studies that draw --samples random samples from --seed
+SAMPLED_STUDIES = ("monte-carlo", "uncertainty")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -126,13 +128,13 @@ def command_line(args: argparse.Namespace) -> str:
             parts += ["--duration", repr(args.duration)]
     if args.study == "cases":
         parts += ["--scatter-rms", repr(args.scatter_rms), "--scatter-seed", str(args.scatter_seed)]
-    if args.study == "monte-carlo":
+    if args.study in SAMPLED_STUDIES:
         parts += ["--samples", str(args.samples), "--seed", str(args.seed)]
+    if args.study == "monte-carlo":
         for dist in args.dist:
             parts += ["--dist", dist]
     if args.study == "uncertainty":
-        parts += ["--samples", str(args.samples), "--seed", str(args.seed), "--design", args.design,
-                  "--cases", args.cases, "--off-duration", repr(args.off_duration)]
+        parts += ["--design", args.design, "--cases", args.cases, "--off-duration", repr(args.off_duration)]
     return shlex.join(parts)
 
 
@@ -195,15 +197,14 @@ def _check(args: argparse.Namespace, base: ModelParams) -> None:
         _swept(args, base)
         return
     _duration(args)
+    if args.study in SAMPLED_STUDIES and args.samples < 1:
+        raise UsageError(f"--samples {args.samples}: need at least 1")
     if args.study == "uncertainty":
-        if args.samples < 1:
-            raise UsageError(f"--samples {args.samples}: need at least 1")
+        draws = draw_uncertain(uncertain_parameters(), args.samples, args.seed, args.design)
         for case in _case_params(args).values():
-            for values in draw_uncertain(uncertain_parameters(), args.samples, args.seed, args.design):
+            for values in draws:
                 studies.with_values(case, values)
     if args.study == "monte-carlo":
-        if args.samples < 1:
-            raise UsageError(f"--samples {args.samples}: need at least 1")
         distributions = [Distribution.parse(text) for text in args.dist] or list(DEFAULT_DISTRIBUTIONS)
         spinning = studies.with_values(base, {"solver.initial_spin_rad_s": args.initial_spin})
         for values in studies.draw_samples(distributions, args.samples, args.seed):
