@@ -61,7 +61,7 @@ class BenchmarkRun:
     summary: dict
 
 
-def _motor(setup: BenchmarkSetup) -> ModelParams:
+def setup_motor(setup: BenchmarkSetup) -> ModelParams:
     """The setup's motor, else the default one between the HDD's crash stops."""
     return setup.motor or load_params(None, list(SERVO_MOTOR_OVERRIDES))
 
@@ -71,7 +71,7 @@ def _actuator(setup: BenchmarkSetup):
         return VcmActuator(vcm_plant(setup.vcm, setup.timing))
     from trum_ros.model.averaged import AveragedStepper
 
-    motor = _motor(setup)
+    motor = setup_motor(setup)
     drive_map = DriveMap(setup.servo_params, motor.drive.frequency_Hz)
     return TrumActuator(AveragedStepper(motor), drive_map, setup.timing, setup.vcm.force_constant_N_A,
                         motor.rotor.arm_length_m)
@@ -99,7 +99,7 @@ def prepare_benchmark(setup: BenchmarkSetup) -> PreparedRun:
     """
     if setup.plant not in PLANTS:
         raise ParameterError(f"plant {setup.plant!r} is not one of {', '.join(PLANTS)}")
-    motor = _motor(setup)
+    motor = setup_motor(setup)
     context = ControllerContext(setup.timing, setup.servo_params, motor.drive.frequency_Hz)
     controller = load_controller(setup.controller or DEFAULT_CONTROLLER[setup.plant], context)
     targets, follow_start = script_targets(setup.seeks, setup.timing, setup.dwell_s, setup.revolutions,

@@ -21,8 +21,7 @@ import numpy as np
 
 from trum_ros.analysis.studies import DEFAULT_DISTRIBUTIONS, Distribution, draw_samples, with_values
 from trum_ros.analysis.sweep import Progress
-from trum_ros.model.params import ModelParams
-from trum_ros.servo.benchmark_run import BenchmarkSetup, run_benchmark
+from trum_ros.servo.benchmark_run import BenchmarkSetup, run_benchmark, setup_motor
 from trum_ros.servo.vcm_plant import LOOP_GAINS, VARIANTS
 
 #: the figures of each variant (``summary`` keys, % of track) whose mean and worst are reported
@@ -45,7 +44,7 @@ def trum_variants(base: BenchmarkSetup, samples: int, seed: int,
     ParameterError
         A drawn value outside its parameter's range.
     """
-    motor = base.motor or ModelParams()
+    motor = setup_motor(base)
     return [({"sample": i, **draw}, dataclasses.replace(base, motor=with_values(motor, draw)))
             for i, draw in enumerate(draw_samples(distributions, samples, seed))]
 
