@@ -200,7 +200,7 @@ cylinder spring's ≈ 330 Hz mode, damping ratio 0.02, is rung by the seeks' acc
 near the loop's bandwidth). The frequency mode sets the speed with the frequency over its
 fastest fifth ({frequencies} at {p.max_voltage_V:g} V) and with the voltage at {max(span) / 1e3:g} kHz below:
 above the resonance the speed is not a unique function of the frequency (see the speed
-map's docstring), and the frequency alone gives no speed below ≈ 26 rad/s.
+map's docstring), and the frequency alone gives no speed below ≈ 14 rad/s.
 
 Average seek (a third of the stroke: {average_tracks} tracks = {AVERAGE_SEEK_RAD} rad,
 pull spring):
