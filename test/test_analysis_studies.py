@@ -10,7 +10,7 @@ import functools
 
 import pytest
 
-from conftest import params
+from conftest import params, warm_start
 from trum_ros.analysis.speed_torque import no_load_speed_rad_s
 from trum_ros.analysis.studies import speed_torque_study, thesis_cases_study, vibration_metrics, with_values
 from trum_ros.analysis.sweep import InProcessRunner
@@ -20,22 +20,22 @@ from trum_ros.model.stator import build_stator
 QUICK = ("contact.nodes_per_tooth=4", "contact.nodes_radial=2")
 #: Speed–torque points need fewer still: 72 nodes change the torque by ~5 %, not its trends.
 TINY = ("contact.nodes_per_tooth=2", "contact.nodes_radial=1")
-SPIN = ("solver.initial_spin_rad_s=-100",)
 RUNNER = InProcessRunner()
 
 
 @functools.lru_cache(maxsize=None)
 def _preload_family() -> dict:
-    return speed_torque_study(params("hdd_pull_spring", *TINY), "spring.preload_N", (1.0, 2.5, 3.5), RUNNER,
-                              speeds=5, guess_rad_s=(-130.0, -35.0, -8.0), tolerance_rad_s=0.5)
+    """Preloads 1–4.5 N (no-load speeds measured 84, 38, 16, 8.3 rad/s: the search's guesses)."""
+    return speed_torque_study(params("hdd_pull_spring", *TINY), "spring.preload_N", (1.0, 2.5, 3.5, 4.5), RUNNER,
+                              speeds=5, guess_rad_s=(-80.0, -35.0, -15.0, -8.0), tolerance_rad_s=0.5)
 
 
 def test_preload_up_lowers_no_load_speed_and_raises_stall_torque():
     summary = _preload_family()["summary"]
     no_load = [abs(s["no_load_speed_rad_s"]) for s in summary]
     stall = [abs(s["stall_torque_Nm"]) for s in summary]
-    assert no_load[0] > no_load[1] > no_load[2] > 0
-    assert stall[0] < stall[1] < stall[2]
+    assert all(a > b for a, b in zip(no_load, no_load[1:])) and no_load[-1] > 0
+    assert all(a < b for a, b in zip(stall, stall[1:]))
 
 
 def test_efficiency_peaks_at_an_intermediate_preload_and_power_peaks_lower():
@@ -43,11 +43,16 @@ def test_efficiency_peaks_at_an_intermediate_preload_and_power_peaks_lower():
     damping loss (∝ amplitude²) falls faster than the output and the efficiency rises; near
     stall the rotor sits so deep in the wave that its contact reaches the backward-moving
     part (thesis Fig 7.10) and the output collapses. The output power peaks at a lower
-    preload than the efficiency (section 7.3.1: high power is not high efficiency)."""
-    low, mid, high = _preload_family()["summary"]
-    assert mid["max_efficiency"] > 1.05 * low["max_efficiency"]
-    assert mid["max_efficiency"] > 1.05 * high["max_efficiency"]
-    assert low["max_output_power_W"] > mid["max_output_power_W"] > high["max_output_power_W"]
+    preload than the efficiency (section 7.3.1: high power is not high efficiency). With the
+    teeth's inertia the efficiency still rises at 3.5 N (measured 7.3, 17.5, 19.5, 14.6 % at
+    1, 2.5, 3.5, 4.5 N), so the family reaches 4.5 N to show the fall."""
+    summary = _preload_family()["summary"]
+    efficiency = [s["max_efficiency"] for s in summary]
+    peak = max(efficiency)
+    assert 0 < efficiency.index(peak) < len(efficiency) - 1
+    assert peak > 1.05 * efficiency[0] and peak > 1.05 * efficiency[-1]
+    power = [s["max_output_power_W"] for s in summary]
+    assert all(a > b for a, b in zip(power, power[1:]))
     # every point's efficiency is τ·ω / P_in and lies in [0, 1) (the no-load point's
     # residual torque may leave it a hair below 0)
     for point in _preload_family()["points"]:
@@ -70,7 +75,7 @@ def test_tooth_height_up_raises_no_load_speed_at_the_same_detuning():
 
 @functools.lru_cache(maxsize=None)
 def _cases() -> dict:
-    cases = {f"case{k}": params(f"thesis_case{k}", *QUICK, *SPIN) for k in range(1, 5)}
+    cases = {f"case{k}": params(f"thesis_case{k}", *QUICK, warm_start(f"thesis_case{k}")) for k in range(1, 5)}
     result = thesis_cases_study(cases, RUNNER, duration_s=0.012, settle_s=0.005, scatter_rms_m=10e-9, scatter_seed=7)
     return {(row["case"], row["teeth"]): row for row in result["rows"]}
 
@@ -108,17 +113,21 @@ def test_bias_torque_raises_the_ripple_only_once_it_outweighs_the_initial_tilt()
     contact's tilt stiffness (a steady ~1.2 mN lateral drag: a steady offset, not a ripple),
     well below the 10 µrad initial tilt whose release rings the spring: the bias shifts
     the ripple up or down depending on its direction. A bias of 3e-3 N·m dominates and
-    multiplies the ripple."""
+    multiplies the ripple. Measured (pull spring): tilt alone 7.2 nm, Table 6.1's +2e-4 N·m
+    3.0 nm, −2e-4 N·m 12.0 nm, 3e-3 N·m 71 nm (the stator with massless teeth had case 3
+    within 0.5–1.5× case 1; now the +2e-4 N·m bias takes 58 % of the tilt's ripple away)."""
     def ripple(case, bias):
-        p = with_values(params(case, *QUICK, *SPIN), {"load.bias_torque_y_Nm": bias})
+        p = with_values(params(case, *QUICK, warm_start(case)), {"load.bias_torque_y_Nm": bias})
         return vibration_metrics(p, "resolved", duration_s=0.012, settle_s=0.005)["ripple_radial_nm"]
 
     rows = _cases()
     tilt_only = {"thesis_case1": rows[("case1", "perfect")]["ripple_radial_nm"],
                  "thesis_case2": rows[("case2", "perfect")]["ripple_radial_nm"]}
+    dominating = {case: ripple(case, 3e-3) for case in tilt_only}
     for case, alone in tilt_only.items():
-        assert ripple(case, 3e-3) > 3 * alone, case
-    # Table 6.1's bias (cases 3, 4: +2e-4 N·m) against the opposite sign, pull spring
+        assert dominating[case] > 3 * alone, case
+    # Table 6.1's bias (cases 3, 4: +2e-4 N·m) and the opposite sign, pull spring: one on
+    # each side of the tilt alone, both far from the dominating bias's ripple
     case3 = rows[("case3", "perfect")]["ripple_radial_nm"]
-    assert 0.5 < case3 / tilt_only["thesis_case1"] < 1.5
-    assert ripple("thesis_case1", -2e-4) > case3
+    opposite = ripple("thesis_case1", -2e-4)
+    assert case3 < tilt_only["thesis_case1"] < opposite < dominating["thesis_case1"] / 3
