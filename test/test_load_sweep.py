@@ -27,7 +27,7 @@ LOADS = {
     "force.x": ((1.0, 0.0, 0.0), (0.0, 0.0, 0.0)),
     "corner": ((-0.5 / math.sqrt(2), 0.5 / math.sqrt(2), 0.0), (1 / math.sqrt(2), -1 / math.sqrt(2), 0.5)),
 }
-#: the default motor's no-load speed is ≈ 128 rad/s; a runaway passes this within 0.1 s
+#: the default motor's no-load speed is ≈ 82 rad/s; a runaway passes this within 0.1 s
 SPEED_BOUND_RAD_S = 400.0
 
 

@@ -32,7 +32,7 @@ class Segment:
 def turning(phase_rad: float) -> str:
     """Which way a drive of phase φ (B relative to A) turns the rotor, seen from +z (REP-103:
     +z out of the stator face): φ > 0 clockwise (ωz < 0), φ < 0 counter-clockwise, as
-    measured on every packaged config (+90°: ωz ≈ −128 rad/s on the default motor)."""
+    measured on every packaged config (+90°: ωz ≈ −82 rad/s on the default motor)."""
     way = "clockwise" if phase_rad > 0 else "counter-clockwise" if phase_rad < 0 else "standing wave"
     return f"{way} ({math.degrees(phase_rad):+.0f}°)"
 
