@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from conftest import params, run
+from conftest import WARM_FRACTION, no_load_rad_s, params, run, warm_start
 from trum_ros.analysis.spectrum import line_amplitude, line_phasor, peak_in_band
 from trum_ros.analysis.speed_torque import no_load_speed_rad_s, stall_torque_Nm, torque_at_speed
 from trum_ros.model import layout as L
@@ -15,9 +15,6 @@ from trum_ros.model.resolved import energy_balance, simulate_resolved
 from trum_ros.model.system import MotorSystem
 
 F_DRIVE = 121e3
-#: a warm start below the default motor's 82 rad/s no-load speed, so the wave drives the
-#: rotor: one overrunning the wave slides on it and grows a tilt whirl (≈ 3 kHz)
-WARM = "solver.initial_spin_rad_s=-65"
 
 
 def _steady(name, overrides, duration_s, settle_s):
@@ -79,13 +76,13 @@ def _drive_lines(tr):
 
 def _with_tooth_errors(rms_m, name="hdd_pull_spring"):
     _, tr = _steady(name, (f"teeth.height_error_rms_m={rms_m}", "teeth.height_error_seed=7",
-                           WARM), 5e-3, 3e-3)
+                           warm_start(name)), 5e-3, 3e-3)
     return _drive_lines(tr)
 
 
 @pytest.mark.parametrize("name", ["hdd_pull_spring", "hdd_cylinder_spring"])
 def test_perfect_motor_has_no_lateral_motion_tilt_or_drive_line(name):
-    system, tr = _steady(name, (WARM,), 5e-3, 3e-3)
+    system, tr = _steady(name, (warm_start(name),), 5e-3, 3e-3)
     assert np.abs(tr.position_m[:, :2]).max() < 1e-18
     assert np.abs(tr.tilt_rad).max() < 1e-15
     assert np.abs(tr.arm_tip_vibration_m[:, :2]).max() < 1e-16
@@ -100,7 +97,7 @@ def test_perfect_motor_has_no_lateral_motion_tilt_or_drive_line(name):
     assert lines["tip"][2] < 5e-13 and lines["tip"][2] < 0.2 * reference["tip"][2]
     # The axial force does oscillate, at the 9th harmonic (m·n ≡ 0 mod N: 9·4 = 36),
     # which the trapezoidal sample averages keep off the drive line.
-    full = run(name, (WARM, "solver.output_decimation=1"), 1.5e-3)[1].trajectory.window(1e-3)
+    full = run(name, (warm_start(name), "solver.output_decimation=1"), 1.5e-3)[1].trajectory.window(1e-3)
     assert line_amplitude(full.contact_force_N[:, 2], full.sample_rate_Hz, 9 * F_DRIVE) > 1e-3
 
 
@@ -114,7 +111,7 @@ def test_tooth_height_error_gives_a_drive_line_growing_with_its_rms():
 # --- rippling (chapter 6, Table 6.7) ----------------------------------------------------
 
 def _ripple(name):
-    _, tr = _steady(name, (WARM,), 0.03, 0.005)
+    _, tr = _steady(name, (warm_start(name),), 0.03, 0.005)
     return peak_in_band(tr.position_m[:, 1], tr.sample_rate_Hz, (100.0, 3000.0))
 
 
@@ -191,7 +188,7 @@ def test_halving_the_step_changes_speed_ripple_and_drive_line_below_one_percent(
 
     def ripple_and_line(steps, decimation):
         extra = (f"solver.steps_per_period={steps}", f"solver.output_decimation={decimation}",
-                 WARM, "teeth.height_error_rms_m=10e-9", "teeth.height_error_seed=7")
+                 warm_start("thesis_case1"), "teeth.height_error_rms_m=10e-9", "teeth.height_error_seed=7")
         _, tr = _steady("thesis_case1", extra, 0.012, 0.002)
         ripple = peak_in_band(tr.position_m[:, 1], tr.sample_rate_Hz, (100.0, 3000.0))
         line = line_amplitude(tr.arm_tip_vibration_m[:, 2], tr.sample_rate_Hz, F_DRIVE)
@@ -228,14 +225,15 @@ def test_forty_thousand_nodes_work_and_the_default_grid_is_converged():
     torque within 1.5 % and the input power within 3 % of 20 radial nodes (checked on the
     averaged model, which shares the node-contact physics and is cheap at fine grids)."""
     from trum_ros.model.resolved.rhs import rhs
-    _, warm = run("hdd_pull_spring", (WARM,), 1.5e-3)
+    _, warm = run("hdd_pull_spring", (warm_start(),), 1.5e-3)
     system = MotorSystem.from_params(params("hdd_pull_spring", "contact.nodes_per_tooth=111", "contact.nodes_radial=10"))
     assert system.nodes.count == 39960
     aux = np.empty(L.N_AUX)
     rhs(warm.states[-1].copy(), system.packed, system.nodes.table, np.empty(L.N_STATE), aux)
     assert np.all(np.isfinite(aux)) and aux[L.A_CONTACTS] > 0.03 * system.nodes.count
-    coarse = torque_at_speed(params(), -65.0, model="averaged")
-    fine = torque_at_speed(params("hdd_pull_spring", "contact.nodes_radial=20"), -65.0, model="averaged")
+    running = WARM_FRACTION * no_load_rad_s()
+    coarse = torque_at_speed(params(), running, model="averaged")
+    fine = torque_at_speed(params("hdd_pull_spring", "contact.nodes_radial=20"), running, model="averaged")
     assert coarse["torque_Nm"] == pytest.approx(fine["torque_Nm"], rel=0.015)
     assert coarse["input_power_W"] == pytest.approx(fine["input_power_W"], rel=0.03)
 
