@@ -11,8 +11,9 @@ speed it is. Measured on the default motor, driven at 121 kHz (:func:`measure_sp
   1 V, steeper above);
 * at 50 V it falls only 5.6× from 121 to 128 kHz, and further above the resonance it is not
   unique: the contact stiffens the resonance as the amplitude falls, so the speed jumps
-  (at 126 kHz: 3.2·10⁶ tracks/s at 8 V, 3.7·10⁴ at 4 V), at 132 and 136 kHz it came out the
-  same, and at 140 kHz 30 V ran slower than 16 V. So the frequency curve goes on at
+  (at 126 kHz: 1.6·10⁶ tracks/s at 8 V, 1.1·10⁵ at 4 V, 14× for 2× the voltage); on the
+  stator with massless teeth it came out the same at 132 and 136 kHz, and at 140 kHz 30 V
+  ran slower than 16 V. So the frequency curve goes on at
   128 kHz by lowering the voltage: with the frequency alone no speed below ≈ 14 rad/s
   (3.8·10⁶ tracks/s) is reliably there, and no settling to a tenth of a track.
 
