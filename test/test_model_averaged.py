@@ -86,7 +86,8 @@ def _disagrees(name, why):
 _BAND_EDGE = "resolved ripple at the 100 Hz band edge (a slow drift with the bias)"
 
 
-@pytest.mark.parametrize("name", ["thesis_case1", "thesis_case2", _disagrees("thesis_case3", _BAND_EDGE + "; averaged: 100 Hz too"),
+@pytest.mark.parametrize("name", ["thesis_case1", "thesis_case2",
+                                  _disagrees("thesis_case3", _BAND_EDGE + "; averaged: 100 Hz too"),
                                   _disagrees("thesis_case4", _BAND_EDGE + "; averaged: 308 Hz")])
 def test_ripple_frequency_agrees(name):
     """The spring's radial mode in both (measured 1024 and 335 Hz resolved, cases 1, 2)."""
@@ -96,8 +97,8 @@ def test_ripple_frequency_agrees(name):
 
 
 @pytest.mark.parametrize("name", [
-    _disagrees("thesis_case1", "averaged 0.74 nm against resolved 0.55 nm (1.35x); 2.0x from 0.95 of the no-load speed"),
-    _disagrees("thesis_case2", "averaged 3.20 nm against resolved 2.29 nm (1.40x); 2.3x from 0.95 of the no-load speed"),
+    _disagrees("thesis_case1", "averaged 0.74 nm against resolved 0.55 nm (1.35x); 2.0x from 0.95 of no-load"),
+    _disagrees("thesis_case2", "averaged 3.20 nm against resolved 2.29 nm (1.40x); 2.3x from 0.95 of no-load"),
     _disagrees("thesis_case3", _BAND_EDGE), _disagrees("thesis_case4", _BAND_EDGE)])
 def test_ripple_amplitude_agrees(name):
     """Within 25 % on the stator with massless teeth; with the teeth's inertia the averaged
