@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from conftest import params
+from conftest import no_load_rad_s, params
 from trum_ros.analysis import studies
 from trum_ros.analysis.speed_torque import torque_at_speed
 from trum_ros.analysis.studies import Distribution, draw_samples, monte_carlo_study, rank_correlations
@@ -114,8 +114,12 @@ def test_sweep_command_rejects_bad_input(tmp_path, capsys):
 
 
 def test_either_model_evaluates_a_study_point():
+    """At 0.6 of the no-load speed (measured: torque within 0.75 %, power and amplitude 0.2 %);
+    near no load the torque is a small difference and its ratio says little (at −80 of
+    −82 rad/s: 15 % apart)."""
     p = params("hdd_pull_spring", "contact.nodes_per_tooth=2", "contact.nodes_radial=1")
-    resolved, averaged = held_spin_point(p, -80.0, "resolved"), held_spin_point(p, -80.0, "averaged")
+    speed = 0.6 * no_load_rad_s()
+    resolved, averaged = held_spin_point(p, speed, "resolved"), held_spin_point(p, speed, "averaged")
     for key in ("torque_Nm", "input_power_W", "stator_amplitude_m"):
         assert averaged[key] == pytest.approx(resolved[key], rel=0.02), key
 
