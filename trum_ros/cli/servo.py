@@ -11,6 +11,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from trum_ros.cli import servo_frf
 from trum_ros.cli.arguments import nonnegative_float, nonnegative_int, positive_float, revolutions
 from trum_ros.cli.examples import Example, render_epilog
 from trum_ros.model.parameter import ParameterError
@@ -59,6 +60,8 @@ EXAMPLES = (
     Example("ros2 run trum_ros sim --no-demo --ros-args -p control_period_s:=0.002 -p publish_rate_Hz:=500.0",
             requires="ros2cli"),
     Example("ros2 run trum_ros servo --timing realtime --seeks 10,100", requires="ros2cli"),
+    "the plant's frequency response (`trum servo frf --help`):",
+    *servo_frf.EXAMPLES,
 )
 EPILOG = render_epilog(EXAMPLES)
 
@@ -74,6 +77,11 @@ def _floats(text: str) -> list[float]:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    sub = parser.add_subparsers(dest="servo_command", metavar="frf", help=f"frf: {servo_frf.HELP}")
+    frf = sub.add_parser("frf", help=servo_frf.HELP, description=servo_frf.HELP, epilog=servo_frf.EPILOG,
+                         formatter_class=argparse.RawDescriptionHelpFormatter)
+    servo_frf.add_arguments(frf)
+    frf.set_defaults(handler=servo_frf.run)
     parser.add_argument("--config", type=Path, default=None,
                         help="motor parameter YAML (default: the packaged hdd_pull_spring.yaml)")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",

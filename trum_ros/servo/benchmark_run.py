@@ -60,7 +60,9 @@ class BenchmarkRun:
     summary: dict
 
 
-def _actuator(setup: BenchmarkSetup):
+def make_actuator(setup: BenchmarkSetup):
+    """The plant of ``setup`` at rest: a :class:`VcmActuator` or a :class:`TrumActuator`
+    (the averaged model, the servo parameters' drive mode)."""
     if setup.plant == "vcm-nss":
         return VcmActuator(vcm_plant(setup.vcm, setup.timing))
     from trum_ros.model.averaged import AveragedStepper
@@ -112,6 +114,6 @@ def run_benchmark(setup: BenchmarkSetup) -> BenchmarkRun:
         An unknown plant or controller.
     """
     run = prepare_benchmark(setup)
-    record = run_sensed(_actuator(setup), run.controller, setup.timing, run.disturbances, run.targets)
+    record = run_sensed(make_actuator(setup), run.controller, setup.timing, run.disturbances, run.targets)
     metrics = evaluate_sensed(record, setup.timing, run.follow_start)
     return BenchmarkRun(record, metrics, summary(metrics, setup.timing))

@@ -101,3 +101,10 @@ def sampled_plant(plant: control.StateSpace, period_s: float, delay_s: float) ->
 def vcm_plant(params: VcmParams, timing: SectorTiming) -> control.StateSpace:
     """The VCM at the output hold period, with the computation delay: metres per ampere."""
     return sampled_plant(continuous_plant(params), timing.hold_period_s, timing.computation_delay_s)
+
+
+def vcm_plant_held_over_sample(params: VcmParams, timing: SectorTiming) -> control.StateSpace:
+    """The VCM at the sample period Ts with its input held over the whole sample (a
+    single-rate controller's u, both halves of the multirate output alike) and the
+    computation delay: the reference of its FRF from u measured at Ts."""
+    return sampled_plant(continuous_plant(params), timing.sample_period_s, timing.computation_delay_s)

@@ -1,0 +1,202 @@
+"""`trum servo frf`: the servo plant's frequency response (multisine, H1, coherence), Bode
+plots and CSV, and the linear plant fitted to it."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from trum_ros.cli.arguments import nonnegative_int, positive_float
+from trum_ros.cli.examples import Example, render_epilog
+from trum_ros.model.parameter import ParameterError
+from trum_ros.servo.benchmark_run import PLANTS
+from trum_ros.servo.controller import DRIVE_MODES
+from trum_ros.servo.frf import INJECTION_POINTS, OPERATING_POINTS, MultisineParams
+from trum_ros.servo.frf_points import SEEK_SPEED_U
+from trum_ros.servo.vcm_plant import VcmParams
+
+HELP = "frequency response of the servo plant (TRUM or VCM) and its sensitivity; Bode PNG, CSV, a linear model"
+#: the test's short multisines: 64 lines of 413 Hz, two realizations
+_QUICK = {"--multisine-set": "period_samples=128"}
+_SHORT = ("--multisine-set", "period_samples=128", "--multisine-set", "realizations=2")
+EXAMPLES = (
+    Example("trum servo frf --plant vcm-nss --out runs/frf", "the VCM open loop against the benchmark's TF",
+            quick=_SHORT),
+    Example("trum servo frf --plant vcm-nss --point tracking --controller nss-pid --inject pes --out runs/frf",
+            "S(f) of the benchmark's example controller", quick=_SHORT),
+    Example("trum servo frf --plant trum --point held --rms 1e-5,1e-4,1e-3 --out runs/frf",
+            "the TRUM held by friction, three amplitudes", replace={"--rms": "1e-4"}, quick=_SHORT),
+    Example("trum servo frf --plant trum --point tracking --out runs/frf", "closed loop with the PTOS: H and S",
+            quick=_SHORT),
+    Example("trum servo frf --plant trum --point seeking --speed 0.01 --drive-mode frequency --out runs/frf",
+            "at a steady speed, u on the frequency", quick=_SHORT),
+    Example("trum servo frf --plant trum --multisine-set realizations=8 --fit runs/frf/trum_plant.json "
+            "--out runs/frf", "fit and export the linear plant", replace={"--multisine-set": "realizations=2"},
+            quick=("--multisine-set", "period_samples=128")),
+)
+EPILOG = render_epilog(EXAMPLES)
+
+
+def _rms_list(text: str) -> list[float]:
+    try:
+        values = [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a comma-separated list of numbers") from None
+    if not values or not all(math.isfinite(v) and v > 0 for v in values):
+        raise argparse.ArgumentTypeError(f"{text!r}: one or more positive amplitudes")
+    return values
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--plant", choices=PLANTS, default="trum", help="the TRUM model (default) or the NSS VCM")
+    parser.add_argument("--point", choices=OPERATING_POINTS, default="held",
+                        help="held (open loop about u = 0: the TRUM's friction holds it; default), tracking "
+                             "(closed loop on track 0, also S) or seeking (open loop at the constant u --speed)")
+    parser.add_argument("--drive-mode", choices=DRIVE_MODES, default=None,
+                        help="TRUM: the drive input u moves (default the servo's, amplitude)")
+    parser.add_argument("--speed", type=float, default=SEEK_SPEED_U, metavar="U",
+                        help=f"seeking: the constant u (default {SEEK_SPEED_U:g}: 1 %% of the speed map's fastest)")
+    parser.add_argument("--controller", default=None, metavar="NAME|MODULE:ATTR",
+                        help="tracking: the controller (default ptos on trum, nss-pid on vcm-nss)")
+    parser.add_argument("--inject", choices=INJECTION_POINTS, default="u",
+                        help="where the excitation enters: u (default; the plant and S) or the PES (S only; "
+                             "for multirate controllers such as nss-pid)")
+    parser.add_argument("--rms", type=_rms_list, default=None, metavar="A,A,...",
+                        help="excitation RMS in units of u, one measurement each (default 1e-4 on trum, "
+                             "1e-3 A on vcm-nss)")
+    parser.add_argument("--multisine-set", dest="multisine_overrides", action="append", default=[],
+                        metavar="KEY=VALUE", help="multisine parameter, e.g. period_samples=1024 (keys: "
+                        f"{', '.join(f.name for f in dataclasses.fields(MultisineParams) if f.name != 'rms')})")
+    parser.add_argument("--disturbances", choices=("nss", "none"), default="none",
+                        help="the NSS benchmark's disturbances during the measurement (default none)")
+    parser.add_argument("--seed", type=nonnegative_int, default=1, help="seed of the disturbances (default 1)")
+    parser.add_argument("--config", type=Path, default=None, help="motor parameter YAML (TRUM)")
+    parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                        help="override one motor parameter (repeatable)")
+    parser.add_argument("--vcm-set", dest="vcm_overrides", action="append", default=[], metavar="KEY=VALUE",
+                        help="VCM parameter, e.g. variant=3")
+    parser.add_argument("--track-pitch", type=positive_float, default=None, metavar="M",
+                        help="track pitch of the PES (default the benchmark's 254 nm)")
+    parser.add_argument("--fit", type=Path, default=None, metavar="FILE.json|.npz",
+                        help="fit a discrete linear plant to the (first amplitude's) FRF and export it")
+    parser.add_argument("--integrators", type=nonnegative_int, default=None, metavar="N",
+                        help="--fit: poles fixed at z = 1 (default 1 on trum, a speed source; 0 on vcm-nss)")
+    parser.add_argument("--model", type=Path, default=None, metavar="FILE",
+                        help="a saved linear plant to compare with the measurement")
+    parser.add_argument("--out", type=Path, default=Path("runs/frf"), metavar="DIR",
+                        help="folder of the CSV, PNG and summary JSON (default runs/frf)")
+    parser.add_argument("--json", action="store_true", help="print the summary as JSON")
+
+
+def _setup(args: argparse.Namespace):
+    from trum_ros.cli.servo import dataclass_overrides
+    from trum_ros.model.params import load_params
+    from trum_ros.servo.benchmark_run import BenchmarkSetup
+    from trum_ros.servo.plugins import sensed_servo_params
+    from trum_ros.servo.sectors import SectorTiming
+
+    motor = load_params(args.config, args.overrides)
+    servo = sensed_servo_params(arm_length_m=motor.rotor.arm_length_m,
+                                **({} if args.drive_mode is None else {"drive_mode": args.drive_mode}))
+    timing = SectorTiming(**({} if args.track_pitch is None else {"track_pitch_m": args.track_pitch}))
+    return BenchmarkSetup(plant=args.plant, controller=args.controller, disturbances=args.disturbances == "nss",
+                          timing=timing, servo_params=servo, motor=motor, seed=args.seed,
+                          vcm=dataclass_overrides(VcmParams, dataclasses.asdict(VcmParams()), args.vcm_overrides,
+                                                  "--vcm-set"))
+
+
+def _errors(frf, response: np.ndarray) -> dict:
+    """Largest |error| in dB and degrees over the lines of coherence > 0.9."""
+    from trum_ros.servo.frf import errors_dB_deg
+
+    mask = frf.band(0.9)
+    if not np.any(mask):
+        return {"max_error_dB": None, "max_error_deg": None}
+    db, deg = errors_dB_deg(frf.plant[mask], response[mask])
+    return {"max_error_dB": float(np.max(np.abs(db))), "max_error_deg": float(np.max(np.abs(deg)))}
+
+
+def run(args: argparse.Namespace) -> int:
+    from trum_ros.analysis.report import json_safe
+    from trum_ros.cli.servo import dataclass_overrides
+    from trum_ros.servo.frf import response_of
+    from trum_ros.servo.frf_points import measure_point, reference
+    from trum_ros.servo.frf_report import Curve, plot_bode, write_frf_csv
+    from trum_ros.servo.linear_plant import LinearPlant, fit_lowest
+
+    if args.point != "tracking" and (args.controller or args.inject != "u"):
+        raise ParameterError("--controller and --inject pes need --point tracking")
+    setup = _setup(args)
+    base = dataclass_overrides(MultisineParams, dataclasses.asdict(MultisineParams()), args.multisine_overrides,
+                               "--multisine-set")
+    amplitudes = args.rms or [1e-4 if args.plant == "trum" else 1e-3]
+    mode = f"_{setup.servo_params.drive_mode}" if args.plant == "trum" else ""
+    name = f"{args.plant}_{args.point}{mode}"
+    analytic = reference(setup)
+    model = None if args.model is None else LinearPlant.load(args.model)
+    args.out.mkdir(parents=True, exist_ok=True)
+    curves, rows, fitted = [], [], None
+    for rms in amplitudes:
+        frf = measure_point(setup, args.point, dataclasses.replace(base, rms=rms), args.inject, args.speed)
+        if args.fit is not None and fitted is None:
+            integrators = args.integrators if args.integrators is not None else int(args.plant == "trum")
+            fitted = fit_lowest(frf, setup.timing.sample_period_s, integrators, tolerance_dB=1.0, tolerance_deg=5.0)
+            fitted.valid.update(input=f"u ({name}), excitation RMS {rms:g}", output="head position (m)",
+                                measurement={k: v for k, v in frf.info.items() if k != "wall_s"})
+            model = fitted
+        others = {}
+        if analytic is not None:
+            others["reference"] = response_of(analytic, frf.frequency_Hz)
+        if model is not None:
+            others["model"] = model.response(frf.frequency_Hz)
+        write_frf_csv(args.out / f"{name}_rms{rms:g}.csv", frf, others)
+        row = {**frf.info, "lines": int(frf.frequency_Hz.size), "coherent_lines": int(np.sum(frf.band(0.9))),
+               "min_coherence": float(np.nanmin(frf.coherence))}
+        for key, response in others.items():
+            row[key] = _errors(frf, response)
+        rows.append(row)
+        label = f"rms {rms:g}"
+        curves.append(Curve(f"measured, {label}", frf.frequency_Hz, frf.plant, frf.coherence))
+        if frf.sensitivity is not None:
+            curves.append(Curve(f"S, {label}", frf.frequency_Hz, frf.sensitivity, frf.sensitivity_coherence))
+    dense = np.geomspace(curves[0].frequency_Hz[0], curves[0].frequency_Hz[-1], 400)
+    if analytic is not None:
+        curves.append(Curve("benchmark TF", dense, response_of(analytic, dense)))
+    if model is not None:
+        curves.append(Curve(f"linear model ({model.poles} poles, {model.zeros} zeros, {model.integrators} "
+                            "integrator)", dense, model.response(dense)))
+    plot_bode(curves, f"{name.replace('_', ', ')}: u → head, inject at {args.inject}", args.out / f"{name}.png",
+              "m/A" if args.plant == "vcm-nss" else "m/u")
+    summary = {"name": name, "measurements": rows}
+    if fitted is not None:
+        fitted.save(args.fit)
+        summary["fit"] = {"path": str(args.fit), "poles": fitted.poles, "zeros": fitted.zeros,
+                          "integrators": fitted.integrators, **fitted.valid}
+    (args.out / f"{name}.json").write_text(json.dumps(json_safe(summary), indent=2))
+    if args.json:
+        print(json.dumps(json_safe(summary), indent=2))
+        return 0
+    _print_summary(summary, args.out / f"{name}.png")
+    return 0
+
+
+def _print_summary(summary: dict, plot: Path) -> None:
+    for row in summary["measurements"]:
+        line = (f"rms {row['excitation_rms_u']:g}: {row['coherent_lines']}/{row['lines']} lines with coherence "
+                f"> 0.9 (min {row['min_coherence']:.3f}); {row['simulated_s'] * 1e3:.0f} ms simulated in "
+                f"{row['wall_s']:.1f} s")
+        for key in ("reference", "model"):
+            if key in row and row[key]["max_error_dB"] is not None:
+                line += f"; vs {key} ≤ {row[key]['max_error_dB']:.2f} dB, {row[key]['max_error_deg']:.2f}°"
+        print(line)
+    if "fit" in summary:
+        fit = summary["fit"]
+        print(f"fitted {fit['poles']} poles, {fit['zeros']} zeros, {fit['integrators']} integrators: "
+              f"≤ {fit['fit_error_dB']:.2f} dB, {fit['fit_error_deg']:.2f}° over {fit['band_Hz'][0]:.0f}–"
+              f"{fit['band_Hz'][1]:.0f} Hz; wrote {fit['path']}")
+    print(f"wrote {plot} and its CSV and JSON")
