@@ -81,7 +81,7 @@ setup(
         + [PACKAGE_NAME + '._config']),
     # Ship config/*.yaml inside the package as trum_ros/_config/*.yaml.
     package_dir={PACKAGE_NAME + '._config': 'config'},
-    package_data={PACKAGE_NAME + '._config': ['*.yaml'], PACKAGE_NAME + '.servo': ['data/*.txt']},
+    package_data={PACKAGE_NAME + '._config': ['*.yaml'], PACKAGE_NAME + '.servo': ['data/*.txt', 'data/*.json']},
     include_package_data=False,
     data_files=[
         ('share/ament_index/resource_index/packages',

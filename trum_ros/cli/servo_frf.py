@@ -127,7 +127,7 @@ def run(args: argparse.Namespace) -> int:
     from trum_ros.servo.frf import response_of
     from trum_ros.servo.frf_points import measure_point, reference
     from trum_ros.servo.frf_report import Curve, plot_bode, write_frf_csv
-    from trum_ros.servo.linear_plant import LinearPlant, fit_lowest
+    from trum_ros.servo.linear_plant import LinearPlant
 
     if args.point != "tracking" and (args.controller or args.inject != "u"):
         raise ParameterError("--controller and --inject pes need --point tracking")
@@ -137,34 +137,27 @@ def run(args: argparse.Namespace) -> int:
     amplitudes = args.rms or [1e-4 if args.plant == "trum" else 1e-3]
     mode = f"_{setup.servo_params.drive_mode}" if args.plant == "trum" else ""
     name = f"{args.plant}_{args.point}{mode}"
-    analytic = reference(setup)
+    frfs = [measure_point(setup, args.point, dataclasses.replace(base, rms=rms), args.inject, args.speed)
+            for rms in amplitudes]
     model = None if args.model is None else LinearPlant.load(args.model)
+    if args.fit is not None:
+        model = _fit(args, frfs, setup, f"u ({name}), excitation RMS {amplitudes[0]:g}")
+    analytic = reference(setup)
     args.out.mkdir(parents=True, exist_ok=True)
-    curves, rows, fitted = [], [], None
-    for rms in amplitudes:
-        frf = measure_point(setup, args.point, dataclasses.replace(base, rms=rms), args.inject, args.speed)
-        if args.fit is not None and fitted is None:
-            integrators = args.integrators if args.integrators is not None else int(args.plant == "trum")
-            fitted = fit_lowest(frf, setup.timing.sample_period_s, integrators, tolerance_dB=1.0, tolerance_deg=5.0)
-            fitted.valid.update(input=f"u ({name}), excitation RMS {rms:g}", output="head position (m)",
-                                measurement={k: v for k, v in frf.info.items() if k != "wall_s"})
-            model = fitted
-        others = {}
-        if analytic is not None:
-            others["reference"] = response_of(analytic, frf.frequency_Hz)
+    curves, rows = [], []
+    for frf in frfs:
+        others = {} if analytic is None else {"reference": response_of(analytic, frf.frequency_Hz)}
         if model is not None:
             others["model"] = model.response(frf.frequency_Hz)
+        rms = frf.info["excitation_rms_u"]
         write_frf_csv(args.out / f"{name}_rms{rms:g}.csv", frf, others)
         row = {**frf.info, "lines": int(frf.frequency_Hz.size), "coherent_lines": int(np.sum(frf.band(0.9))),
                "min_coherence": float(np.nanmin(frf.coherence))}
-        for key, response in others.items():
-            row[key] = _errors(frf, response)
-        rows.append(row)
-        label = f"rms {rms:g}"
-        curves.append(Curve(f"measured, {label}", frf.frequency_Hz, frf.plant, frf.coherence))
+        rows.append({**row, **{key: _errors(frf, response) for key, response in others.items()}})
+        curves.append(Curve(f"measured, rms {rms:g}", frf.frequency_Hz, frf.plant, frf.coherence))
         if frf.sensitivity is not None:
-            curves.append(Curve(f"S, {label}", frf.frequency_Hz, frf.sensitivity, frf.sensitivity_coherence))
-    dense = np.geomspace(curves[0].frequency_Hz[0], curves[0].frequency_Hz[-1], 400)
+            curves.append(Curve(f"S, rms {rms:g}", frf.frequency_Hz, frf.sensitivity, frf.sensitivity_coherence))
+    dense = np.geomspace(frfs[0].frequency_Hz[0], frfs[0].frequency_Hz[-1], 400)
     if analytic is not None:
         curves.append(Curve("benchmark TF", dense, response_of(analytic, dense)))
     if model is not None:
@@ -173,16 +166,29 @@ def run(args: argparse.Namespace) -> int:
     plot_bode(curves, f"{name.replace('_', ', ')}: u → head, inject at {args.inject}", args.out / f"{name}.png",
               "m/A" if args.plant == "vcm-nss" else "m/u")
     summary = {"name": name, "measurements": rows}
-    if fitted is not None:
-        fitted.save(args.fit)
-        summary["fit"] = {"path": str(args.fit), "poles": fitted.poles, "zeros": fitted.zeros,
-                          "integrators": fitted.integrators, **fitted.valid}
+    if args.fit is not None:
+        summary["fit"] = {"path": str(model.save(args.fit)), "poles": model.poles, "zeros": model.zeros,
+                          "integrators": model.integrators, **model.valid}
     (args.out / f"{name}.json").write_text(json.dumps(json_safe(summary), indent=2))
     if args.json:
         print(json.dumps(json_safe(summary), indent=2))
         return 0
     _print_summary(summary, args.out / f"{name}.png")
     return 0
+
+
+def _fit(args: argparse.Namespace, frfs: list, setup, source: str):
+    """The linear plant fitted to the first amplitude's FRF, with the amplitude range (among
+    the measured) where it predicts the FRF within 2 dB and 10°."""
+    from trum_ros.servo.linear_plant import fit_lowest, holding_range
+
+    integrators = args.integrators if args.integrators is not None else int(args.plant == "trum")
+    model = fit_lowest(frfs[0], setup.timing.sample_period_s, integrators, tolerance_dB=1.0, tolerance_deg=5.0)
+    rms = frfs[0].info["excitation_rms_u"]
+    model.valid.update(input=source, output="head position (m)", excitation_rms_u=rms,
+                       holds_for_rms_u=list(holding_range(model, frfs, rms)), holds_within_dB=2.0,
+                       holds_within_deg=10.0, measurement={k: v for k, v in frfs[0].info.items() if k != "wall_s"})
+    return model
 
 
 def _print_summary(summary: dict, plot: Path) -> None:
@@ -196,7 +202,9 @@ def _print_summary(summary: dict, plot: Path) -> None:
         print(line)
     if "fit" in summary:
         fit = summary["fit"]
+        low, high = fit["holds_for_rms_u"]
         print(f"fitted {fit['poles']} poles, {fit['zeros']} zeros, {fit['integrators']} integrators: "
               f"≤ {fit['fit_error_dB']:.2f} dB, {fit['fit_error_deg']:.2f}° over {fit['band_Hz'][0]:.0f}–"
-              f"{fit['band_Hz'][1]:.0f} Hz; wrote {fit['path']}")
+              f"{fit['band_Hz'][1]:.0f} Hz; within 2 dB and 10° for excitation RMS {low:g}–{high:g} (of those "
+              f"measured); wrote {fit['path']}")
     print(f"wrote {plot} and its CSV and JSON")

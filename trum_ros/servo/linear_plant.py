@@ -2,7 +2,8 @@
 
 The model, from u at sample k to the head (m) read at sample k, is
 
-    H(z) = z⁻¹·B(z⁻¹) / ((1 − z⁻¹)ⁱ·A(z⁻¹)),   A = 1 + a₁z⁻¹ + … + a_na z⁻ⁿᵃ,  B = b₀ + … + b_nb z⁻ⁿᵇ
+    H(z) = z⁻¹·B(z⁻¹) / ((1 − z⁻¹)ⁱ·A(z⁻¹)),
+    A = 1 + a₁z⁻¹ + … + a_na·z⁻ⁿᵃ,  B = b₀ + b₁z⁻¹ + … + b_nb·z⁻ⁿᵇ,
 
 strictly proper (the head read at k has not yet felt u[k]) with ``integrators`` poles fixed
 at z = 1 (the TRUM as a speed source: one). B and A are fitted to the measured lines by
@@ -20,7 +21,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import control
@@ -188,3 +189,24 @@ def fit_lowest(frf: FrequencyResponse, dt_s: float, integrators: int, coherence:
     valid = {"band_Hz": [float(f.min()), float(f.max())], "coherence_above": coherence,
              "fit_error_dB": err_db, "fit_error_deg": err_deg}
     return LinearPlant.of(model, poles, zeros, integrators, valid)
+
+
+def holding_range(model: LinearPlant, responses: list[FrequencyResponse], fitted_rms: float,
+                  tolerance_dB: float = 2.0, tolerance_deg: float = 10.0,
+                  coherence: float = 0.9) -> tuple[float, float]:
+    """The excitation RMS range, among the measured ones, over which ``model`` predicts the
+    measurement within the tolerances (on the lines of coherence above ``coherence``):
+    from the fitted amplitude outwards, up to the last measured amplitude within them."""
+    scored = sorted((frf.info["excitation_rms_u"], frf) for frf in responses)
+    amplitudes = [rms for rms, _ in scored]
+    within = []
+    for _, frf in scored:
+        mask = frf.band(coherence)
+        err_db, err_deg = fit_errors(model.system(), frf, mask) if np.any(mask) else (math.inf, math.inf)
+        within.append(err_db <= tolerance_dB and err_deg <= tolerance_deg)
+    low = high = amplitudes.index(fitted_rms)
+    while low > 0 and within[low - 1]:
+        low -= 1
+    while high < len(amplitudes) - 1 and within[high + 1]:
+        high += 1
+    return amplitudes[low], amplitudes[high]
