@@ -151,10 +151,11 @@ def run(args: argparse.Namespace) -> int:
             others["model"] = model.response(frf.frequency_Hz)
         rms = frf.info["excitation_rms_u"]
         write_frf_csv(args.out / f"{name}_rms{rms:g}.csv", frf, others)
-        row = {**frf.info, "lines": int(frf.frequency_Hz.size), "coherent_lines": int(np.sum(frf.band(0.9))),
-               "min_coherence": float(np.nanmin(frf.coherence))}
+        row = {**frf.info, "lines": int(frf.frequency_Hz.size), **_coherence("plant", frf.plant, frf.coherence),
+               **_coherence("sensitivity", frf.sensitivity, frf.sensitivity_coherence)}
         rows.append({**row, **{key: _errors(frf, response) for key, response in others.items()}})
-        curves.append(Curve(f"measured, rms {rms:g}", frf.frequency_Hz, frf.plant, frf.coherence))
+        if not np.all(np.isnan(frf.plant)):
+            curves.append(Curve(f"measured, rms {rms:g}", frf.frequency_Hz, frf.plant, frf.coherence))
         if frf.sensitivity is not None:
             curves.append(Curve(f"S, rms {rms:g}", frf.frequency_Hz, frf.sensitivity, frf.sensitivity_coherence))
     dense = np.geomspace(frfs[0].frequency_Hz[0], frfs[0].frequency_Hz[-1], 400)
@@ -191,11 +192,21 @@ def _fit(args: argparse.Namespace, frfs: list, setup, source: str):
     return model
 
 
+def _coherence(name: str, response: np.ndarray | None, coherence: np.ndarray | None) -> dict:
+    """How many lines of a measured response have a coherence above 0.9, and its least (none
+    where it was not measured)."""
+    if response is None or np.all(np.isnan(response)):
+        return {}
+    return {f"{name}_coherent_lines": int(np.sum(coherence > 0.9)), f"{name}_min_coherence": float(np.min(coherence))}
+
+
 def _print_summary(summary: dict, plot: Path) -> None:
     for row in summary["measurements"]:
-        line = (f"rms {row['excitation_rms_u']:g}: {row['coherent_lines']}/{row['lines']} lines with coherence "
-                f"> 0.9 (min {row['min_coherence']:.3f}); {row['simulated_s'] * 1e3:.0f} ms simulated in "
-                f"{row['wall_s']:.1f} s")
+        parts = [f"{name} {row[f'{name}_coherent_lines']}/{row['lines']} lines with coherence > 0.9 (min "
+                 f"{row[f'{name}_min_coherence']:.3f})" for name in ("plant", "sensitivity")
+                 if f"{name}_coherent_lines" in row]
+        line = (f"rms {row['excitation_rms_u']:g}: {'; '.join(parts)}; {row['simulated_s'] * 1e3:.0f} ms simulated "
+                f"in {row['wall_s']:.1f} s")
         for key in ("reference", "model"):
             if key in row and row[key]["max_error_dB"] is not None:
                 line += f"; vs {key} ≤ {row[key]['max_error_dB']:.2f} dB, {row[key]['max_error_deg']:.2f}°"

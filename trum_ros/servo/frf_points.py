@@ -11,10 +11,17 @@
 The plant is :func:`~trum_ros.servo.benchmark_run.make_actuator`'s: the TRUM's averaged
 model in the servo parameters' drive mode (amplitude, phase or frequency: which drive input
 u moves), or the NSS benchmark's VCM, whose transfer function (:func:`reference`) the
-measurement is checked against.
+measurement is checked against. The TRUM's output grid is put on the servo samples
+(:func:`sample_aligned`): the head is read from the model's last output sample, which on the
+default 500 kHz grid lies up to 2 µs before the sample's instant, a read jitter that repeats
+every 16.5 samples at 26.4 kHz (at 22 mm/s a 44 nm pulse train at 1.6 kHz and its
+harmonics, which buries the seeking FRF and adds ≈ 1 µs of delay everywhere).
 """
 
 from __future__ import annotations
+
+import dataclasses
+import math
 
 import control
 
@@ -31,6 +38,13 @@ from trum_ros.servo.vcm_plant import vcm_plant_held_over_sample
 SEEK_SPEED_U = 0.01
 
 
+def sample_aligned(motor: ModelParams, sample_rate_Hz: float) -> ModelParams:
+    """``motor`` with its averaged output rate raised to the next whole multiple of the servo
+    rate, so that an output sample lies on every servo sample's instant."""
+    rate = math.ceil(motor.averaged.output_rate_Hz / sample_rate_Hz - 1e-9) * sample_rate_Hz
+    return dataclasses.replace(motor, averaged=dataclasses.replace(motor.averaged, output_rate_Hz=rate))
+
+
 def measure_point(setup: BenchmarkSetup, point: str, params: MultisineParams, inject: str = "u",
                   speed_u: float = SEEK_SPEED_U) -> FrequencyResponse:
     """The FRF of ``setup``'s plant at ``point`` (its controller, disturbances and seed are
@@ -45,7 +59,8 @@ def measure_point(setup: BenchmarkSetup, point: str, params: MultisineParams, in
         raise ParameterError(f"plant {setup.plant!r} is not one of {', '.join(PLANTS)}")
     if point not in OPERATING_POINTS:
         raise ParameterError(f"operating point {point!r}: one of {', '.join(OPERATING_POINTS)}")
-    motor = setup.motor or ModelParams()
+    motor = sample_aligned(setup.motor or ModelParams(), setup.timing.sample_rate_Hz)
+    setup = dataclasses.replace(setup, motor=motor)
     controller, name = None, None
     if point == "tracking":
         name = setup.controller or DEFAULT_CONTROLLER[setup.plant]
@@ -57,8 +72,9 @@ def measure_point(setup: BenchmarkSetup, point: str, params: MultisineParams, in
             return Disturbances.nss(setup.disturbance_params, setup.timing, samples, setup.seed)
     frf = measure(make_actuator(setup), controller, setup.timing, params, inject,
                   speed_u if point == "seeking" else 0.0, disturbances)
-    frf.info.update(plant=setup.plant, point=point, controller=name, disturbances=setup.disturbances,
-                    drive_mode=setup.servo_params.drive_mode if setup.plant == "trum" else None)
+    frf.info.update(plant=setup.plant, point=point, controller=name, disturbances=setup.disturbances)
+    if setup.plant == "trum":
+        frf.info.update(drive_mode=setup.servo_params.drive_mode, output_rate_Hz=motor.averaged.output_rate_Hz)
     return frf
 
 
