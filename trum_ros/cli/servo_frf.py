@@ -20,6 +20,9 @@ from trum_ros.servo.frf import INJECTION_POINTS, OPERATING_POINTS, MultisinePara
 from trum_ros.servo.frf_points import SEEK_SPEED_U
 from trum_ros.servo.vcm_plant import VcmParams
 
+#: the VCM's multisine unless --multisine-set says otherwise: 25.8 Hz lines, and four periods
+#: (155 ms) for its 5 kHz mode (ζ = 0.001, 32 ms) to ring down after each new realization
+PLANT_MULTISINE = {"vcm-nss": {"period_samples": 1024, "transient_periods": 4, "periods": 2, "realizations": 2}}
 HELP = "frequency response of the servo plant (TRUM or VCM) and its sensitivity; Bode PNG, CSV, a linear model"
 #: the test's short multisines: 64 lines of 413 Hz, two realizations
 _QUICK = {"--multisine-set": "period_samples=128"}
@@ -70,7 +73,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="excitation RMS in units of u, one measurement each (default 1e-4 on trum, "
                              "1e-3 A on vcm-nss)")
     parser.add_argument("--multisine-set", dest="multisine_overrides", action="append", default=[],
-                        metavar="KEY=VALUE", help="multisine parameter, e.g. period_samples=1024 (keys: "
+                        metavar="KEY=VALUE", help="multisine parameter (on vcm-nss the defaults are period_samples=1024, "
+                        "transient_periods=4, periods=2, realizations=2), e.g. period_samples=1024 (keys: "
                         f"{', '.join(f.name for f in dataclasses.fields(MultisineParams) if f.name != 'rms')})")
     parser.add_argument("--disturbances", choices=("nss", "none"), default="none",
                         help="the NSS benchmark's disturbances during the measurement (default none)")
@@ -132,8 +136,9 @@ def run(args: argparse.Namespace) -> int:
     if args.point != "tracking" and (args.controller or args.inject != "u"):
         raise ParameterError("--controller and --inject pes need --point tracking")
     setup = _setup(args)
-    base = dataclass_overrides(MultisineParams, dataclasses.asdict(MultisineParams()), args.multisine_overrides,
-                               "--multisine-set")
+    base = dataclass_overrides(MultisineParams, {**dataclasses.asdict(MultisineParams()),
+                                                 **PLANT_MULTISINE.get(args.plant, {})},
+                               args.multisine_overrides, "--multisine-set")
     amplitudes = args.rms or [1e-4 if args.plant == "trum" else 1e-3]
     mode = f"_{setup.servo_params.drive_mode}" if args.plant == "trum" else ""
     name = f"{args.plant}_{args.point}{mode}"
