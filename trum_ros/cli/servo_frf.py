@@ -73,8 +73,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="excitation RMS in units of u, one measurement each (default 1e-4 on trum, "
                              "1e-3 A on vcm-nss)")
     parser.add_argument("--multisine-set", dest="multisine_overrides", action="append", default=[],
-                        metavar="KEY=VALUE", help="multisine parameter (on vcm-nss the defaults are period_samples=1024, "
-                        "transient_periods=4, periods=2, realizations=2), e.g. period_samples=1024 (keys: "
+                        metavar="KEY=VALUE",
+                        help="multisine parameter, e.g. period_samples=1024 (on vcm-nss the defaults are "
+                        "period_samples=1024, transient_periods=4, periods=2, realizations=2; keys: "
                         f"{', '.join(f.name for f in dataclasses.fields(MultisineParams) if f.name != 'rms')})")
     parser.add_argument("--disturbances", choices=("nss", "none"), default="none",
                         help="the NSS benchmark's disturbances during the measurement (default none)")
@@ -135,6 +136,8 @@ def run(args: argparse.Namespace) -> int:
 
     if args.point != "tracking" and (args.controller or args.inject != "u"):
         raise ParameterError("--controller and --inject pes need --point tracking")
+    if args.fit is not None and args.fit.suffix not in (".npz", ".json"):
+        raise ParameterError(f"--fit {args.fit}: a linear plant is saved as .npz or .json")
     setup = _setup(args)
     base = dataclass_overrides(MultisineParams, {**dataclasses.asdict(MultisineParams()),
                                                  **PLANT_MULTISINE.get(args.plant, {})},
@@ -192,7 +195,7 @@ def _fit(args: argparse.Namespace, frfs: list, setup, source: str):
     model = fit_lowest(frfs[0], setup.timing.sample_period_s, integrators, tolerance_dB=1.0, tolerance_deg=5.0)
     rms = frfs[0].info["excitation_rms_u"]
     model.valid.update(input=source, output="head position (m)", excitation_rms_u=rms,
-                       holds_for_rms_u=list(holding_range(model, frfs, rms)), holds_within_dB=2.0,
+                       holds_for_rms_u=holding_range(model, frfs, rms), holds_within_dB=2.0,
                        holds_within_deg=10.0, measurement={k: v for k, v in frfs[0].info.items() if k != "wall_s"})
     return model
 
@@ -218,9 +221,10 @@ def _print_summary(summary: dict, plot: Path) -> None:
         print(line)
     if "fit" in summary:
         fit = summary["fit"]
-        low, high = fit["holds_for_rms_u"]
+        holds = fit["holds_for_rms_u"]
+        where = ("not within 2 dB and 10° at any measured amplitude" if holds is None else
+                 f"within 2 dB and 10° for excitation RMS {holds[0]:g}–{holds[1]:g} (of those measured)")
         print(f"fitted {fit['poles']} poles, {fit['zeros']} zeros, {fit['integrators']} integrators: "
               f"≤ {fit['fit_error_dB']:.2f} dB, {fit['fit_error_deg']:.2f}° over {fit['band_Hz'][0]:.0f}–"
-              f"{fit['band_Hz'][1]:.0f} Hz; within 2 dB and 10° for excitation RMS {low:g}–{high:g} (of those "
-              f"measured); wrote {fit['path']}")
+              f"{fit['band_Hz'][1]:.0f} Hz; {where}; wrote {fit['path']}")
     print(f"wrote {plot} and its CSV and JSON")

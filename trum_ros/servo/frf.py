@@ -184,7 +184,7 @@ class FrequencyResponse:
     ----------
     frequency_Hz : the excited lines.
     plant : head position (m) per unit u at each line; NaN where u has no single value per
-        sample (a multirate controller) or the excitation entered at the PES in open loop.
+        sample (a multirate controller, the excitation at the PES).
     coherence : the plant's: the smaller of γ²_yr and γ²_ur.
     sensitivity : S = 1/(1 + PC) in closed loop, else None.
     sensitivity_coherence : γ² of the signal S is measured on (u or the controller's input).
@@ -233,7 +233,7 @@ def estimate(excitation: np.ndarray, u: np.ndarray | None, y: np.ndarray, sensed
     Parameters
     ----------
     excitation, y : r and the head (m), one value per sample.
-    u : the plant's input per sample (None: it has none single value).
+    u : the plant's input per sample (None: it has no single value per sample).
     sensed : the controller's input (PES + r) when r entered at the PES, else None.
     closed_loop : whether a controller closed the loop (else no sensitivity).
     """
@@ -281,7 +281,8 @@ def measure(actuator, controller: Controller | None, timing: SectorTiming, param
     r, lines = multisine(params, timing)
     n = r.size
     dist = Disturbances.none(timing, n) if disturbances is None else disturbances(n)
-    loop_controller = ExcitedController(ConstantEffort(bias) if controller is None else controller, r, inject, timing)
+    loop_controller = ExcitedController(ConstantEffort(bias) if controller is None else controller, r, inject,
+                                        timing)
     record = run_sensed(actuator, loop_controller, timing, dist, np.zeros(n))
     u = record.u[:, 0] if np.all(record.u == record.u[:, :1]) else None
     if u is None and inject == "u":

@@ -193,10 +193,11 @@ def fit_lowest(frf: FrequencyResponse, dt_s: float, integrators: int, coherence:
 
 def holding_range(model: LinearPlant, responses: list[FrequencyResponse], fitted_rms: float,
                   tolerance_dB: float = 2.0, tolerance_deg: float = 10.0,
-                  coherence: float = 0.9) -> tuple[float, float]:
+                  coherence: float = 0.9) -> tuple[float, float] | None:
     """The excitation RMS range, among the measured ones, over which ``model`` predicts the
     measurement within the tolerances (on the lines of coherence above ``coherence``):
-    from the fitted amplitude outwards, up to the last measured amplitude within them."""
+    from the fitted amplitude outwards, up to the last measured amplitude within them; None
+    if it misses even the fitted one."""
     scored = sorted((frf.info["excitation_rms_u"], frf) for frf in responses)
     amplitudes = [rms for rms, _ in scored]
     within = []
@@ -205,6 +206,8 @@ def holding_range(model: LinearPlant, responses: list[FrequencyResponse], fitted
         err_db, err_deg = fit_errors(model.system(), frf, mask) if np.any(mask) else (math.inf, math.inf)
         within.append(err_db <= tolerance_dB and err_deg <= tolerance_deg)
     low = high = amplitudes.index(fitted_rms)
+    if not within[low]:
+        return None
     while low > 0 and within[low - 1]:
         low -= 1
     while high < len(amplitudes) - 1 and within[high + 1]:
