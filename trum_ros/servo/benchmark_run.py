@@ -9,6 +9,8 @@ NSS benchmark's (:mod:`trum_ros.servo.disturbances`) or none.
 
 from __future__ import annotations
 
+import dataclasses
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -60,6 +62,16 @@ class BenchmarkRun:
     summary: dict
 
 
+def sample_aligned(motor: ModelParams, sample_rate_Hz: float) -> ModelParams:
+    """``motor`` with its averaged output rate raised to the next whole multiple of the servo
+    rate, so that an output sample lies on every servo sample's instant: the head is read
+    from the model's last output sample, which on the default 500 kHz grid would lie up to
+    2 µs before the instant, a read jitter repeating every 16.5 samples at 26.4 kHz (at
+    22 mm/s a 44 nm pulse train at 1.6 kHz, and ≈ 1 µs more delay everywhere)."""
+    rate = math.ceil(motor.averaged.output_rate_Hz / sample_rate_Hz - 1e-9) * sample_rate_Hz
+    return dataclasses.replace(motor, averaged=dataclasses.replace(motor.averaged, output_rate_Hz=rate))
+
+
 def make_actuator(setup: BenchmarkSetup):
     """The plant of ``setup`` at rest: a :class:`VcmActuator` or a :class:`TrumActuator`
     (the averaged model, the servo parameters' drive mode)."""
@@ -67,7 +79,7 @@ def make_actuator(setup: BenchmarkSetup):
         return VcmActuator(vcm_plant(setup.vcm, setup.timing))
     from trum_ros.model.averaged import AveragedStepper
 
-    motor = setup.motor or ModelParams()
+    motor = sample_aligned(setup.motor or ModelParams(), setup.timing.sample_rate_Hz)
     drive_map = DriveMap(setup.servo_params, motor.drive.frequency_Hz)
     return TrumActuator(AveragedStepper(motor), drive_map, setup.timing, setup.vcm.force_constant_N_A,
                         motor.rotor.arm_length_m)

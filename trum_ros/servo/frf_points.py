@@ -11,17 +11,12 @@
 The plant is :func:`~trum_ros.servo.benchmark_run.make_actuator`'s: the TRUM's averaged
 model in the servo parameters' drive mode (amplitude, phase or frequency: which drive input
 u moves), or the NSS benchmark's VCM, whose transfer function (:func:`reference`) the
-measurement is checked against. The TRUM's output grid is put on the servo samples
-(:func:`sample_aligned`): the head is read from the model's last output sample, which on the
-default 500 kHz grid lies up to 2 µs before the sample's instant, a read jitter that repeats
-every 16.5 samples at 26.4 kHz (at 22 mm/s a 44 nm pulse train at 1.6 kHz and its
-harmonics, which buries the seeking FRF and adds ≈ 1 µs of delay everywhere).
+measurement is checked against. The TRUM's output grid lies on the servo samples
+(:func:`~trum_ros.servo.benchmark_run.sample_aligned`).
 """
 
 from __future__ import annotations
 
-import dataclasses
-import math
 
 import control
 
@@ -38,13 +33,6 @@ from trum_ros.servo.vcm_plant import vcm_plant_held_over_sample
 SEEK_SPEED_U = 0.01
 
 
-def sample_aligned(motor: ModelParams, sample_rate_Hz: float) -> ModelParams:
-    """``motor`` with its averaged output rate raised to the next whole multiple of the servo
-    rate, so that an output sample lies on every servo sample's instant."""
-    rate = math.ceil(motor.averaged.output_rate_Hz / sample_rate_Hz - 1e-9) * sample_rate_Hz
-    return dataclasses.replace(motor, averaged=dataclasses.replace(motor.averaged, output_rate_Hz=rate))
-
-
 def measure_point(setup: BenchmarkSetup, point: str, params: MultisineParams, inject: str = "u",
                   speed_u: float = SEEK_SPEED_U) -> FrequencyResponse:
     """The FRF of ``setup``'s plant at ``point`` (its controller, disturbances and seed are
@@ -59,8 +47,7 @@ def measure_point(setup: BenchmarkSetup, point: str, params: MultisineParams, in
         raise ParameterError(f"plant {setup.plant!r} is not one of {', '.join(PLANTS)}")
     if point not in OPERATING_POINTS:
         raise ParameterError(f"operating point {point!r}: one of {', '.join(OPERATING_POINTS)}")
-    motor = sample_aligned(setup.motor or ModelParams(), setup.timing.sample_rate_Hz)
-    setup = dataclasses.replace(setup, motor=motor)
+    motor = setup.motor or ModelParams()
     controller, name = None, None
     if point == "tracking":
         name = setup.controller or DEFAULT_CONTROLLER[setup.plant]
