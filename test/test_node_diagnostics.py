@@ -9,7 +9,7 @@ import pytest
 
 pytest.importorskip("rclpy")
 
-from trum_ros.nodes.sim.diagnostics import PeriodLog  # noqa: E402
+from trum_ros.nodes.sim.diagnostics import P_IN, PeriodLog  # noqa: E402
 
 LIFT_M = 980e-9  # a static z deviation like the rotor's lift on the wave
 AMPLITUDE_M = (2e-9, 0.0, 3e-9)  # x, y, z vibration amplitudes
@@ -41,3 +41,17 @@ def test_tip_rms_is_about_the_mean_and_the_mean_is_apart(scale):
 def test_no_periods_no_vibration():
     log = PeriodLog()
     assert not log.tip_rms_m().any() and not log.tip_mean_m().any()
+
+
+def test_the_window_follows_the_ring_across_its_wrap():
+    """A window read after the ring has wrapped holds exactly the periods finished within it,
+    oldest first, whatever the ring's write position."""
+    log = PeriodLog(capacity=50)
+    for k in range(137):
+        traj = period(k * 1e-3, 1.0, n=4)
+        traj.input_power_W = np.full(4, float(k))  # the period's number, to read it back
+        log.add(traj, started_s=k * 0.01, finished_s=k * 0.01 + 0.001)
+        finished = np.array([j * 0.01 + 0.001 for j in range(max(0, k - 48), k + 1)])
+        expected = np.arange(max(0, k - 48), k + 1)[finished >= finished[-1] - 0.2]
+        np.testing.assert_array_equal(log.recent(0.2)[:, P_IN], expected)
+    assert log.step_percentile(100) == pytest.approx(0.001)

@@ -201,11 +201,14 @@ def test_command_timeout_and_demo_profile(ros, fast):
     sim.set_parameters([Parameter("command_timeout_s", value=0.005)])
     # a drive left on by an earlier test times out first (when it does depends on the load)
     wait_for(lambda: sim.drive.amplitude_A_V == 0.0, 60, "an earlier drive's timeout")
-    before = int(diagnostic_values(sim)["command_timeouts"])
+    before = diagnostic_values(sim)
     probe.drive.publish(Float64MultiArray(data=RUN))
-    wait_for(lambda: sim.drive.amplitude_A_V == 50.0, 10, "the drive")
-    wait_for(lambda: sim.drive.amplitude_A_V == 0.0, 60, "the command timeout")
-    assert int(diagnostic_values(sim)["command_timeouts"]) == before + 1
+    # counted, not polled: the 5 ms timeout can pass between two polls of the drive
+    wait_for(lambda: int(diagnostic_values(sim)["drive_accepted"]) == int(before["drive_accepted"]) + 1, 10,
+             "the drive")
+    wait_for(lambda: int(diagnostic_values(sim)["command_timeouts"]) == int(before["command_timeouts"]) + 1, 60,
+             "the command timeout")
+    assert sim.drive.amplitude_A_V == 0.0
     sim.set_parameters([Parameter("command_timeout_s", value=0.0)])
 
     start = sim.stepper.t_s
