@@ -167,6 +167,8 @@ averaged:  # Numerics of the averaged (real-time) integrator.
   time_step_s: 0.0002  # measured: see docs/numerics.md
   # largest step while the rotor's lateral offset and tilt are still [s]
   quiet_time_step_s: 0.001  # measured: see docs/numerics.md
+  # steps per period of the rotor's fastest lateral or tilt mode (on its spring and the contact layer) while the rotor moves laterally or in tilt: a step that does not resolve a lightly damped mode damps it, and would suppress a growing tilt [1]
+  rotor_steps_per_period: 16  # measured: see docs/numerics.md
   # local error per step (of the embedded first-order solution) as a fraction of each state's natural scale [1]
   tolerance: 0.01  # measured: see docs/numerics.md
   # circumferential contact nodes per tooth of the period averages (radially: contact.nodes_radial) [1]

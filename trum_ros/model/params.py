@@ -267,6 +267,12 @@ class AveragedParams:
     quiet_time_step_s: float = param(1e-3, 1e-7, 1e-2,
                                      description="largest step while the rotor's lateral offset and tilt are "
                                                  "still", source="measured: see docs/numerics.md")
+    rotor_steps_per_period: int = param(
+        16, 4, 1000, unit="1",
+        description="steps per period of the rotor's fastest lateral or tilt mode (on its spring and the contact "
+                    "layer) while the rotor moves laterally or in tilt: a step that does not resolve a lightly "
+                    "damped mode damps it, and would suppress a growing tilt",
+        source="measured: see docs/numerics.md")
     tolerance: float = param(1e-2, 1e-8, 1.0, unit="1",
                              description="local error per step (of the embedded first-order solution) as a "
                                          "fraction of each state's natural scale",

@@ -43,6 +43,23 @@ QUIET_FRACTION = 1e-4
 _LATERAL_MOTION = (S_POS, S_POS + 1, S_VEL, S_VEL + 1, S_ANG, S_ANG + 1, S_OMB, S_OMB + 1)
 
 
+@njit(nogil=True, inline="always")
+def rotor_mode_step_s(P, stiff, steps_per_period):
+    """The step that resolves the rotor's fastest lateral or tilt mode on its spring and the
+    contact layer with ``steps_per_period`` steps per period.
+
+    A step that does not resolve a lightly damped mode damps it (ROS2 is L-stable): it would
+    suppress a tilt that grows (measured on a sliding rotor: the 10.4 kHz tilt mode that
+    grows at 620 /s decays at 190 /s at 0.2 ms steps). The frequencies are the diagonal
+    ones of the linearisation, √((k_spring + k_contact)/inertia), which the coupled modes
+    match to 1 Hz (sliding: tilt 10.4 kHz, lateral 1.03 kHz; driven: tilt 3.3 kHz).
+    """
+    k_tilt = P[P_KA] + max(contact_stiffness(stiff, 3, 3, False), contact_stiffness(stiff, 4, 4, False))
+    k_lateral = P[P_KR] + max(contact_stiffness(stiff, 0, 0, False), contact_stiffness(stiff, 1, 1, False))
+    omega_sq = max(k_tilt / P[P_I_TILT], k_lateral / P[P_MASS], 1e-30)
+    return 2.0 * math.pi / (steps_per_period * math.sqrt(omega_sq))
+
+
 @njit(nogil=True, error_model="numpy", inline="always")
 def _factor_w(P, stiff, gh, A, pivots):
     """LU factors (partial pivoting, in place in ``A``, row swaps in ``pivots``) of the
@@ -181,8 +198,9 @@ def _error_scales(P, tolerance, scale):
 
 
 @njit(cache=True, nogil=True)
-def integrate_averaged(y, P, nodes, gauss_x, gauss_w, t_s, t_end_s, dt, max_dt, quiet_dt, quiet, tolerance, f0, aux,
-                       stiff, fresh, out_t, out_y, out_f, out_aux, limit_offset_m, limit_tilt_rad):
+def integrate_averaged(y, P, nodes, gauss_x, gauss_w, t_s, t_end_s, dt, max_dt, quiet_dt, quiet, resolve,
+                       rotor_steps, tolerance, f0, aux, stiff, fresh, out_t, out_y, out_f, out_aux, limit_offset_m,
+                       limit_tilt_rad):
     """Advance ``y`` in place from ``t_s`` towards ``t_end_s`` by steps of the Rosenbrock-W
     method ROS2 (two evaluations a step, see :func:`_factor_w`) under step-size control,
     writing the time, state, its rate of change and the period averages after each
@@ -192,12 +210,16 @@ def integrate_averaged(y, P, nodes, gauss_x, gauss_w, t_s, t_end_s, dt, max_dt, 
     kept within :func:`_error_scales`; ``dt`` is the first step tried, ``max_dt`` the
     largest allowed while the rotor moves, ``quiet_dt`` while it is still (laterally,
     :data:`QUIET_FRACTION`, and in a steady spin); ``quiet`` says whether the last step
-    predicted that for the next. ``f0``, ``aux`` and ``stiff`` hold the full evaluation at ``y`` (the next step's
+    predicted that for the next. While the rotor moves laterally or in tilt (``resolve``,
+    also predicted by the last step) the step resolves its fastest lateral or tilt mode
+    with ``rotor_steps`` steps per period (:func:`rotor_mode_step_s`): a step that does not
+    is retried at that length. ``f0``, ``aux`` and ``stiff`` hold the full evaluation at ``y`` (the next step's
     first stage) on return, and on entry too if ``fresh`` (the caller changed neither ``y``
     nor ``P`` since): consecutive chunks then evaluate once per step. Stops at
     ``t_end_s``, or when the output rows are full, or when the state becomes non-finite,
     leaves the offset/tilt limits or needs a step below 1 ns (last row: that state).
-    Returns (rows written, the next step to try, whether the state is sound, ``quiet``).
+    Returns (rows written, the next step to try, whether the state is sound, ``quiet``,
+    ``resolve``).
     """
     n_state = y.shape[0]
     f1 = np.empty(n_state)
@@ -217,7 +239,8 @@ def integrate_averaged(y, P, nodes, gauss_x, gauss_w, t_s, t_end_s, dt, max_dt, 
     row = 0
     quiet_dt = max(quiet_dt, max_dt)
     while row < out_y.shape[0] and t_s < t_end_s:
-        h = min(dt, quiet_dt if quiet else max_dt)
+        rotor_dt = rotor_mode_step_s(P, stiff, rotor_steps)
+        h = min(dt, quiet_dt if quiet else (min(max_dt, rotor_dt) if resolve else max_dt))
         long_step = h > max_dt
         last = t_s + h >= t_end_s - 1e-15
         if last:
@@ -243,9 +266,10 @@ def integrate_averaged(y, P, nodes, gauss_x, gauss_w, t_s, t_end_s, dt, max_dt, 
         # lets a steady acceleration through: measured 1.2·10⁻⁴ rad of drift after a 30 ms
         # start-up at 1 ms steps)
         travel = tolerance * (abs(y[S_OMB + 2]) + SPIN_RATE_FLOOR_RAD_S) * h
-        motion = abs(0.5 * h * (k1[S_ANG + 2] + k2[S_ANG + 2])) / travel
+        lateral = 0.0
         for i in _LATERAL_MOTION:
-            motion = max(motion, abs(0.5 * h * (k1[i] + k2[i])) / (scale[i] * QUIET_FRACTION))
+            lateral = max(lateral, abs(0.5 * h * (k1[i] + k2[i])) / (scale[i] * QUIET_FRACTION))
+        motion = max(lateral, abs(0.5 * h * (k1[S_ANG + 2] + k2[S_ANG + 2])) / travel)
         # proportional control for an order-1 estimate: h ∝ error^(−1/2)
         grow = 0.9 / math.sqrt(max(error, 1e-12))
         if error > 1.0:
@@ -255,16 +279,22 @@ def integrate_averaged(y, P, nodes, gauss_x, gauss_w, t_s, t_end_s, dt, max_dt, 
                 out_y[row, :] = y
                 out_f[row, :] = f0
                 out_aux[row, :] = aux
-                return row, dt, False, quiet
+                return row, dt, False, quiet, resolve
             continue
         if long_step and not motion <= 1.0:
             # the rotor moves (laterally, or its spin is not steady): back to the ripple step
             quiet, dt = False, max_dt
             continue
+        if h > rotor_dt * (1.0 + 1e-9) and not lateral <= 1.0:
+            # the rotor moves laterally or in tilt: a step that does not resolve its modes
+            # would damp them
+            resolve, dt = True, rotor_dt
+            continue
         if not last:
             dt = h * min(grow, 2.0)
         # the estimates grow as h² (the angle's ratio as h) while the step resolves the motion
         quiet = motion * (min(dt, quiet_dt) / h) ** 2 <= 1.0
+        resolve = not lateral * (max(max_dt, h) / h) ** 2 <= 1.0
         for i in range(n_state):
             y[i] += h * (1.5 * k1[i] + 0.5 * k2[i])
         t_s = t_end_s if last else t_s + h
@@ -284,6 +314,6 @@ def integrate_averaged(y, P, nodes, gauss_x, gauss_w, t_s, t_end_s, dt, max_dt, 
         if abs(y[S_ANG]) > limit_tilt_rad or abs(y[S_ANG + 1]) > limit_tilt_rad:
             ok = False
         if not ok:
-            return row, dt, False, quiet
+            return row, dt, False, quiet, resolve
         row += 1
-    return row, dt, True, quiet
+    return row, dt, True, quiet, resolve

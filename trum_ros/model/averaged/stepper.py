@@ -67,6 +67,7 @@ class AveragedStepper:
         self.t_s = 0.0
         self._next_dt = self.params.averaged.time_step_s / 100.0  # the controller grows it in a few steps
         self._quiet = False  # whether the next step may be a quiet one (integrate_averaged)
+        self._resolve = False  # whether the next step resolves the rotor's lateral and tilt modes
         # the full evaluation at the current state, carried from chunk to chunk: the next
         # step's first stage and the left end of the output interpolation
         self._f0, self._aux0, self._stiff0 = np.empty(L.N_STATE), np.empty(L.N_AUX_AVERAGED), np.empty(N_STIFF)
@@ -113,9 +114,10 @@ class AveragedStepper:
             if row == self._steps[0].shape[0]:
                 self._steps = tuple(np.concatenate([rows, np.empty_like(rows)]) for rows in self._steps)
             times, states, rates, aux = (rows[row:] for rows in self._steps)
-            written, self._next_dt, sound, self._quiet = integrate_averaged(
+            written, self._next_dt, sound, self._quiet, self._resolve = integrate_averaged(
                 y, self.system.packed, self.system.nodes.table, self.gauss_x, self.gauss_w, t, t_end,
-                self._next_dt, a.time_step_s, a.quiet_time_step_s, self._quiet, a.tolerance,
+                self._next_dt, a.time_step_s, a.quiet_time_step_s, self._quiet, self._resolve,
+                float(a.rotor_steps_per_period), a.tolerance,
                 self._f0, self._aux0, self._stiff0, self._fresh,
                 times, states, rates, aux, DIVERGENCE_LIMITS[1], DIVERGENCE_LIMITS[2])
             self._fresh = sound
