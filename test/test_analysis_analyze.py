@@ -53,7 +53,8 @@ def synthetic_trajectory() -> Trajectory:
         modal_velocity_m_s=np.zeros((n, 2)), position_m=position, velocity_m_s=zeros3,
         quaternion_xyzw=quaternions_xyzw(rot), tilt_rad=tilt, theta_z_rad=theta_z,
         angular_velocity_rad_s=np.column_stack([np.zeros(n), np.zeros(n), np.full(n, SPIN)]),
-        arm_tip_position_m=zeros3, arm_tip_vibration_m=np.column_stack([sig["tip_x"], sig["tip_y"], sig["tip_z"]]),
+        arm_tip_position_m=zeros3, arm_tip_quasi_static_m=zeros3,
+        arm_tip_vibration_m=np.column_stack([sig["tip_x"], sig["tip_y"], sig["tip_z"]]),
         voltage_V=np.zeros((n, 2)), current_A=np.zeros((n, 2)), input_power_W=np.full(n, 1.2),
         output_power_W=np.full(n, 0.12), contact_fraction=np.full(n, 0.5), motor_torque_Nm=np.full(n, -1.2e-3),
         contact_force_N=zeros3, contact_moment_Nm=zeros3, drive_frequency_Hz=np.full(n, F_DRIVE))

@@ -13,6 +13,7 @@ DESIGN_TOPICS = {
     "/trum/joint_states": "sensor_msgs/msg/JointState",
     "/trum/arm_tip/position": "geometry_msgs/msg/PointStamped",
     "/trum/arm_tip/vibration": "geometry_msgs/msg/Vector3Stamped",
+    "/trum/arm_tip/quasi_static": "geometry_msgs/msg/Vector3Stamped",
     "/trum/arm_tip/waveform": "std_msgs/msg/Float64MultiArray",
     "/trum/electrical": "std_msgs/msg/Float64MultiArray",
 }

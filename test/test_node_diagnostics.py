@@ -17,12 +17,13 @@ AMPLITUDE_M = (2e-9, 0.0, 3e-9)  # x, y, z vibration amplitudes
 
 def period(t0_s: float, scale: float, n: int = 500, dt_s: float = 2e-6):
     """One control period of samples: a 12 kHz sine (12 whole cycles) of ``scale`` times
-    :data:`AMPLITUDE_M` on the lift."""
+    :data:`AMPLITUDE_M` about the lift, which the quasi-static deviation carries."""
     t = t0_s + dt_s * np.arange(1, n + 1)
-    tip = np.outer(np.sin(2 * np.pi * 12e3 * t), scale * np.array(AMPLITUDE_M)) + [0.0, 0.0, LIFT_M]
+    tip = np.outer(np.sin(2 * np.pi * 12e3 * t), scale * np.array(AMPLITUDE_M))
     zeros = np.zeros(n)
     return SimpleNamespace(t_s=t, input_power_W=zeros, output_power_W=zeros, contact_fraction=zeros,
                            modal_m=np.zeros((n, 4)), arm_tip_vibration_m=np.ascontiguousarray(tip),
+                           arm_tip_quasi_static_m=np.tile([0.0, 0.0, LIFT_M], (n, 1)),
                            angular_velocity_rad_s=np.zeros((n, 3)))
 
 

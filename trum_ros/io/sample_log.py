@@ -44,7 +44,7 @@ def _field_widths() -> list[tuple[str, int]]:
 _WIDTHS = {  # the shapes of the Trajectory docstring; any other field is (n,)
     "modal_m": 2, "modal_velocity_m_s": 2, "position_m": 3, "velocity_m_s": 3,
     "quaternion_xyzw": 4, "tilt_rad": 2, "angular_velocity_rad_s": 3,
-    "arm_tip_position_m": 3, "arm_tip_vibration_m": 3, "voltage_V": 2, "current_A": 2,
+    "arm_tip_position_m": 3, "arm_tip_vibration_m": 3, "arm_tip_quasi_static_m": 3, "voltage_V": 2, "current_A": 2,
     "contact_force_N": 3, "contact_moment_Nm": 3,
 }
 

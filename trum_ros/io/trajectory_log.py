@@ -19,6 +19,8 @@ topic                       type                             content
                                                              (frame ``trum_stator``)
 ``{ns}/arm_tip/vibration``  geometry_msgs/Vector3Stamped     ``arm_tip_vibration_m``
                                                              (frame ``trum_arm_tip``)
+``{ns}/arm_tip/quasi_static``  geometry_msgs/Vector3Stamped  ``arm_tip_quasi_static_m``
+                                                             (frame ``trum_arm_tip``)
 ``{ns}/stator/modal``       std_msgs/Float64MultiArray       [xi_A, xi_B, dxi_A, dxi_B];
                                                              dim ("modal", 4, 4)
 ``{ns}/electrical``         std_msgs/Float64MultiArray       [V_A, V_B, I_A, I_B, P_in, P_out,
@@ -119,6 +121,8 @@ TOPICS = (
            (_Field("arm_tip_position_m", 3),), STATOR_FRAME),
     LoggedTopic("arm_tip/vibration", "geometry_msgs/msg/Vector3Stamped",
            (_Field("arm_tip_vibration_m", 3),), ARM_TIP_FRAME),
+    LoggedTopic("arm_tip/quasi_static", "geometry_msgs/msg/Vector3Stamped",
+           (_Field("arm_tip_quasi_static_m", 3),), ARM_TIP_FRAME),
     LoggedTopic("stator/modal", FLOAT64_MULTI_ARRAY,
            (_Field("modal_m", 2), _Field("modal_velocity_m_s", 2)), label="modal"),
     LoggedTopic(

@@ -102,15 +102,17 @@ def output_row(i, y, aux, P, arm_length_m, node_count, cos_psi, sin_psi, cos_phi
 
 
 @njit(cache=True, nogil=True)
-def period_summary(input_power, output_power, contact_share, modal, tip_vibration):
+def period_summary(input_power, output_power, contact_share, modal, tip_vibration, tip_quasi_static):
     """Means of the input and output power and the contact share, the largest stator
-    amplitude |ξ|, and the arm-tip vibration's mean (3) and variance about that mean (3)
-    over one chunk of samples (two passes: a mean square less the squared mean would lose a
-    vibration below ~1e-8 of the ≈ 1 µm static lift to rounding)."""
+    amplitude |ξ|, the arm-tip vibration's mean (3) and variance about that mean (3) and
+    the mean of the tip's quasi-static deviation (3) over one chunk of samples (two passes:
+    a mean square less the squared mean would lose a vibration far below its mean to
+    rounding)."""
     n = input_power.shape[0]
     p_in = p_out = share = 0.0
     amplitude = 0.0
     tip_mean = np.zeros(3)
+    static_mean = np.zeros(3)
     for i in range(n):
         p_in += input_power[i]
         p_out += output_power[i]
@@ -118,9 +120,52 @@ def period_summary(input_power, output_power, contact_share, modal, tip_vibratio
         amplitude = max(amplitude, math.hypot(modal[i, 0], modal[i, 1]))
         for k in range(3):
             tip_mean[k] += tip_vibration[i, k]
+            static_mean[k] += tip_quasi_static[i, k]
     tip_mean /= n
     tip_variance = np.zeros(3)
     for i in range(n):
         for k in range(3):
             tip_variance[k] += (tip_vibration[i, k] - tip_mean[k]) ** 2
-    return p_in / n, p_out / n, share / n, amplitude, tip_mean, tip_variance / n
+    return p_in / n, p_out / n, share / n, amplitude, tip_mean, tip_variance / n, static_mean / n
+
+
+#: time constant of the arm tip's quasi-static deviation (:func:`split_quasi_static`): a
+#: one-pole low-pass at 16 Hz, a decade below the lowest rotor mode the vibration studies
+#: read (the ripple band starts at 100 Hz; the cylinder spring's mode is at 330 Hz), which
+#: keeps 98.8 % of a 100 Hz vibration and follows a change of speed or load within tens of ms
+QUASI_STATIC_TIME_CONSTANT_S = 10e-3
+
+
+@njit(cache=True, nogil=True)
+def split_quasi_static(t_s, deviation, memory):
+    """Split the arm tip's deviation from a rigid arm into its quasi-static part (returned,
+    (n, 3): the lift ≈ 1 µm in z while driven, the sink into the contact layer at rest, a
+    static tilt's offset) and the vibration about it (left in ``deviation``, in place).
+
+    The quasi-static part is the deviation through a one-pole low-pass of time constant
+    :data:`QUASI_STATIC_TIME_CONSTANT_S`, exact for a deviation linear between samples;
+    ``memory`` (7) = [time, quasi-static part (3), deviation (3)] of the last sample of the
+    previous chunk carries it from chunk to chunk (time NaN: none yet, the filter starts
+    at the first sample's deviation).
+    """
+    n = t_s.shape[0]
+    static = np.empty((n, 3))
+    for i in range(n):
+        if math.isnan(memory[0]):
+            for k in range(3):
+                memory[1 + k] = deviation[i, k]
+        else:
+            # the exact response of dy/dt = (u − y)/τ to u linear from the last sample
+            ratio = (t_s[i] - memory[0]) / QUASI_STATIC_TIME_CONSTANT_S
+            decay = math.exp(-ratio)
+            gain = (1.0 - decay) / ratio if ratio > 0.0 else 1.0
+            for k in range(3):
+                previous = memory[4 + k]
+                memory[1 + k] = (decay * memory[1 + k] + (1.0 - gain) * deviation[i, k]
+                                 + (gain - decay) * previous)
+        memory[0] = t_s[i]
+        for k in range(3):
+            memory[4 + k] = deviation[i, k]
+            static[i, k] = memory[1 + k]
+            deviation[i, k] -= memory[1 + k]
+    return static

@@ -4,14 +4,14 @@ stored energy and the conversion of raw samples to a :class:`Trajectory`."""
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from trum_ros.model import layout as L
 from trum_ros.model.api import DriveCommand, LoadCommand
 from trum_ros.model.params import ModelParams
-from trum_ros.model.outputs import output_columns
+from trum_ros.model.outputs import output_columns, split_quasi_static
 from trum_ros.model.spring import SpringModel, build_spring
 from trum_ros.model.stator import StatorModel, build_stator
 from trum_ros.model.teeth import ContactNodes, build_nodes, node_block_length
@@ -30,6 +30,8 @@ class MotorSystem:
     spring: SpringModel
     nodes: ContactNodes
     packed: np.ndarray
+    tip_memory: np.ndarray = field(default_factory=lambda: np.full(7, np.nan))
+    """The arm tip's quasi-static filter between chunks (:func:`split_quasi_static`)."""
 
     @classmethod
     def from_params(cls, params: ModelParams) -> "MotorSystem":
@@ -54,6 +56,10 @@ class MotorSystem:
         """Change the external wrench on the rotor."""
         self.packed[[L.P_LOAD_TZ, L.P_BIAS_X, L.P_BIAS_Y, L.P_FORCE_X, L.P_FORCE_Y]] = (
             load.torque_z_Nm, load.bias_x_Nm, load.bias_y_Nm, load.force_x_N, load.force_y_N)
+
+    def reset_outputs(self) -> None:
+        """Start the arm tip's quasi-static part afresh at the next sample (a stepper's reset)."""
+        self.tip_memory[:] = np.nan
 
     def initial_state(self) -> np.ndarray:
         """Rotor at rest, pressed into the friction layer of the still stator until the
@@ -105,8 +111,11 @@ class MotorSystem:
 
     def trajectory_from_columns(self, t_s: np.ndarray, states: np.ndarray, aux: np.ndarray,
                                 columns: tuple[np.ndarray, ...]) -> Trajectory:
-        """:meth:`trajectory` with the :func:`output_columns` of ``states`` and ``aux`` given."""
+        """:meth:`trajectory` with the :func:`output_columns` of ``states`` and ``aux`` given; the
+        arm tip's deviation is split into its quasi-static part and the vibration about it,
+        continuing the previous call's filter (the calls follow the run chunk by chunk)."""
         quaternion, omega, tip, vibration, voltage, current, input_power, output_power, contact_share = columns
+        quasi_static = split_quasi_static(t_s, vibration, self.tip_memory)
         return Trajectory(
             t_s=t_s,
             modal_m=states[:, L.S_XI:L.S_XI + 2],
@@ -119,6 +128,7 @@ class MotorSystem:
             angular_velocity_rad_s=omega,
             arm_tip_position_m=tip,
             arm_tip_vibration_m=vibration,
+            arm_tip_quasi_static_m=quasi_static,
             voltage_V=voltage,
             current_A=current,
             input_power_W=input_power,

@@ -30,8 +30,14 @@ class Trajectory:
     theta_z_rad : (n,) rotor angle about z (unwrapped).
     angular_velocity_rad_s : (n, 3) rotor angular velocity in ``trum_stator``.
     arm_tip_position_m : (n, 3) arm-tip point in ``trum_stator``.
-    arm_tip_vibration_m : (n, 3) tip displacement from an ideal rigid arm at the same
-        theta_z, in ``trum_arm_tip`` axes: x across tracks, y along the arm, z axial.
+    arm_tip_vibration_m : (n, 3) the vibration of the tip about its quasi-static deviation
+        (``arm_tip_quasi_static_m``), in ``trum_arm_tip`` axes: x across tracks, y along
+        the arm, z axial.
+    arm_tip_quasi_static_m : (n, 3) the quasi-static part of the tip's displacement from
+        an ideal rigid arm at the same theta_z, same axes: the deviation through a 16 Hz
+        low-pass (:func:`trum_ros.model.outputs.split_quasi_static`); z is the lift
+        (≈ 1 µm while driven; the sink into the contact layer at rest). The two add up to
+        the displacement.
     voltage_V : (n, 2) phase voltages (A, B).
     current_A : (n, 2) phase currents from the sensor equation (5.48).
     input_power_W : (n,) instantaneous electrical input v·i (5.149).
@@ -55,6 +61,7 @@ class Trajectory:
     angular_velocity_rad_s: np.ndarray
     arm_tip_position_m: np.ndarray
     arm_tip_vibration_m: np.ndarray
+    arm_tip_quasi_static_m: np.ndarray
     voltage_V: np.ndarray
     current_A: np.ndarray
     input_power_W: np.ndarray

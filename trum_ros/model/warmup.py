@@ -25,7 +25,7 @@ def warm_up(model: str, params: ModelParams) -> float:
     stepper = stepper_class(model)(params)
     traj = stepper.advance(2 * stepper.sample_period_s)
     period_summary(traj.input_power_W, traj.output_power_W, traj.contact_fraction, traj.modal_m,
-                   traj.arm_tip_vibration_m)
+                   traj.arm_tip_vibration_m, traj.arm_tip_quasi_static_m)
     return time.perf_counter() - started
 
 

@@ -65,6 +65,7 @@ class AveragedStepper:
         """Back to the initial state at t = 0 (commands keep their current values)."""
         self.state = self.system.initial_state()
         self.t_s = 0.0
+        self.system.reset_outputs()
         self._next_dt = self.params.averaged.time_step_s / 100.0  # the controller grows it in a few steps
         self._quiet = False  # whether the next step may be a quiet one (integrate_averaged)
         self._resolve = False  # whether the next step resolves the rotor's lateral and tilt modes

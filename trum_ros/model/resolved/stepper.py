@@ -32,6 +32,7 @@ class ResolvedStepper:
         """Back to the initial state at t = 0 (commands keep their current values)."""
         self.state = self.system.initial_state()
         self.t_s = 0.0
+        self.system.reset_outputs()
 
     def set_drive(self, drive: DriveCommand) -> None:
         """The drive from the next chunk on."""

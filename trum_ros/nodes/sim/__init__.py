@@ -13,7 +13,10 @@ name                        type                            meaning
 ``rotor/twist``             geometry_msgs/TwistStamped      rotor velocity in ``trum_stator``
 ``joint_states``            sensor_msgs/JointState          ``trum_arm_joint``: θz, ωz, torque
 ``arm_tip/position``        geometry_msgs/PointStamped      arm tip in ``trum_stator``
-``arm_tip/vibration``       geometry_msgs/Vector3Stamped    tip deviation, frame ``trum_arm_tip``
+``arm_tip/vibration``       geometry_msgs/Vector3Stamped    tip vibration about its quasi-static
+                                                            deviation, frame ``trum_arm_tip``
+``arm_tip/quasi_static``    geometry_msgs/Vector3Stamped    the quasi-static deviation (16 Hz
+                                                            low-pass; z: the lift)
 ``arm_tip/waveform``        std_msgs/Float64MultiArray      every tip sample, batched (below)
 ``/diagnostics``            diagnostic_msgs/DiagnosticArray RTF, step times, power, counters
 ``/clock``                  rosgraph_msgs/Clock             sim time (``fast``, ``lockstep``)

@@ -26,7 +26,10 @@ class Period:
     contact_fraction: float
     stator_amplitude_m: float
     tip_mean_m: np.ndarray
+    """The arm-tip vibration's mean (≈ 0: it is about the quasi-static deviation)."""
     tip_variance_m2: np.ndarray
+    tip_static_m: np.ndarray
+    """The mean of the tip's quasi-static deviation (z: the lift)."""
     omega_z_rad_s: float
 
 
@@ -39,10 +42,12 @@ class PeriodLog:
 
     def add(self, traj: Trajectory, started_s: float, finished_s: float) -> None:
         """Summarise one control period stepped between wall times ``started_s`` and ``finished_s``."""
-        p_in, p_out, share, amplitude, tip_mean, tip_variance = period_summary(
-            traj.input_power_W, traj.output_power_W, traj.contact_fraction, traj.modal_m, traj.arm_tip_vibration_m)
+        p_in, p_out, share, amplitude, tip_mean, tip_variance, tip_static = period_summary(
+            traj.input_power_W, traj.output_power_W, traj.contact_fraction, traj.modal_m, traj.arm_tip_vibration_m,
+            traj.arm_tip_quasi_static_m)
         self._periods.append(Period(finished_s, float(traj.t_s[-1]), finished_s - started_s, p_in, p_out, share,
-                                    amplitude, tip_mean, tip_variance, float(traj.angular_velocity_rad_s[-1, 2])))
+                                    amplitude, tip_mean, tip_variance, tip_static,
+                                    float(traj.angular_velocity_rad_s[-1, 2])))
 
     def recent(self, window_s: float = 1.0) -> list[Period]:
         """The periods finished within ``window_s`` of wall time before the last one, oldest
@@ -75,10 +80,10 @@ class PeriodLog:
             return 0.0
 
     def tip_mean_m(self) -> np.ndarray:
-        """Mean arm-tip deviation (x, y, z) over the last second: the static part, e.g. the
-        rotor's lift on the wave in z."""
+        """Mean arm-tip deviation (x, y, z) over the last second, quasi-static part and
+        vibration together: the static deviation, e.g. the rotor's lift on the wave in z."""
         recent = self.recent()
-        return np.mean([p.tip_mean_m for p in recent], axis=0) if recent else np.zeros(3)
+        return np.mean([p.tip_static_m + p.tip_mean_m for p in recent], axis=0) if recent else np.zeros(3)
 
     def tip_rms_m(self) -> np.ndarray:
         """RMS of the arm-tip vibration (x, y, z) about its mean over the last second: the

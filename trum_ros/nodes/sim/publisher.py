@@ -35,6 +35,8 @@ STATE_TOPICS = (
      lambda tr, rows: tr.arm_tip_position_m[rows]),
     ("arm_tip/vibration", Vector3Stamped, stamped_template("geometry_msgs/msg/Vector3Stamped", ARM_TIP_FRAME),
      lambda tr, rows: tr.arm_tip_vibration_m[rows]),
+    ("arm_tip/quasi_static", Vector3Stamped, stamped_template("geometry_msgs/msg/Vector3Stamped", ARM_TIP_FRAME),
+     lambda tr, rows: tr.arm_tip_quasi_static_m[rows]),
 )
 
 
