@@ -131,7 +131,8 @@ def test_drive_line_amplitude_at_the_arm_tip_agrees():
     averaged = simulate_averaged(params("hdd_pull_spring", *overrides), 5e-3)[0].window(3e-3)
     for k in range(3):
         line = [line_amplitude(tr.arm_tip_vibration_m[:, k], tr.sample_rate_Hz, F_DRIVE) for tr in (resolved, averaged)]
-        assert line[1] == pytest.approx(line[0], rel=0.25), f"axis {'xyz'[k]}"
+        # measured: 0.25 %, 1.3 %, 0.40 % (x, y, z)
+        assert line[1] == pytest.approx(line[0], rel=0.04), f"axis {'xyz'[k]}"
 
 
 def test_detuning_has_the_resonance_shape_and_never_blows_up():

@@ -117,24 +117,26 @@ def _ripple(name):
 
 def test_tilt_rings_the_spring_radial_mode():
     pull, cylinder = _ripple("thesis_case1"), _ripple("thesis_case2")
-    assert pull.frequency_Hz == pytest.approx(1031.0, rel=0.25)
-    assert cylinder.frequency_Hz == pytest.approx(330.0, rel=0.25)
+    # measured: 1024.2 Hz and 331.2 Hz (0.66 %, 0.36 %)
+    assert pull.frequency_Hz == pytest.approx(1031.0, rel=0.02)
+    assert cylinder.frequency_Hz == pytest.approx(330.0, rel=0.02)
     assert pull.frequency_Hz > cylinder.frequency_Hz
     assert cylinder.amplitude > pull.amplitude
 
 
 # --- bounds -------------------------------------------------------------------------------
 
-def test_stall_torque_below_coulomb_limit():
+def test_stall_torque_is_as_documented_and_below_the_coulomb_limit():
     p = params()
     stall = abs(stall_torque_Nm(p))
-    assert stall > 0
+    assert stall == pytest.approx(1.83e-3, rel=0.02)  # README's figure; measured 1.832 mN·m
     assert stall <= p.contact.friction_coefficient * p.spring.preload_N * p.teeth.outer_radius_m
 
 
-def test_no_load_speed_below_wave_crest_speed():
+def test_no_load_speed_is_as_documented_and_below_the_wave_crest_speed():
     p = params()
     omega0 = no_load_speed_rad_s(p, guess_rad_s=-100.0)
+    assert omega0 == pytest.approx(-129.7, rel=0.02)  # README's figure; measured −129.55 rad/s
     point = torque_at_speed(p, omega0)
     assert abs(point["torque_Nm"]) < 2e-5
     system = MotorSystem.from_params(p)

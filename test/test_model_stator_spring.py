@@ -58,12 +58,13 @@ def test_pic181_plane_stress_coupling_equals_d31_over_compliance():
     assert 0 < pz.eps_S_F_m[2, 2] < p.piezo_eps33_rel * 8.854e-12
 
 
-def test_drive_amplitude_is_a_few_hundred_nm_to_microns():
+def test_drive_amplitude_at_resonance_is_microns():
     p = params()
     stator = build_stator(p.stator)
     static = abs(stator.coupling_N_V) * p.drive.amplitude_A_V / stator.modal_stiffness_N_m
     resonant = static * p.stator.quality_factor
-    assert 0.3e-6 < resonant < 10e-6
+    # Y·V·Q/k of the default stator: 2.72 µm (the thesis's 100 V drive makes microns)
+    assert resonant == pytest.approx(2.72e-6, rel=0.02)
 
 
 @pytest.mark.parametrize("preset, radial_Hz, angular_Hz", [("cylinder", 330.0, 87.0), ("pull", 1031.0, 34.0)])
