@@ -46,23 +46,25 @@ def test_the_averaged_model_grows_a_seeded_tilt_as_the_resolved_one(overrides, d
     assert averaged == pytest.approx(resolved, rel=rel)
 
 
-def _switch_off_growth_rate(*overrides: str) -> float:
+def _switch_off_growth_rate(stepper_class, *overrides: str) -> float:
     """The tilt's growth rate over the first 1.6 ms after the drive is switched off at
-    120 rad/s (resolved model, 1e-12 rad seed): the rotor falls onto the still teeth and
-    bounces on the contact layer."""
-    stepper = ResolvedStepper(params("hdd_pull_spring", "solver.initial_spin_rad_s=-120",
-                                     "imperfection.initial_tilt_x_rad=1e-12", COARSE, *overrides))
+    120 rad/s (1e-12 rad seed): the rotor falls onto the still teeth and bounces on the
+    contact layer."""
+    stepper = stepper_class(params("hdd_pull_spring", "solver.initial_spin_rad_s=-120",
+                                   "imperfection.initial_tilt_x_rad=1e-12", COARSE, *overrides))
     stepper.advance(2e-3)
     stepper.set_drive(DriveCommand.off(121e3))
     tr = stepper.advance(1.8e-3)
     return growth_rate(tr, tr.t_s[0] + 0.2e-3)
 
 
-def test_the_switch_off_flutter_is_parametric_pumping_by_the_elastic_contact_layer():
+@pytest.mark.parametrize("stepper_class", [ResolvedStepper, AveragedStepper], ids=["resolved", "averaged"])
+def test_the_switch_off_flutter_is_parametric_pumping_by_the_elastic_contact_layer(stepper_class):
     """The bouncing rotor switches the contact's tilt stiffness on and off at the ≈ 25 kHz
     axial mode, which the default layer (c_V/k_R = 0.1 µs: ζ ≈ 0.008 there) hardly damps:
-    the tilt grows at ≈ 10,000 /s (measured 10,230 /s over this window). Ten times the
-    damping (ζ ≈ 0.08) stops the bounce, and with it the flutter (measured −1,360 /s)."""
+    the tilt grows at ≈ 10,000 /s (measured over this window: resolved 10,230 /s, averaged
+    11,030 /s). Ten times the damping (ζ ≈ 0.08) stops the bounce, and with it the flutter
+    (measured: resolved −1,360 /s, averaged −2,590 /s)."""
     default = params().contact.damping_Pa_s_m
-    assert _switch_off_growth_rate() > 5e3
-    assert _switch_off_growth_rate(f"contact.damping_Pa_s_m={10 * default}") < 0.0
+    assert _switch_off_growth_rate(stepper_class) > 5e3
+    assert _switch_off_growth_rate(stepper_class, f"contact.damping_Pa_s_m={10 * default}") < 0.0
