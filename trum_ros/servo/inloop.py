@@ -192,7 +192,7 @@ def run_trum(y, P, nodes, gauss_x, gauss_w, stepper_state, f0, aux0, stiff0, set
     torque in force] its other state (all advanced in place). ``settings`` [delay, hold −
     delay, time_step_s, quiet_time_step_s, tolerance, offset limit, tilt limit, output
     rate, the model's arm length and node count (its output constants), origin angle, the
-    head's arm length]; ``drive_params``, ``speed_table`` the
+    head's arm length, rotor steps per period]; ``drive_params``, ``speed_table`` the
     drive map (:func:`drive_tables`); ``torque_Nm`` (samples, outputs) the force
     disturbance's torque. Returns (status, samples done); at a failure ``stepper_state[0]``
     and ``y`` are the failing step's time and state.
@@ -200,13 +200,13 @@ def run_trum(y, P, nodes, gauss_x, gauss_w, stepper_state, f0, aux0, stiff0, set
     delay, rest, max_dt, quiet_dt, tolerance = settings[0], settings[1], settings[2], settings[3], settings[4]
     limit_offset, limit_tilt, rate, arm, node_count, origin = (settings[5], settings[6], settings[7], settings[8],
                                                                settings[9], settings[10])
-    head_arm = settings[11]
+    head_arm, rotor_steps = settings[11], settings[12]
     scratch, fscratch = np.empty(x.shape[0]), np.empty(fx.shape[0])
     times, states = np.empty(64), np.empty((64, y.shape[0]))
     rates, aux = np.empty((64, y.shape[0])), np.empty((64, aux0.shape[0]))
     t_read = np.empty(1)
     t, next_dt, quiet, fresh = stepper_state[0], stepper_state[1], stepper_state[2] != 0.0, stepper_state[3] != 0.0
-    angle, torque_now = stepper_state[4], stepper_state[5]
+    angle, torque_now, resolve = stepper_state[4], stepper_state[5], stepper_state[6] != 0.0
     status, done = DONE, 0
     for k in range(targets.shape[0]):
         pes_out[k], error_out[k] = _sense((angle - origin) * head_arm, targets[k], runout_m[k], flutter_m[k],
@@ -239,8 +239,9 @@ def run_trum(y, P, nodes, gauss_x, gauss_w, stepper_state, f0, aux0, stiff0, set
                 while t < t_end:
                     if row == times.shape[0]:
                         times, states, rates, aux = _grow(times), _grow(states), _grow(rates), _grow(aux)
-                    written, next_dt, sound, quiet = integrate_averaged(
-                        y, P, nodes, gauss_x, gauss_w, t, t_end, next_dt, max_dt, quiet_dt, quiet, tolerance,
+                    written, next_dt, sound, quiet, resolve = integrate_averaged(
+                        y, P, nodes, gauss_x, gauss_w, t, t_end, next_dt, max_dt, quiet_dt, quiet, resolve,
+                        rotor_steps, tolerance,
                         f0, aux0, stiff0, fresh, times[row:], states[row:], rates[row:], aux[row:],
                         limit_offset, limit_tilt)
                     fresh = sound
@@ -266,7 +267,7 @@ def run_trum(y, P, nodes, gauss_x, gauss_w, stepper_state, f0, aux0, stiff0, set
         done = k + 1
     stepper_state[0], stepper_state[1] = t, next_dt
     stepper_state[2], stepper_state[3] = (1.0 if quiet else 0.0), (1.0 if fresh else 0.0)
-    stepper_state[4], stepper_state[5] = angle, torque_now
+    stepper_state[4], stepper_state[5], stepper_state[6] = angle, torque_now, (1.0 if resolve else 0.0)
     return status, done
 
 

@@ -143,8 +143,9 @@ class TrumActuator:
         hold, delay = timing.hold_period_s, timing.computation_delay_s
         settings = np.array([delay, hold - delay, a.time_step_s, a.quiet_time_step_s, a.tolerance,
                              DIVERGENCE_LIMITS[1], DIVERGENCE_LIMITS[2], a.output_rate_Hz, *st.system.output_constants,
-                             self.origin_rad, self.arm_length_m])
-        state = np.array([st.t_s, st._next_dt, float(st._quiet), float(st._fresh), self.angle_rad, self.torque_Nm])
+                             self.origin_rad, self.arm_length_m, float(a.rotor_steps_per_period)])
+        state = np.array([st.t_s, st._next_dt, float(st._quiet), float(st._fresh), self.angle_rad, self.torque_Nm,
+                          float(st._resolve)])
         torque = np.ascontiguousarray(force_torque_Nm(loop.disturbances.force_A[k:loop.targets.size],
                                                       self.force_constant_N_A, self.arm_length_m))
         status, done = inloop.run_trum(
@@ -153,6 +154,7 @@ class TrumActuator:
             *loop.remaining_inputs(), open_loop, *loop.remaining_outputs())
         loop.samples = k + done
         st.t_s, st._next_dt, st._quiet, st._fresh = float(state[0]), float(state[1]), bool(state[2]), bool(state[3])
+        st._resolve = bool(state[6])
         self.angle_rad, self.torque_Nm = float(state[4]), float(state[5])
         if done:
             self.drive = self.drive_map(float(loop.u[loop.samples - 1, -1]))

@@ -16,7 +16,8 @@ from trum_ros.model.trajectory import Trajectory
 WALL, SIM, STEP, P_IN, P_OUT, CONTACT, AMPLITUDE, OMEGA = range(8)
 TIP_MEAN = slice(8, 11)
 TIP_VARIANCE = slice(11, 14)
-COLUMNS = 14
+TIP_STATIC = slice(14, 17)  # the mean of the tip's quasi-static deviation (z: the lift)
+COLUMNS = 17
 
 
 class PeriodLog:
@@ -34,12 +35,13 @@ class PeriodLog:
 
     def add(self, traj: Trajectory, started_s: float, finished_s: float) -> None:
         """Summarise one control period stepped between wall times ``started_s`` and ``finished_s``."""
-        p_in, p_out, share, amplitude, tip_mean, tip_variance = period_summary(
-            traj.input_power_W, traj.output_power_W, traj.contact_fraction, traj.modal_m, traj.arm_tip_vibration_m)
+        p_in, p_out, share, amplitude, tip_mean, tip_variance, tip_static = period_summary(
+            traj.input_power_W, traj.output_power_W, traj.contact_fraction, traj.modal_m, traj.arm_tip_vibration_m,
+            traj.arm_tip_quasi_static_m)
         row = self._rows[self._count % len(self._rows)]
         row[:8] = (finished_s, traj.t_s[-1], finished_s - started_s, p_in, p_out, share, amplitude,
                    traj.angular_velocity_rad_s[-1, 2])
-        row[TIP_MEAN], row[TIP_VARIANCE] = tip_mean, tip_variance
+        row[TIP_MEAN], row[TIP_VARIANCE], row[TIP_STATIC] = tip_mean, tip_variance, tip_static
         self._count += 1
 
     def recent(self, window_s: float = 1.0) -> np.ndarray:
@@ -77,10 +79,10 @@ class PeriodLog:
         return float(self._rows[(count - 1) % len(self._rows), OMEGA]) if count else 0.0
 
     def tip_mean_m(self) -> np.ndarray:
-        """Mean arm-tip deviation (x, y, z) over the last second: the static part, e.g. the
-        rotor's lift on the wave in z."""
+        """Mean arm-tip deviation (x, y, z) over the last second, quasi-static part and
+        vibration together: the static deviation, e.g. the rotor's lift on the wave in z."""
         recent = self.recent()
-        return recent[:, TIP_MEAN].mean(axis=0) if len(recent) else np.zeros(3)
+        return (recent[:, TIP_STATIC] + recent[:, TIP_MEAN]).mean(axis=0) if len(recent) else np.zeros(3)
 
     def tip_rms_m(self) -> np.ndarray:
         """RMS of the arm-tip vibration (x, y, z) about its mean over the last second: the
