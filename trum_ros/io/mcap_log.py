@@ -105,6 +105,13 @@ def _check_str_mapping(data: Mapping[str, str], what: str) -> dict[str, str]:
     return dict(data)
 
 
+#: chunk size of the live recorders (the sim's and ``record``): the writer keeps one chunk
+#: index (≈ 0.6 kB) per chunk in memory until it closes the log, and at 1 MiB the sim's
+#: waveform topic filled a chunk ≈ 12 times a second, 2.5 % more resident memory in 10 minutes;
+#: at 8 MiB the one-second flush ends most chunks (a chunk per wall second).
+LIVE_CHUNK_BYTES = 8 << 20
+
+
 class Ros2McapWriter:
     """Writer of a rosbag2-compatible MCAP log.
 

@@ -26,7 +26,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from trum_ros.io.background_writer import BackgroundWriter
-from trum_ros.io.mcap_log import Ros2McapWriter
+from trum_ros.io.mcap_log import LIVE_CHUNK_BYTES, Ros2McapWriter
 from trum_ros.io.ros2_messages import full_name, register_missing, schema_text
 from trum_ros.model.parameter import param
 from trum_ros.nodes.parameters import declare_fields
@@ -100,7 +100,7 @@ class RecordNode(Node):
         self.output = Path(settings.output)
         self.patterns = list(settings.topics)
         self.output.parent.mkdir(parents=True, exist_ok=True)
-        self._writer = BackgroundWriter(Ros2McapWriter(self.output), name="trum-record")
+        self._writer = BackgroundWriter(Ros2McapWriter(self.output, chunk_size=LIVE_CHUNK_BYTES), name="trum-record")
         self._subs: dict[str, tuple[int, object]] = {}
         self.counts: dict[str, int] = {}
         self._skipped: set[str] = set()

@@ -8,7 +8,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 from trum_ros.io.background_writer import BackgroundWriter
-from trum_ros.io.mcap_log import Ros2McapWriter
+from trum_ros.io.mcap_log import LIVE_CHUNK_BYTES, Ros2McapWriter
 from trum_ros.io.ros2_messages import FLOAT64_MULTI_ARRAY, encode_float64_multi_array, encode_wrench_stamped
 from trum_ros.io.sample_log import METADATA_NAME, SAMPLES_TOPIC, SampleEncoder
 from trum_ros.io.trajectory_log import STATOR_FRAME
@@ -48,7 +48,8 @@ class Recorder:
         path.parent.mkdir(parents=True, exist_ok=True)
         self.path = path
         self._namespace = namespace.rstrip("/")
-        self._writer = BackgroundWriter(Ros2McapWriter(path, compression="lz4" if samples else "zstd"),
+        self._writer = BackgroundWriter(Ros2McapWriter(path, chunk_size=LIVE_CHUNK_BYTES,
+                                                       compression="lz4" if samples else "zstd"),
                                         max_backlog=MAX_SAMPLE_BACKLOG if samples else MAX_BACKLOG,
                                         name="trum-record")
         self._keys: dict[str, int] = {}
