@@ -332,6 +332,15 @@ def _check_consistency(p: ModelParams) -> None:
     if s.modal_frequency_Hz > 0 and (s.modal_mass_kg <= 0 or s.capacitance_F <= 0 or s.coupling_N_V == 0):
         raise ParameterError("stator.modal_frequency_Hz > 0 needs stator.modal_mass_kg > 0, stator.coupling_N_V != 0 "
                              "and stator.capacitance_F > 0")
+    stiffnesses = ("axial_stiffness_N_m", "radial_stiffness_N_m", "angular_stiffness_Nm_rad")
+    for name in stiffnesses:
+        value = getattr(p.spring, name)
+        if -1.0 < value < 0.0:
+            raise ParameterError(f"spring.{name} = {value!r} must be -1 (the preset's) or >= 0")
+    missing = [name for name in stiffnesses if getattr(p.spring, name) < 0.0]
+    if p.spring.preset == "custom" and missing:
+        raise ParameterError(f"spring.preset = custom needs spring.{missing[0]} (and every stiffness) given >= 0; "
+                             f"it is -1 (the preset's)")
     if p.solver.output_decimation > p.solver.steps_per_period * 1_000_000:
         raise ParameterError(f"solver.output_decimation = {p.solver.output_decimation} is absurdly large")
 

@@ -25,8 +25,9 @@ from trum_ros.model import layout as L
 from trum_ros.model.api import DivergenceError, DriveCommand, LoadCommand
 from trum_ros.model.averaged.contact import rhs_averaged
 from trum_ros.model.averaged.linearisation import N_STIFF
-from trum_ros.model.averaged.rosenbrock import integrate_averaged
+from trum_ros.model.averaged.rosenbrock import STEP_FLOOR_S, integrate_averaged
 from trum_ros.model.averaged.samples import rebuild_samples
+from trum_ros.model.divergence import divergence_message, underflow_message
 from trum_ros.model.params import ModelParams
 from trum_ros.model.system import DIVERGENCE_LIMITS, MotorSystem
 from trum_ros.model.trajectory import Trajectory
@@ -119,8 +120,11 @@ class AveragedStepper:
                 times, states, rates, aux, DIVERGENCE_LIMITS[1], DIVERGENCE_LIMITS[2])
             self._fresh = sound
             if not sound:
-                raise DivergenceError(f"averaged integration diverged at t = {times[written]:.9g} s: state "
-                                      f"{np.array2string(states[written, :16], precision=4)}")
+                if self._next_dt < STEP_FLOOR_S:
+                    raise DivergenceError(underflow_message(float(times[written]), self._next_dt, STEP_FLOOR_S,
+                                                            rates[written]))
+                raise DivergenceError(divergence_message("averaged", float(times[written]), states[written],
+                                                         self.system.packed[L.P_H_COM], DIVERGENCE_LIMITS))
             row += written
             t = float(times[written - 1]) if written else t
         self.state = y
