@@ -13,6 +13,57 @@ import math
 import numpy as np
 
 from trum_ros.model import layout as L
+from trum_ros.model.parameter import ParameterError
+
+#: the default motor's bounds (|ξ|, lateral and axial offset, tilt) and the stator radius
+#: they belong to; another motor's offsets scale with its stator (:func:`divergence_limits`)
+DEFAULT_LIMITS = (1e-4, 1e-3, 0.05)
+DEFAULT_STATOR_RADIUS_M = 6.5e-3
+
+
+def divergence_limits(stator_outer_radius_m: float) -> np.ndarray:
+    """The bounds a run stops at, for a stator of this radius: |ξ| and the rotor's lateral
+    and axial offsets scale with the motor's size (the default motor's 0.1 mm and 1 mm at
+    its 6.5 mm); the tilt bound, 0.05 rad, is the same for every motor."""
+    scale = stator_outer_radius_m / DEFAULT_STATOR_RADIUS_M
+    return np.array([DEFAULT_LIMITS[0] * scale, DEFAULT_LIMITS[1] * scale, DEFAULT_LIMITS[2]])
+
+
+def check_static_deflections(params, radial_stiffness_N_m: float, contact_area_m2: float,
+                             limits: np.ndarray) -> None:
+    """Refuse loads whose static deflection already lies beyond the bounds: such a run
+    would stop as soon as the rotor settles, and that is a large deflection, not a
+    divergence.
+
+    Raises
+    ------
+    ParameterError
+        One line naming the parameter, the deflection it causes and the bound.
+    """
+    p = params
+    sink = p.spring.preload_N / (p.contact.stiffness_N_m3 * contact_area_m2)
+    if sink > 0.5 * limits[1]:
+        raise ParameterError(
+            f"contact.stiffness_N_m3 = {p.contact.stiffness_N_m3:g} sinks the rotor {sink:.3g} m into the friction "
+            f"layer under spring.preload_N = {p.spring.preload_N:g} (contact area {contact_area_m2:.3g} m²), beyond "
+            f"half the axial bound ±{limits[1]:.3g} m: raise the stiffness or lower the preload")
+    lateral = max(abs(p.load.force_x_N), abs(p.load.force_y_N))
+    shift = abs(p.imperfection.radial_misalignment_m) + (lateral / radial_stiffness_N_m if lateral else 0.0)
+    if shift > 0.5 * limits[1]:
+        raise ParameterError(
+            f"imperfection.radial_misalignment_m = {p.imperfection.radial_misalignment_m:g} with "
+            f"load.force_x_N, force_y_N = {p.load.force_x_N:g}, {p.load.force_y_N:g} N on a radial stiffness of "
+            f"{radial_stiffness_N_m:g} N/m puts the rotor {shift:.3g} m off the axis, beyond half the lateral bound "
+            f"±{limits[1]:.3g} m (a large deflection, not one the model follows)")
+    # a tilting torque beyond what the preload can hold on the teeth lifts the rotor off one
+    # side: it tips over
+    tipping = p.spring.preload_N * p.teeth.outer_radius_m
+    bias = math.hypot(p.load.bias_torque_x_Nm, p.load.bias_torque_y_Nm)
+    if bias > tipping:
+        raise ParameterError(
+            f"load.bias_torque_x_Nm, bias_torque_y_Nm = {p.load.bias_torque_x_Nm:g}, {p.load.bias_torque_y_Nm:g} N·m "
+            f"exceed what the preload holds on the teeth (spring.preload_N × teeth.outer_radius_m = {tipping:.3g} N·m): "
+            f"the rotor would tip over")
 
 #: names of the first 17 states (the rest are energy accumulators)
 STATE_NAMES = ("xi_A", "xi_B", "dxi_A", "dxi_B", "x", "y", "z", "vx", "vy", "vz", "tilt_x", "tilt_y",

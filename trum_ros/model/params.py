@@ -169,7 +169,8 @@ class SpringParams:
                                             source="Table 4.5 via the preset")
     damping_ratio: float = param(0.02, 0.0, 2.0, unit="1", description="damping ratio of each spring mode",
                                  source="assumed: light structural damping")
-    preload_N: float = param(1.0, 0.0, 100.0, description="axial force pressing the rotor onto the teeth",
+    preload_N: float = param(1.0, 0.0, 2000.0, description="axial force pressing the rotor onto the teeth (up to "
+                                                         "the hundreds of newtons of a 60–100 mm motor)",
                              source="design brief: 1 N preload")
 
 
@@ -214,13 +215,15 @@ class DriveParams:
 class LoadParams:
     """External wrench on the rotor in the stator frame (a brake on a +z spin has torque_z < 0)."""
 
-    torque_z_Nm: float = param(0.0, -1.0, 1.0, description="external torque about the spin axis", source="no load")
-    bias_torque_x_Nm: float = param(0.0, -1.0, 1.0, description="constant external torque about x (tilting)",
+    torque_z_Nm: float = param(0.0, -20.0, 20.0, description="external torque about the spin axis (up to the "
+                                                              "several N·m of a 100 mm motor's stall torque)",
+                               source="no load")
+    bias_torque_x_Nm: float = param(0.0, -20.0, 20.0, description="constant external torque about x (tilting)",
                                     source="none (Table 6.1 cases 3 and 4 have one)")
-    bias_torque_y_Nm: float = param(0.0, -1.0, 1.0, description="constant external torque about y (tilting)",
+    bias_torque_y_Nm: float = param(0.0, -20.0, 20.0, description="constant external torque about y (tilting)",
                                     source="none (Table 6.1 cases 3 and 4 have one)")
-    force_x_N: float = param(0.0, -100.0, 100.0, description="external lateral force along x", source="no load")
-    force_y_N: float = param(0.0, -100.0, 100.0, description="external lateral force along y", source="no load")
+    force_x_N: float = param(0.0, -2000.0, 2000.0, description="external lateral force along x", source="no load")
+    force_y_N: float = param(0.0, -2000.0, 2000.0, description="external lateral force along y", source="no load")
 
 
 @dataclass
@@ -232,7 +235,9 @@ class ImperfectionParams:
     initial_tilt_y_rad: float = param(0.0, -0.01, 0.01, description="rotor tilt about y at t = 0",
                                       source="the perfect motor (chapter 6's cases: 1e-5 rad)")
     radial_misalignment_m: float = param(
-        0.0, -1e-3, 1e-3, description="offset of the spring's anchor along x: the rotor axis off the stator axis",
+        0.0, -1e-2, 1e-2, description="offset of the spring's anchor along x: the rotor axis off the stator axis "
+                                      "(with the lateral loads' deflection at most half the lateral bound, which "
+                                      "scales with the stator: 0.5 mm on a 6.5 mm stator)",
         source="the perfect motor")
     axial_clearance_m: float = param(0.0, 0.0, 1e-4, description="free play of the axial spring (the preload "
                                                                  "still acts)", source="the perfect motor")
@@ -327,6 +332,11 @@ def _check_consistency(p: ModelParams) -> None:
         raise ParameterError(
             f"teeth.inner_radius_m = {t.inner_radius_m}, teeth.outer_radius_m = {t.outer_radius_m} must satisfy "
             f"stator.inner_radius_m <= inner < outer <= stator.outer_radius_m = {s.outer_radius_m}")
+    if not (s.piezo_c11_Pa > abs(s.piezo_c12_Pa) and s.piezo_c33_Pa * (s.piezo_c11_Pa + s.piezo_c12_Pa)
+            > 2 * s.piezo_c13_Pa ** 2):
+        raise ParameterError(f"stator.piezo_c11_Pa, c12, c13, c33 = {s.piezo_c11_Pa:g}, {s.piezo_c12_Pa:g}, "
+                             f"{s.piezo_c13_Pa:g}, {s.piezo_c33_Pa:g} are not a stable material (needs c11 > |c12| "
+                             f"and c33·(c11 + c12) > 2·c13²)")
     if t.height_errors_m and len(t.height_errors_m) != t.count:
         raise ParameterError(f"teeth.height_errors_m has {len(t.height_errors_m)} entries; teeth.count = {t.count}")
     if s.modal_frequency_Hz > 0 and (s.modal_mass_kg <= 0 or s.capacitance_F <= 0 or s.coupling_N_V == 0):

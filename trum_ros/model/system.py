@@ -10,6 +10,7 @@ import numpy as np
 
 from trum_ros.model import layout as L
 from trum_ros.model.api import DriveCommand, LoadCommand
+from trum_ros.model.divergence import DEFAULT_STATOR_RADIUS_M, check_static_deflections, divergence_limits
 from trum_ros.model.params import ModelParams
 from trum_ros.model.outputs import output_columns
 from trum_ros.model.spring import SpringModel, build_spring
@@ -17,8 +18,9 @@ from trum_ros.model.stator import StatorModel, build_stator
 from trum_ros.model.teeth import ContactNodes, build_nodes, node_block_length
 from trum_ros.model.trajectory import Trajectory
 
-#: The run stops when the state leaves these bounds: |ξ|, lateral or axial offset, tilt.
-DIVERGENCE_LIMITS = np.array([1e-4, 1e-3, 0.05])
+#: The run stops when the state leaves these bounds: |ξ|, lateral or axial offset, tilt
+#: (the default motor's; :attr:`MotorSystem.limits` holds a motor's own).
+DIVERGENCE_LIMITS = divergence_limits(DEFAULT_STATOR_RADIUS_M)
 
 
 @dataclass
@@ -36,9 +38,16 @@ class MotorSystem:
         stator = build_stator(params.stator)
         spring = build_spring(params.spring, params.rotor)
         nodes = build_nodes(stator, params.teeth, params.contact)
+        check_static_deflections(params, spring.radial_stiffness_N_m, float(nodes.row("area").sum()),
+                                 divergence_limits(params.stator.outer_radius_m))
         packed = pack(params, stator, spring)
         packed[L.P_NODE_BLOCK] = node_block_length(nodes.table, stator.n)
         return cls(params, stator, spring, nodes, packed)
+
+    @property
+    def limits(self) -> np.ndarray:
+        """The bounds a run of this motor stops at (|ξ|, lateral and axial offset, tilt)."""
+        return divergence_limits(self.params.stator.outer_radius_m)
 
     @property
     def time_step_s(self) -> float:
@@ -173,7 +182,7 @@ def face_floor_m(p: ModelParams) -> float:
     up to the divergence limit, so the band is widened by that much. A node below this
     floor cannot touch the face, which is the kernel's cheap first test.
     """
-    margin = DIVERGENCE_LIMITS[1]
+    margin = divergence_limits(p.stator.outer_radius_m)[1]
     cone, curv, ref = math.tan(p.rotor.face_cone_angle_rad), p.rotor.face_curvature_1_m, p.rotor.face_reference_radius_m
     lo, hi = max(p.teeth.inner_radius_m - margin, 0.0), p.teeth.outer_radius_m + margin
     candidates = [lo, hi]

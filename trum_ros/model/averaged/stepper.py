@@ -29,7 +29,7 @@ from trum_ros.model.averaged.rosenbrock import STEP_FLOOR_S, integrate_averaged
 from trum_ros.model.averaged.samples import rebuild_samples
 from trum_ros.model.divergence import divergence_message, underflow_message
 from trum_ros.model.params import ModelParams
-from trum_ros.model.system import DIVERGENCE_LIMITS, MotorSystem
+from trum_ros.model.system import MotorSystem
 from trum_ros.model.trajectory import Trajectory
 
 
@@ -57,6 +57,7 @@ class AveragedStepper:
     def __init__(self, params: ModelParams) -> None:
         self.params = params
         self.system = averaged_system(params)
+        self._limits = self.system.limits
         x, w = np.polynomial.legendre.leggauss(params.averaged.arc_points)
         self.gauss_x, self.gauss_w = np.ascontiguousarray(x), np.ascontiguousarray(w)
         self.reset()
@@ -117,14 +118,14 @@ class AveragedStepper:
                 y, self.system.packed, self.system.nodes.table, self.gauss_x, self.gauss_w, t, t_end,
                 self._next_dt, a.time_step_s, a.quiet_time_step_s, self._quiet, a.tolerance,
                 self._f0, self._aux0, self._stiff0, self._fresh,
-                times, states, rates, aux, DIVERGENCE_LIMITS[1], DIVERGENCE_LIMITS[2])
+                times, states, rates, aux, self._limits[1], self._limits[2])
             self._fresh = sound
             if not sound:
                 if self._next_dt < STEP_FLOOR_S:
                     raise DivergenceError(underflow_message(float(times[written]), self._next_dt, STEP_FLOOR_S,
                                                             rates[written]))
                 raise DivergenceError(divergence_message("averaged", float(times[written]), states[written],
-                                                         self.system.packed[L.P_H_COM], DIVERGENCE_LIMITS))
+                                                         self.system.packed[L.P_H_COM], self._limits))
             row += written
             t = float(times[written - 1]) if written else t
         self.state = y

@@ -19,7 +19,7 @@ from trum_ros.model.api import DivergenceError
 from trum_ros.model.divergence import divergence_message
 from trum_ros.model.parameter import ParameterError
 from trum_ros.model.resolved.rk4 import empty_outputs, integrate_rk4
-from trum_ros.model.system import DIVERGENCE_LIMITS, MotorSystem
+from trum_ros.model.system import MotorSystem
 from trum_ros.model.trajectory import Trajectory
 
 @dataclass
@@ -96,6 +96,7 @@ def simulate_resolved(system: MotorSystem, duration_s: float, *, state: np.ndarr
     dt = system.time_step_s
     decimation = solver.output_decimation
     check_step_resolves(system)
+    limits = system.limits
     # whole output samples, never past the duration asked for
     rows_total = int(math.floor(duration_s / (dt * decimation) + 1e-6))
     if rows_total == 0:
@@ -110,11 +111,11 @@ def simulate_resolved(system: MotorSystem, duration_s: float, *, state: np.ndarr
     while row < rows_total:
         stop = min(rows_total, row + rows_per_chunk)
         written = integrate_rk4(y, system.packed, system.nodes.table, dt, decimation,
-                                states[row:stop], aux[row:stop], DIVERGENCE_LIMITS)
+                                states[row:stop], aux[row:stop], limits)
         if written < stop - row:
             bad_row = row + written
             raise DivergenceError(divergence_message("resolved", t0_s + (bad_row + 1) * decimation * dt,
-                                                     states[bad_row], system.packed[L.P_H_COM], DIVERGENCE_LIMITS))
+                                                     states[bad_row], system.packed[L.P_H_COM], limits))
         row = stop
         if progress is not None:
             progress(row * decimation * dt, rows_total * decimation * dt)
