@@ -58,13 +58,14 @@ class StatorParams:
                                 source="Table 4.2, PIC181 c^E")
     piezo_c44_Pa: float = param(2.83e10, 1e8, 1e12, description="PZT shear stiffness c44 at constant field",
                                 source="Table 4.2, PIC181 c^E")
-    piezo_d31_C_N: float = param(-1.2e-10, -1e-8, 1e-8,
+    piezo_d31_C_N: float = param(-1.2e-10, -3e-9, 3e-9,
                                  description="PZT piezoelectric charge constant d31 (in-plane strain per field "
                                              "across the thickness)", source="Table 4.2, PIC181 d")
-    piezo_d33_C_N: float = param(2.65e-10, -1e-8, 1e-8,
+    piezo_d33_C_N: float = param(2.65e-10, -3e-9, 3e-9,
                                  description="PZT piezoelectric charge constant d33 (thickness strain per field "
                                              "across the thickness)", source="Table 4.2, PIC181 d")
-    piezo_d15_C_N: float = param(4.75e-10, -1e-8, 1e-8, description="PZT piezoelectric charge constant d15 (shear)",
+    piezo_d15_C_N: float = param(4.75e-10, -5e-9, 5e-9, description="PZT piezoelectric charge constant d15 (shear; "
+                                                                     "the range: up to a PMN-PT crystal's, as d31, d33)",
                                  source="Table 4.2, PIC181 d")
     piezo_eps11_rel: float = param(1500.0, 1.0, 1e5, unit="1",
                                    description="PZT relative permittivity ε11 at constant stress",
@@ -103,7 +104,8 @@ class StatorParams:
 class TeethParams:
     """Teeth on the top face of the substrate, tips shaped by the surface function (5.50)."""
 
-    count: int = param(36, 1, 1000, unit="1", description="number of evenly spaced teeth N",
+    count: int = param(36, 3, 1000, unit="1", description="number of evenly spaced teeth N (at least 3, the "
+                                                          "fewest a rotor rests on without tipping over)",
                        source="assumed: the thesis gives no tooth count; 36 ≫ n + 1 keeps the perfect motor free "
                               "of a drive line")
     height_m: float = param(
@@ -116,8 +118,10 @@ class TeethParams:
                                   source="assumed: teeth on the outer rim of the stator")
     outer_radius_m: float = param(6.5e-3, 1e-4, 0.2, description="outer radius of the teeth",
                                   source="assumed: teeth reach the stator rim")
-    height_error_rms_m: float = param(0.0, 0.0, 1e-5, description="rms of a random per-tooth height error "
-                                                                  "(an imperfection)",
+    height_error_rms_m: float = param(0.0, 0.0, 5e-6, description="rms of a random per-tooth height error "
+                                                                  "(an imperfection; up to 5 µm, several wave "
+                                                                  "amplitudes: beyond, the rotor rocks off the "
+                                                                  "tallest teeth and tips over)",
                                       source="the perfect motor")
     height_error_seed: int = param(0, 0, 2 ** 31 - 1, unit="1",
                                    description="random seed of the per-tooth height errors",
@@ -133,10 +137,11 @@ class RotorParams:
 
     mass_kg: float = param(3.0e-3, 1e-6, 10.0, description="mass of the rotor with the actuator arm",
                            source="section 4.4: HDD actuator mass 3 g")
-    inertia_axial_kg_m2: float = param(600e-9, 1e-12, 1.0, description="moment of inertia about the spin axis",
+    inertia_axial_kg_m2: float = param(600e-9, 1e-10, 1.0, description="moment of inertia about the spin axis "
+                                                                       "(from 1e-10: a millimetre rotor's)",
                                        source="section 4.4: 600 g·mm²")
     inertia_tilt_kg_m2: float = param(
-        300e-9, 1e-12, 1.0, description="moment of inertia about a diameter (tilt)",
+        300e-9, 1e-10, 1.0, description="moment of inertia about a diameter (tilt) (from 1e-10: a millimetre rotor\'s)",
         source="assumed: flat axisymmetric rotor+arm, perpendicular-axis theorem I_tilt = I_axial/2")
     com_height_m: float = param(0.5e-3, -0.05, 0.05, description="height of the centre of mass above the contact "
                                                                  "face", source="assumed")
@@ -147,8 +152,9 @@ class RotorParams:
         5.75e-3, 0.0, 0.2, description="radius where a conical or curved face touches the undeformed tooth tips",
         source="assumed: the middle of the teeth")
     face_curvature_1_m: float = param(
-        0.0, -1e4, 1e4, description="quadratic profile term c of the face, z = c·(r − r_ref)² (any surface of "
-                                    "revolution to second order)", source="assumed flat")
+        0.0, -1e3, 1e3, description="quadratic profile term c of the face, z = c·(r − r_ref)² (any surface of "
+                                    "revolution to second order; |c| up to 1000 1/m, the range both models are "
+                                    "run over)", source="assumed flat")
     arm_length_m: float = param(20e-3, 1e-4, 1.0, description="moment arm from the motor axis to the arm tip",
                                 source="chapter 6: nominal 20 mm")
 
@@ -180,17 +186,23 @@ class ContactParams:
 
     stiffness_N_m3: float = param(2.0e12, 1e6, 1e18, description="k_R: contact pressure per penetration (5.63)",
                                   source="assumed: E/t of a friction layer, E = 0.2 GPa, t = 0.1 mm")
-    damping_Pa_s_m: float = param(2.0e5, 0.0, 1e12, description="c_V: contact pressure per penetration rate (5.63)",
+    damping_Pa_s_m: float = param(2.0e5, 0.0, 1e8, description="c_V: contact pressure per penetration rate (5.63; "
+                                                                "up to 1e8, a damping time c_V/k_R of 50 µs at the "
+                                                                "default k_R: stiffer damping makes the averaged "
+                                                                "model's step underflow)",
                                   source="assumed: a contact damping time c_V/k_R = 0.1 µs (≈ 1/80 wave period)")
     friction_coefficient: float = param(0.3, 0.0, 2.0, unit="1", description="Coulomb friction coefficient μ",
                                         source="section 7.2: μ = 0.3")
     slip_regularization_m_s: float = param(
         2.0e-3, 1e-6, 1.0, description="slip speed over which the Coulomb friction's sign is smoothed",
         source="assumed: < 1 % of the crest speed; step-refinement tests show it converged")
-    nodes_radial: int = param(3, 1, 400, unit="1", description="contact nodes across each tooth (radially)",
+    nodes_radial: int = param(3, 1, 64, unit="1", description="contact nodes across each tooth (radially; up to "
+                                                             "64: with nodes_per_tooth the thesis's 40,000 nodes "
+                                                             "in all fit)",
                               source="assumed (thesis: 40,000 nodes in all)")
-    nodes_per_tooth: int = param(8, 1, 4000, unit="1",
-                                 description="contact nodes along each tooth (circumferentially), resolved model",
+    nodes_per_tooth: int = param(8, 1, 512, unit="1",
+                                 description="contact nodes along each tooth (circumferentially), resolved model "
+                                             "(up to 512)",
                                  source="assumed (thesis: 40,000 nodes in all)")
 
 
@@ -206,7 +218,7 @@ class DriveParams:
                              description="phase φ of B relative to A; its sign sets the direction",
                              source="90° apart: a pure travelling wave (3.5)")
     frequency_Hz: float = param(
-        121.0e3, 1.0, 1e7, description="drive frequency of both phases",
+        121.0e3, 1e3, 1e6, description="drive frequency of both phases (1 kHz–1 MHz: every TRUM's drive)",
         source="assumed: just below the (0,4) resonance (121.4 kHz free, ≈122 kHz in contact), as the thesis "
                "drives at 119 kHz below its 122.5 kHz mode (Tables 4.3, 6.2)")
 
@@ -230,9 +242,12 @@ class LoadParams:
 class ImperfectionParams:
     """Assembly imperfections (chapter 6): each is zero for the perfect motor."""
 
-    initial_tilt_x_rad: float = param(0.0, -0.01, 0.01, description="rotor tilt about x at t = 0",
+    initial_tilt_x_rad: float = param(0.0, -1e-3, 1e-3, description="rotor tilt about x at t = 0 (up to 1 mrad: "
+                                                                     "a rotor released more tilted slams onto the "
+                                                                     "teeth, which neither model follows)",
                                       source="the perfect motor (chapter 6's cases: 1e-5 rad)")
-    initial_tilt_y_rad: float = param(0.0, -0.01, 0.01, description="rotor tilt about y at t = 0",
+    initial_tilt_y_rad: float = param(0.0, -1e-3, 1e-3, description="rotor tilt about y at t = 0 (up to 1 mrad, "
+                                                                     "as initial_tilt_x_rad)",
                                       source="the perfect motor (chapter 6's cases: 1e-5 rad)")
     radial_misalignment_m: float = param(
         0.0, -1e-2, 1e-2, description="offset of the spring's anchor along x: the rotor axis off the stator axis "
@@ -272,16 +287,20 @@ class AveragedParams:
     quiet_time_step_s: float = param(1e-3, 1e-7, 1e-2,
                                      description="largest step while the rotor's lateral offset and tilt are "
                                                  "still", source="measured: see docs/numerics.md")
-    tolerance: float = param(1e-2, 1e-8, 1.0, unit="1",
+    tolerance: float = param(1e-2, 1e-5, 1.0, unit="1",
                              description="local error per step (of the embedded first-order solution) as a "
-                                         "fraction of each state's natural scale",
+                                         "fraction of each state's natural scale (from 1e-5: tighter, the step "
+                                         "meets its 1 ns floor on the contact's stiff modes)",
                              source="measured: see docs/numerics.md")
-    nodes_per_tooth: int = param(1, 1, 4000, unit="1",
+    nodes_per_tooth: int = param(1, 1, 64, unit="1",
                                  description="circumferential contact nodes per tooth of the period averages "
-                                             "(radially: contact.nodes_radial)",
+                                             "(radially: contact.nodes_radial; up to 64: 1 and 8 agree to 1e-5)",
                                  source="measured: see docs/numerics.md")
-    arc_points: int = param(6, 2, 64, unit="1", description="Gauss points over each contact arc",
-                            source="measured: see docs/numerics.md")
+    arc_points: int = param(0, 0, 64, unit="1",
+                            description="Gauss points on each panel of a contact arc (the arc cut at the stick "
+                                        "points and where the pressure ends); 0: chosen by the model from an "
+                                        "error estimate at the running motor",
+                            source="0: chosen by the model (see docs/numerics.md)")
     output_rate_Hz: float = param(500e3, 1e3, 1e7, description="output samples per second",
                                   source="assumed: > 2× the drive frequency keeps the rebuilt drive line")
 

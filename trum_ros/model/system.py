@@ -69,8 +69,7 @@ class MotorSystem:
         contact carries the preload; initial tilt and spin from the parameters."""
         p = self.params
         y = np.zeros(L.N_STATE)
-        full_contact_area = float(self.nodes.row("area").sum())
-        sink = self.spring.preload_N / (p.contact.stiffness_N_m3 * full_contact_area)
+        sink = self.preload_sink_m()
         y[L.S_POS + 0] = p.imperfection.radial_misalignment_m
         y[L.S_POS + 2] = p.rotor.com_height_m - sink
         y[L.S_ANG + 0] = p.imperfection.initial_tilt_x_rad
@@ -78,6 +77,23 @@ class MotorSystem:
         spin = p.solver.prescribed_spin_rad_s if math.isfinite(p.solver.prescribed_spin_rad_s) else p.solver.initial_spin_rad_s
         y[L.S_OMB + 2] = spin
         return y
+
+    def preload_sink_m(self) -> float:
+        """How far the still rotor's face sinks below the tooth tips that it touches first
+        for the contact layer to carry the preload: on a flat face the preload over k_R and
+        the whole tip area; on a cone or curved face the nodes touch in turn as it sinks."""
+        P = self.packed
+        s = self.nodes.row("r") - P[L.P_RHO_REF]
+        face = P[L.P_CONE] * s + P[L.P_CURV] * s * s  # the face's height above z = −h at each node
+        order = np.argsort(face)
+        depth, area = face[order] - face[order[0]], self.nodes.row("area")[order]
+        # the layer's force k_R·Σ dA·(sink − depth) over the nodes deeper than the sink is
+        # piecewise linear in it: find the piece that carries the preload
+        kc, preload = P[L.P_K_CONTACT], self.spring.preload_N
+        carried = kc * (np.cumsum(area) * depth - np.cumsum(area * depth))  # at a sink of depth[k]
+        k = int(np.searchsorted(carried, preload, side="right")) - 1
+        touching = float(area[:k + 1].sum())
+        return float(depth[k] + (preload - carried[k]) / (kc * touching) + face[order[0]])
 
     def stored_energy_J(self, y: np.ndarray, elastic_contact_J: float) -> float:
         """Kinetic and potential energy of stator modes, rotor, spring, contact layer and

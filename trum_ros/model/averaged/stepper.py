@@ -25,6 +25,7 @@ from trum_ros.model import layout as L
 from trum_ros.model.api import DivergenceError, DriveCommand, LoadCommand
 from trum_ros.model.averaged.contact import rhs_averaged
 from trum_ros.model.averaged.linearisation import N_STIFF
+from trum_ros.model.averaged.quadrature import choose_arc_points
 from trum_ros.model.averaged.rosenbrock import STEP_FLOOR_S, integrate_averaged
 from trum_ros.model.averaged.samples import rebuild_samples
 from trum_ros.model.divergence import divergence_message, underflow_message
@@ -58,7 +59,9 @@ class AveragedStepper:
         self.params = params
         self.system = averaged_system(params)
         self._limits = self.system.limits
-        x, w = np.polynomial.legendre.leggauss(params.averaged.arc_points)
+        #: Gauss points per panel of each contact arc: the parameter's, or the model's choice
+        self.arc_points = params.averaged.arc_points or choose_arc_points(self.system)
+        x, w = np.polynomial.legendre.leggauss(self.arc_points)
         self.gauss_x, self.gauss_w = np.ascontiguousarray(x), np.ascontiguousarray(w)
         self.reset()
 

@@ -41,7 +41,8 @@ def check_step_resolves(system: MotorSystem) -> None:
     """Refuse a resolved run whose fixed RK4 step cannot take the motor's fastest rates.
 
     The rates: the stator mode stiffened by the contact layer under every node, the rotor's
-    axial mode on the layer, and the layer's damping rates on the rotor and on the mode.
+    axial mode on the layer, the layer's damping rates on the rotor and on the mode, and the
+    rotor's modes on its spring.
 
     Raises
     ------
@@ -57,6 +58,8 @@ def check_step_resolves(system: MotorSystem) -> None:
         "the rotor's axial mode on the contact layer": math.sqrt(k_layer / P[L.P_MASS]),
         "the contact layer's damping of the rotor": c_layer / P[L.P_MASS],
         "the contact layer's damping of the stator mode": c_layer * shape2 / P[L.P_MODAL_M],
+        "the rotor's axial or radial mode on the spring": math.sqrt(max(P[L.P_KZ], P[L.P_KR]) / P[L.P_MASS]),
+        "the rotor's tilt mode on the spring": math.sqrt(P[L.P_KA] / P[L.P_I_TILT]),
     }
     name, rate = max(rates.items(), key=lambda item: item[1])
     if rate * dt > RK4_STABLE_RATE_STEP:
