@@ -141,12 +141,13 @@ def _zeros_on_arc(a, b, d, half):
     """The θ in (−half, half) where a + b·cos θ + d·sin θ changes sign (at most two; +inf:
     none)."""
     r = math.sqrt(b * b + d * d)
-    first = second = math.inf
-    if r > abs(a):
-        phi, alpha = math.atan2(d, b), math.acos(-a / r)
-        first, second = _wrapped(phi - alpha), _wrapped(phi + alpha)
-        first = first if -half < first < half else math.inf
-        second = second if -half < second < half else math.inf
+    crosses = r > abs(a)
+    # with r·cos(θ − φ) = −a, φ = atan2(d, b): both angles by the branch-free acos
+    phi = math.copysign(branch_free_acos(min(max(b / r, -1.0), 1.0)), d) if r > 0.0 else 0.0
+    alpha = branch_free_acos(min(max(-a / r, -1.0), 1.0)) if r > 0.0 else 0.0
+    first, second = _wrapped(phi - alpha), _wrapped(phi + alpha)
+    first = first if crosses and -half < first < half else math.inf
+    second = second if crosses and -half < second < half else math.inf
     return first, second
 
 
