@@ -18,10 +18,12 @@ from trum_ros.model import layout as L
 from trum_ros.model.averaged.contact import rhs_averaged
 from trum_ros.model.system import MotorSystem
 
-#: the agreement of n and 2n points that the choice asks for, relative to the stall torque
-#: and the preload: the error of the n points is then well below it (the panels' sums
-#: converge fast), which keeps torque against speed smooth to ≈ 0.1 %
-ESTIMATE_TOLERANCE = 1e-3
+#: the agreement of n and 2n points that the choice asks for, relative to the largest
+#: probed torque and the preload. The probe states are not the run's, and the error at a
+#: running state was measured 5–10× the probe's (default motor at −100 rad/s: 4.5 % with
+#: the 3 points that 1e-3 chose, 0.9 % with the 4 of 2e-4; thesis case 3's lateral ripple
+#: 32 % above the resolved model's with 4): hence the margin
+ESTIMATE_TOLERANCE = 1e-4
 #: the point counts tried, in order
 CANDIDATES = (2, 3, 4, 6, 8, 12, 16, 24, 32)
 #: the probe speeds as fractions of the wave's crest speed (both directions)
