@@ -16,6 +16,8 @@
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
+  <exec_depend>launch</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
 
   <!-- Python libraries of the ROS-free physics core and the tools. -->
   <exec_depend>python3-numpy</exec_depend>
@@ -25,7 +27,8 @@
   <!--
     numba (JIT for the model's inner loops), mcap / mcap-ros2-support
     (MCAP log writing and reading), rosbags (the Jazzy message definitions the
-    logs embed) and dask (parallel sweeps) have no well-known rosdep keys.  They are
+    logs embed), dask (parallel sweeps) and control (python-control: the servo
+    benchmark's plant and controllers) have no well-known rosdep keys.  They are
     not declared here so that `rosdep install` does not fail; instead they
     are installed by pip from requirements.txt (setup.py reads that file as
     install_requires, and tools/setup.sh runs `pip install -e '.[test,ros]'`).

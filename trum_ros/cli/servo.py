@@ -9,12 +9,18 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
-from trum_ros.cli.arguments import nonnegative_float, revolutions
+from trum_ros.cli.arguments import nonnegative_float, nonnegative_int, positive_float, revolutions
 from trum_ros.cli.examples import Example, render_epilog
 from trum_ros.model.parameter import ParameterError
 from trum_ros.servo.controller import ServoParams
+from trum_ros.servo.benchmark_run import PLANTS
+from trum_ros.servo.disturbances import SOURCES
 from trum_ros.servo.loop import BENCHMARK_SEEKS, SCRIPT_TIMING, TIMINGS
+from trum_ros.servo.plugins import BUILTINS
+from trum_ros.servo.sensed_loop import format_summary
+from trum_ros.servo.vcm_plant import VcmParams
 
 HELP = "closed-loop HDD servo: scripted seeks and track following, with metrics (in-process or as a ROS 2 node)"
 #: The test's short scripts: one or two seeks, the two revolutions track following needs.
@@ -30,6 +36,21 @@ EXAMPLES = (
     Example("trum servo --in-process --timing realtime --seeks 10,100", "what realtime should give, offline",
             replace=_ONE_SEEK, quick=("--revolutions", "2")),
     Example("trum servo --report docs", "docs/servo_report.md and plots", quick=_SHORT),
+    "the NSS benchmark: the controller sees only the sensed PES, under the benchmark's disturbances:",
+    Example("trum servo --plant vcm-nss --revolutions 1000 --json", "nss-pid on the benchmark's VCM",
+            replace={"--revolutions": "3"}),
+    Example("trum servo --plant vcm-nss --vcm-set variant=3 --vcm-set loop_gain=0.9 --out runs/nss.mcap",
+            "a perturbed VCM of the benchmark", quick=("--revolutions", "3")),
+    Example("trum servo --plant trum --seeks 10 --revolutions 20", "the PTOS seek on the TRUM, disturbed",
+            replace={"--revolutions": "2"}),
+    Example("trum servo --plant trum --seeks 10 --disturbance-gain rro=0,noise=2 --seed 7",
+            "no runout, twice the sensor noise", quick=("--revolutions", "2")),
+    Example("trum servo --plant vcm-nss --controller nss-pid --disturbances none", "the loop undisturbed",
+            quick=("--revolutions", "3")),
+    Example("trum servo --plant vcm-nss --variants runs/vcm_variants --revolutions 100 --workers 2",
+            "nss-pid across the benchmark's 30 VCM plants: mean and worst", replace={"--revolutions": "2"}),
+    Example("trum servo --plant trum --seeks 10 --variants runs/trum_mc --samples 16 --revolutions 20 --workers 0",
+            "the PTOS across drawn TRUM imperfections", replace={"--samples": "1", "--revolutions": "2"}),
     "against a sim started on its own (in lockstep, one servo period per command):",
     Example("ros2 run trum_ros sim --timing lockstep --ros-args -p control_period_s:=4e-05 -p publish_rate_Hz:=25000.0",
             requires="ros2cli"),
@@ -60,13 +81,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--servo-set", dest="servo_overrides", action="append", default=[], metavar="KEY=VALUE",
                         help="override one servo parameter, e.g. --servo-set track_pitch_m=1e-7 "
                              f"(keys: {', '.join(f.name for f in dataclasses.fields(ServoParams))})")
-    parser.add_argument("--seeks", type=_floats, default=list(BENCHMARK_SEEKS), metavar="N,N,...",
-                        help="successive seek lengths in tracks (default 1,10,100,1000)")
+    parser.add_argument("--seeks", type=_floats, default=None, metavar="N,N,...",
+                        help="successive seek lengths in tracks (default 1,10,100,1000; with --plant vcm-nss "
+                             "none: track following only)")
     parser.add_argument("--dwell", type=nonnegative_float, default=None, metavar="S",
                         help="time on each target before the next seek (default 5 ms in lockstep, 120 ms in "
                              "realtime; doubled for ≥ 1000 tracks)")
-    parser.add_argument("--revolutions", type=revolutions, default=3, metavar="N",
-                        help="spindle revolutions of track following at the end (default 3; 0: none)")
+    parser.add_argument("--revolutions", type=revolutions, default=None, metavar="N",
+                        help="spindle revolutions of track following at the end (default 3, with --plant 100; "
+                             "the NSS benchmark evaluates 1000; 0: none)")
     where = parser.add_mutually_exclusive_group()
     where.add_argument("--in-process", action="store_true",
                        help="run the controller in-process with the averaged model (no ROS), with the "
@@ -85,31 +108,81 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", type=Path, default=None, metavar="FILE.mcap",
                         help="write the PES (topic servo/pes) and the metrics to an MCAP log")
     parser.add_argument("--json", action="store_true", help="print the metrics as JSON")
+    sensed = parser.add_argument_group(
+        "sensed benchmark loop (the controller sees only the sensed PES; in-process; NSS benchmark timing: "
+        "220 sectors at 7200 rpm, 254 nm tracks)")
+    sensed.add_argument("--plant", choices=PLANTS, default=None,
+                        help="run the sensed loop on the TRUM model or on the NSS benchmark's VCM")
+    sensed.add_argument("--controller", default=None, metavar="NAME|MODULE:ATTR",
+                        help=f"built-in ({', '.join(BUILTINS)}; default ptos on trum, nss-pid on vcm-nss) or "
+                             "an importable controller, LTI system or factory")
+    sensed.add_argument("--disturbances", choices=("nss", "none"), default="nss",
+                        help="the NSS benchmark's runout, flutter, sensor noise and force disturbance (default), "
+                             "or none")
+    sensed.add_argument("--disturbance-gain", type=_gains, default={}, metavar="SRC=G,...",
+                        help=f"gain per source ({', '.join(SOURCES)}), e.g. rro=1,flutter=1,noise=1,force=1")
+    sensed.add_argument("--seed", type=int, default=1, help="seed of the disturbances (default 1)")
+    sensed.add_argument("--track-pitch", type=positive_float, default=None, metavar="M",
+                        help="track pitch of the PES (default the benchmark's 254 nm)")
+    sensed.add_argument("--variants", type=Path, default=None, metavar="DIR",
+                        help="run the controller across the plant's variants (vcm-nss: the benchmark's 10 "
+                             "resonance variants × 3 loop gains; trum: --samples Monte Carlo draws of the "
+                             "assembly imperfections); mean and worst in DIR/variants.json, .csv, .png")
+    sensed.add_argument("--samples", type=nonnegative_int, default=8, metavar="N",
+                        help="--variants on trum: Monte Carlo draws (default 8)")
+    sensed.add_argument("--draw-seed", type=nonnegative_int, default=0,
+                        help="--variants on trum: seed of the draws (default 0; the disturbances keep --seed)")
+    sensed.add_argument("--workers", type=nonnegative_int, default=None, metavar="N",
+                        help="--variants: LocalCluster worker processes (default: CPU count; 0: in process)")
+    sensed.add_argument("--vcm-set", dest="vcm_overrides", action="append", default=[], metavar="KEY=VALUE",
+                        help="VCM parameter, e.g. variant=3 or loop_gain=1.1 (keys: "
+                             f"{', '.join(f.name for f in dataclasses.fields(VcmParams))})")
 
 
-def servo_params(args: argparse.Namespace, arm_length_m: float) -> ServoParams:
-    """Servo parameters from the defaults, the motor's arm length and ``--servo-set``."""
+def _gains(text: str) -> dict[str, float]:
+    gains = {}
+    for item in text.split(","):
+        key, sep, value = item.partition("=")
+        if not sep or key.strip() not in SOURCES:
+            raise argparse.ArgumentTypeError(f"{item!r}: SOURCE=GAIN with SOURCE one of {', '.join(SOURCES)}")
+        try:
+            gains[key.strip()] = float(value)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{item!r}: the gain must be a number") from None
+    return gains
+
+
+def dataclass_overrides(cls: type, defaults: dict, texts: list[str], option: str) -> Any:
+    """``cls`` from ``defaults`` (a mapping) with the ``KEY=VALUE`` texts of ``option`` over them."""
     import yaml
 
-    from trum_ros.servo.loop import default_servo_params
-
-    defaults = default_servo_params(args.timing)
-    fields = {f.name for f in dataclasses.fields(ServoParams)}
-    values: dict = {**dataclasses.asdict(defaults), "arm_length_m": arm_length_m}
-    for text in args.servo_overrides:
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    values = dict(defaults)
+    for text in texts:
         key, sep, raw = text.partition("=")
         if not sep or key not in fields:
-            raise ParameterError(f"--servo-set {text!r}: key must be one of {', '.join(sorted(fields))}")
+            raise ParameterError(f"{option} {text!r}: key must be one of {', '.join(sorted(fields))}")
         value = yaml.safe_load(raw)
-        if isinstance(getattr(defaults, key), float) and not isinstance(value, bool):
+        if isinstance(values.get(key), float) and not isinstance(value, bool):
             # 1000 is a float where the parameter is one (ROS parameters are typed), and so is
             # 1e8 (a string to YAML 1.1, which wants 1.0e8)
             try:
                 value = float(value)
             except (TypeError, ValueError):
-                raise ParameterError(f"--servo-set {text!r}: {key} must be a number") from None
+                raise ParameterError(f"{option} {text!r}: {key} must be a number") from None
         values[key] = value
-    return ServoParams(**values)
+    return cls(**values)
+
+
+def servo_params(args: argparse.Namespace, arm_length_m: float) -> ServoParams:
+    """Servo parameters from the defaults (the sensed loop's with ``--plant``), the motor's
+    arm length and ``--servo-set``."""
+    from trum_ros.servo.loop import default_servo_params
+    from trum_ros.servo.plugins import sensed_servo_params
+
+    defaults = sensed_servo_params() if getattr(args, "plant", None) else default_servo_params(args.timing)
+    return dataclass_overrides(ServoParams, {**dataclasses.asdict(defaults), "arm_length_m": arm_length_m},
+                               args.servo_overrides, "--servo-set")
 
 
 def _print(metrics: dict, as_json: bool) -> None:
@@ -125,6 +198,14 @@ def run(args: argparse.Namespace, ros_args: list[str] | None = None) -> int:
     sp = servo_params(args, params.rotor.arm_length_m)
     if args.dwell is None:
         args.dwell = SCRIPT_TIMING[args.timing]["dwell_s"]
+    if args.seeks is None:
+        args.seeks = [] if args.plant == "vcm-nss" else list(BENCHMARK_SEEKS)
+    if args.plant is not None:
+        if args.with_sim or args.report is not None or args.timing != "lockstep":
+            raise ParameterError("--plant runs the sensed loop in-process: no --with-sim, --report or --timing")
+        return _run_sensed(args, params, sp)
+    if args.revolutions is None:
+        args.revolutions = 3
     if args.report is not None:
         from trum_ros.servo.report import write_report
         path = write_report(args.report, sp, args.seeks, args.dwell, max(args.revolutions, 2))
@@ -156,6 +237,82 @@ def _run_in_process(args, params, sp: ServoParams) -> int:
     return 0
 
 
+def _sensed_setup(args, params, sp: ServoParams):
+    """The :class:`~trum_ros.servo.benchmark_run.BenchmarkSetup` of the sensed-loop options."""
+    from trum_ros.servo.benchmark_run import BenchmarkSetup
+    from trum_ros.servo.disturbances import NssDisturbanceParams
+    from trum_ros.servo.sectors import SectorTiming
+
+    timing = SectorTiming(**({} if args.track_pitch is None else {"track_pitch_m": args.track_pitch}))
+    revolutions = 100 if args.revolutions is None else args.revolutions
+    if revolutions < 2:
+        raise ParameterError("--plant needs --revolutions of 2 or more (the RPE is a mean over revolutions)")
+    setup = BenchmarkSetup(
+        plant=args.plant, controller=args.controller, disturbances=args.disturbances == "nss", timing=timing,
+        disturbance_params=NssDisturbanceParams(**{f"{k}_gain": v for k, v in args.disturbance_gain.items()}),
+        vcm=dataclass_overrides(VcmParams, dataclasses.asdict(VcmParams()), args.vcm_overrides, "--vcm-set"),
+        servo_params=sp, motor=params,
+        seeks=args.seeks, dwell_s=args.dwell,
+        revolutions=revolutions, seed=args.seed)
+    return setup
+
+
+def _run_sensed(args, params, sp: ServoParams) -> int:
+    from trum_ros.servo.benchmark_run import run_benchmark
+
+    started = time.perf_counter()
+    setup = _sensed_setup(args, params, sp)
+    if args.variants is not None:
+        return _run_variants(args, setup)
+    result = run_benchmark(setup)
+    if args.out is not None:
+        from trum_ros.servo.log import write_servo_log
+        write_servo_log(args.out, result.record.log_arrays(), result.summary, "/" + args.namespace.strip("/"),
+                        {"plant": args.plant, "controller": args.controller or "default",
+                         "disturbances": args.disturbances, "seed": str(args.seed)})
+    if args.json:
+        print(json.dumps(result.summary, indent=2, allow_nan=False))
+        return 0
+    print(format_summary(result.summary))
+    print(f"{result.record.t_s[-1] * 1e3:.1f} ms simulated ({args.plant}, sensed PES, in-process) in "
+          f"{time.perf_counter() - started:.1f} s wall")
+    return 0
+
+
+def _run_variants(args, setup) -> int:
+    """``--variants DIR``: the controller across the plant's variants, DIR/variants.json,
+    .csv and .png."""
+    from trum_ros.analysis.report import json_safe, write_csv
+    from trum_ros.analysis.sweep import make_runner
+    from trum_ros.progress import ProgressLine
+    from trum_ros.servo.variants import FIGURES, plot_variants, sweep_variants, trum_variants, vcm_variants
+
+    variants = (vcm_variants(setup) if args.plant == "vcm-nss"
+                else trum_variants(setup, args.samples, args.draw_seed))
+    args.variants.mkdir(parents=True, exist_ok=True)
+    started = time.perf_counter()
+    with make_runner(args.workers) as runner:
+        progress = None if args.json else ProgressLine(f"{args.plant} variants", unit_scale=1.0, unit="runs")
+        result = sweep_variants(variants, runner, progress)
+        where = runner.description
+    controller = setup.controller or ("nss-pid" if args.plant == "vcm-nss" else "ptos")
+    result.update(plant=args.plant, controller=controller, revolutions=setup.revolutions, seed=setup.seed,
+                  seeks=list(setup.seeks), runner=where, wall_s=time.perf_counter() - started)
+    (args.variants / "variants.json").write_text(json.dumps(json_safe(result), indent=2))
+    write_csv(args.variants / "variants.csv", result["rows"])
+    plot_variants(result, f"{controller} on {args.plant}: {len(variants)} variants, {setup.revolutions} revolutions",
+                  args.variants / "variants.png")
+    if args.json:
+        print(json.dumps(json_safe(result["statistics"]), indent=2))
+        return 0
+    print(f"{controller} on {len(variants)} {args.plant} variants ({where}, {result['wall_s']:.1f} s), % of track:")
+    for name in FIGURES:
+        stats = result["statistics"][name]
+        print(f"  {name.replace('_percent', ''):<12} mean {stats['mean']:8.3f}   worst {stats['worst']:8.3f}")
+    print(f"wrote {args.variants}/variants.json, variants.csv, variants.png")
+    return 0
+
+
 def start_sim_process(args: argparse.Namespace, sp: ServoParams) -> subprocess.Popen:
     """A realtime sim node in a process of its own (in this one, the two nodes' Python would
     share one interpreter lock and the servo would fall behind the states)."""
@@ -170,11 +327,9 @@ def start_sim_process(args: argparse.Namespace, sp: ServoParams) -> subprocess.P
 
 
 def _run_nodes(args, params, sp: ServoParams, ros_args: list[str] | None) -> int:
-    import rclpy
-    from rclpy.executors import ExternalShutdownException
     from rclpy.parameter import Parameter
 
-    from trum_ros.nodes.runtime import fast_executor, stop_process
+    from trum_ros.nodes.runtime import fast_executor, ros_session, stop_process
     from trum_ros.nodes.servo import ServoNode
 
     overrides = [Parameter(f.name, value=getattr(sp, f.name)) for f in dataclasses.fields(ServoParams)]
@@ -184,38 +339,39 @@ def _run_nodes(args, params, sp: ServoParams, ros_args: list[str] | None) -> int
                   Parameter("follow_revolutions", value=int(args.revolutions)),
                   Parameter("drive_frequency_Hz", value=float(params.drive.frequency_Hz)),
                   Parameter("record", value=str(args.out or ""))]
-    rclpy.init(args=ros_args)
-    executor = fast_executor()
-    nodes, sim_process = [], None
-    try:
-        if args.with_sim and args.timing == "realtime":
-            sim_process = start_sim_process(args, sp)
-        elif args.with_sim:
-            from trum_ros.nodes.parameters import override_parameters
-            from trum_ros.nodes.sim import SimNode, parameter_overrides
-            sim_params = parameter_overrides(
-                {"config": str(args.config) if args.config else None, "model": "averaged", "timing": "lockstep",
-                 "control_period_s": sp.sample_period_s, "publish_rate_Hz": sp.sample_rate_Hz},
-                override_parameters(args.overrides))
-            nodes.append(SimNode(namespace=args.namespace, parameter_overrides=sim_params))
-        servo = ServoNode(namespace=args.namespace, parameter_overrides=overrides)
-        nodes.append(servo)
-        for node in nodes:
-            executor.add_node(node)
-        started = time.perf_counter()
-        while rclpy.ok() and not servo.done:
-            executor.spin_once(timeout_sec=0.05)
-            if sim_process is not None and sim_process.poll() is not None:
-                raise SystemExit(f"trum servo: the sim process ended (exit code {sim_process.returncode})")
-    except (KeyboardInterrupt, ExternalShutdownException):
-        return 130
-    finally:
-        for node in nodes:
-            executor.remove_node(node)
-            node.destroy_node()
-        rclpy.try_shutdown()
-        if sim_process is not None:
-            stop_process(sim_process)
+    nodes, sim_process, servo = [], None, None
+    with ros_session(ros_args) as shutdown:
+        executor = fast_executor()
+        try:
+            if args.with_sim and args.timing == "realtime":
+                sim_process = start_sim_process(args, sp)
+            elif args.with_sim:
+                from trum_ros.nodes.parameters import override_parameters
+                from trum_ros.nodes.sim import SimNode, parameter_overrides
+                sim_params = parameter_overrides(
+                    {"config": str(args.config) if args.config else None, "model": "averaged",
+                     "timing": "lockstep", "control_period_s": sp.sample_period_s,
+                     "publish_rate_Hz": sp.sample_rate_Hz},
+                    override_parameters(args.overrides))
+                nodes.append(SimNode(namespace=args.namespace, parameter_overrides=sim_params))
+            servo = ServoNode(namespace=args.namespace, parameter_overrides=overrides)
+            nodes.append(servo)
+            for node in nodes:
+                executor.add_node(node)
+            started = time.perf_counter()
+            while shutdown.running() and not servo.done:
+                executor.spin_once(timeout_sec=0.05)
+                if sim_process is not None and sim_process.poll() is not None:
+                    raise SystemExit(f"trum servo: the sim process ended (exit code {sim_process.returncode})")
+        finally:
+            for node in nodes:
+                if node in executor.get_nodes():
+                    executor.remove_node(node)
+                node.destroy_node()
+            if sim_process is not None:
+                stop_process(sim_process)
+    if servo is None or not servo.done:  # stopped (the script's log is written only at its end)
+        return 0
     if servo.failed:
         print(f"trum servo: {servo.failed}", file=sys.stderr)
         return 1

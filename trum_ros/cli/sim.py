@@ -9,10 +9,15 @@ import argparse
 import sys
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from trum_ros.cli.arguments import positive_float
 from trum_ros.cli.examples import Example, render_epilog
 from trum_ros.model.runs import MODELS
+
+if TYPE_CHECKING:
+    from trum_ros.nodes.runtime import Shutdown
+    from trum_ros.nodes.sim import SimNode
 
 HELP = ("the ROS 2 sim node, what `ros2 run trum_ros sim` runs (alone: a recorded 10 s real-time demo; "
         "`trum simulate` is the offline run)")
@@ -27,7 +32,8 @@ EXAMPLES = (
     Example("ros2 topic pub --once /trum/cmd/drive std_msgs/msg/Float64MultiArray \"{data: [50, 50, 1.5708, 121000]}\"",
             requires="ros2cli"),
 )
-EPILOG = render_epilog(EXAMPLES, "Runs until stopped (Ctrl-C), or until the demo ends.")
+EPILOG = render_epilog(EXAMPLES, "Runs until stopped (Ctrl-C or SIGTERM: a log is finished, exit status 0), "
+                                 "or until the demo ends.")
 
 
 def add_arguments(parser: argparse.ArgumentParser, *, demo_default: bool = True) -> None:
@@ -40,8 +46,12 @@ def add_arguments(parser: argparse.ArgumentParser, *, demo_default: bool = True)
                         help="pacing (default realtime)")
     recording = parser.add_mutually_exclusive_group()
     recording.add_argument("--record", default=None, metavar="FILE.mcap",
-                           help="log every model sample to this file (the demo records to runs/sim_<UTC time>.mcap)")
+                           help="log every topic the node publishes and the commands to this file (the demo "
+                                "records to runs/sim_<UTC time>.mcap)")
     recording.add_argument("--no-record", action="store_true", help="do not record, not even the demo")
+    parser.add_argument("--record-samples", action="store_true",
+                        help="the log also holds every model sample (~134 MB per simulated second; "
+                             "the sim no longer keeps real time)")
     parser.add_argument("--publish-rate", type=positive_float, default=None, metavar="HZ",
                         help="rate of pose, twist, joint state and arm tip (default 1000)")
     parser.add_argument("--namespace", default="trum", help="node namespace (default trum)")
@@ -53,10 +63,12 @@ def add_arguments(parser: argparse.ArgumentParser, *, demo_default: bool = True)
 
 
 def _status_text(status: dict, timing: str) -> str:
+    """Sim time, real-time factor, speed; the tip's vibration (RMS about the mean) apart from
+    its static deviation (the mean: in z the rotor's lift on the wave)."""
     rpm = status["omega_z_rad_s"] * 60.0 / (2.0 * 3.141592653589793)
     tip = " / ".join(f"{1e9 * v:.3g}" for v in status["tip_rms_m"])
     text = (f"t {status['t_s']:8.3f} s | RTF {status['rtf']:5.3f} | omega_z {status['omega_z_rad_s']:8.2f} rad/s "
-            f"({rpm:6.0f} rpm) | tip RMS x/y/z {tip} nm")
+            f"({rpm:6.0f} rpm) | tip vibration RMS x/y/z {tip} nm | static z {1e9 * status['tip_mean_m'][2]:.4g} nm")
     if timing == "realtime" and 0 < status["rtf"] < 0.95:
         text += " | BEHIND REAL TIME"
     if status["paused"]:
@@ -67,12 +79,8 @@ def _status_text(status: dict, timing: str) -> str:
 
 
 def run(args: argparse.Namespace, ros_args: list[str] | None = None) -> int:
-    import rclpy
-    from rclpy.executors import ExternalShutdownException
-
-    from trum_ros.nodes.runtime import fast_executor
-    from trum_ros.nodes.demo import DemoDriver, demo_profile
     from trum_ros.nodes.parameters import override_parameters
+    from trum_ros.nodes.runtime import ros_session
     from trum_ros.nodes.sim import SimNode, parameter_overrides
 
     record = None if args.no_record else args.record
@@ -80,23 +88,29 @@ def run(args: argparse.Namespace, ros_args: list[str] | None = None) -> int:
         record = f"runs/sim_{time.strftime('%Y%m%d_%H%M%S', time.gmtime())}.mcap"
     overrides = parameter_overrides(
         {"config": str(args.config) if args.config else None, "model": args.model, "timing": args.timing,
-         "record": record, "publish_rate_Hz": args.publish_rate},
+         "record": record, "record_samples": args.record_samples or None, "publish_rate_Hz": args.publish_rate},
         override_parameters(args.overrides))
     show_status = args.demo if args.status is None else args.status
-    rclpy.init(args=ros_args)
-    try:
+    with ros_session(ros_args) as shutdown:
         node = SimNode(namespace=args.namespace, parameter_overrides=overrides, start=False)
-    except KeyboardInterrupt:  # stopped while starting
-        rclpy.try_shutdown()
-        return 0
-    except BaseException:
-        rclpy.try_shutdown()
-        raise
+        try:
+            _spin(node, args, show_status, shutdown)
+        finally:
+            node.destroy_node()
+    return 0
+
+
+def _spin(node: SimNode, args: argparse.Namespace, show_status: bool, shutdown: Shutdown) -> None:
+    """Run ``node`` (and the demo's driver) until stopped or the demo ends; close the node
+    (the log is finished) and print the demo's summary."""
+    from trum_ros.nodes.demo import DemoDriver, demo_profile
+    from trum_ros.nodes.runtime import fast_executor
+
     executor = fast_executor()
     executor.add_node(node)
     driver = None
     if args.demo:
-        driver = DemoDriver(lambda: (node.stepper.t_s, node.status()["omega_z_rad_s"]),
+        driver = DemoDriver(node.motion,
                             profile=demo_profile(node.params.drive), namespace=args.namespace)
         executor.add_node(driver)
     started = time.perf_counter()
@@ -104,7 +118,7 @@ def run(args: argparse.Namespace, ros_args: list[str] | None = None) -> int:
     tty = sys.stderr.isatty()
     last_print = 0.0
     try:
-        while rclpy.ok() and not (driver is not None and driver.done):
+        while shutdown.running() and not (driver is not None and driver.done):
             executor.spin_once(timeout_sec=0.05)
             now = time.perf_counter()
             if show_status and now - last_print >= (0.25 if tty else 1.0):
@@ -112,23 +126,17 @@ def run(args: argparse.Namespace, ros_args: list[str] | None = None) -> int:
                 text = _status_text(node.status(), node.timing)
                 sys.stderr.write(f"\r{text}\033[K" if tty else text + "\n")
                 sys.stderr.flush()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
     finally:
         status = node.status()
         sim_s = node.stepper.t_s
         node.close()
         if show_status and tty:
             sys.stderr.write("\n")
-        wall = time.perf_counter() - started
         if driver is not None:
-            _print_summary(driver, node, sim_s, wall, status)
-        for n in (driver, node):
-            if n is not None:
-                executor.remove_node(n)
-                n.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+            _print_summary(driver, node, sim_s, time.perf_counter() - started, status)
+            executor.remove_node(driver)
+            driver.destroy_node()
+        executor.remove_node(node)
 
 
 def _print_summary(driver, node, sim_s: float, wall_s: float, status: dict) -> None:
@@ -136,9 +144,11 @@ def _print_summary(driver, node, sim_s: float, wall_s: float, status: dict) -> N
     print(f"demo {finished}: {sim_s:.3f} s of sim time in {wall_s:.1f} s wall "
           f"(mean real-time factor {sim_s / wall_s:.3g}, {status['overruns']} overruns, "
           f"{status['rejected']} rejected commands; model {node.model})")
+    width = max((len(label) for label, _ in driver.speeds), default=0)
     for label, omega in driver.speeds:
-        print(f"  {label:<16} omega_z at its end {omega:9.2f} rad/s ({omega * 30 / 3.141592653589793:7.0f} rpm)")
+        print(f"  {label:<{width}} omega_z at its end {omega:9.2f} rad/s ({omega * 30 / 3.141592653589793:7.0f} rpm)")
     if node.record_path is not None:
         size = node.record_path.stat().st_size / 1e6 if node.record_path.exists() else 0.0
-        print(f"log: {node.record_path} ({size:.1f} MB; read it with "
-              f"trum_ros.io.sample_log.read_samples or `ros2 bag info`)")
+        print(f"log: {node.record_path} ({size:.1f} MB, {size / sim_s if sim_s > 0 else 0.0:.2f} MB per simulated s; "
+              f"every published topic{', every model sample' if node.settings.record_samples else ''}: "
+              "rosbags, `ros2 bag info`, `trum replay`)")

@@ -3,7 +3,6 @@ and the ``DiagnosticStatus`` level and message."""
 
 from __future__ import annotations
 
-import bisect
 import time
 from collections import deque
 from dataclasses import dataclass
@@ -26,7 +25,8 @@ class Period:
     output_power_W: float
     contact_fraction: float
     stator_amplitude_m: float
-    tip_square_m2: np.ndarray
+    tip_mean_m: np.ndarray
+    tip_variance_m2: np.ndarray
     omega_z_rad_s: float
 
 
@@ -39,18 +39,21 @@ class PeriodLog:
 
     def add(self, traj: Trajectory, started_s: float, finished_s: float) -> None:
         """Summarise one control period stepped between wall times ``started_s`` and ``finished_s``."""
-        p_in, p_out, share, amplitude, tip_square = period_summary(
+        p_in, p_out, share, amplitude, tip_mean, tip_variance = period_summary(
             traj.input_power_W, traj.output_power_W, traj.contact_fraction, traj.modal_m, traj.arm_tip_vibration_m)
         self._periods.append(Period(finished_s, float(traj.t_s[-1]), finished_s - started_s, p_in, p_out, share,
-                                    amplitude, tip_square, float(traj.angular_velocity_rad_s[-1, 2])))
+                                    amplitude, tip_mean, tip_variance, float(traj.angular_velocity_rad_s[-1, 2])))
 
     def recent(self, window_s: float = 1.0) -> list[Period]:
-        """The periods finished within ``window_s`` of wall time before the last one."""
-        periods = list(self._periods)
+        """The periods finished within ``window_s`` of wall time before the last one, oldest
+        first (walked from the newest: the status line and the demo read this often)."""
+        periods = list(self._periods)  # (one C call: atomic against the sim thread's append)
         if not periods:
             return []
-        walls = [p.wall_s for p in periods]
-        return periods[bisect.bisect_left(walls, walls[-1] - window_s):]
+        start, since = len(periods) - 1, periods[-1].wall_s - window_s
+        while start > 0 and periods[start - 1].wall_s >= since:
+            start -= 1
+        return periods[start:]
 
     def real_time_factor(self, window_s: float = 1.0) -> float:
         """Sim time over wall time across the last ``window_s`` of wall time (0 when idle)."""
@@ -66,13 +69,32 @@ class PeriodLog:
 
     def speed_rad_s(self) -> float:
         """ωz at the end of the last period (0 before the first)."""
+        try:
+            return self._periods[-1].omega_z_rad_s
+        except IndexError:
+            return 0.0
+
+    def tip_mean_m(self) -> np.ndarray:
+        """Mean arm-tip deviation (x, y, z) over the last second: the static part, e.g. the
+        rotor's lift on the wave in z."""
         recent = self.recent()
-        return recent[-1].omega_z_rad_s if recent else 0.0
+        return np.mean([p.tip_mean_m for p in recent], axis=0) if recent else np.zeros(3)
 
     def tip_rms_m(self) -> np.ndarray:
-        """RMS of the arm-tip vibration (x, y, z) over the last second."""
+        """RMS of the arm-tip vibration (x, y, z) about its mean over the last second: the
+        periods' variances plus the spread of their means (the periods are equally long)."""
         recent = self.recent()
-        return np.sqrt(np.mean([p.tip_square_m2 for p in recent], axis=0)) if recent else np.zeros(3)
+        if not recent:
+            return np.zeros(3)
+        means = np.array([p.tip_mean_m for p in recent])
+        variance = np.mean([p.tip_variance_m2 for p in recent], axis=0) + means.var(axis=0)
+        return np.sqrt(variance)
+
+    def tip_values(self) -> dict[str, str]:
+        """The diagnostic values of the arm tip over the last second: ``arm_tip_rms_m``, the
+        vibration about the mean, and ``arm_tip_mean_m``, the static deviation (x y z)."""
+        return {"arm_tip_rms_m": " ".join(f"{v:.4g}" for v in self.tip_rms_m()),
+                "arm_tip_mean_m": " ".join(f"{v:.4g}" for v in self.tip_mean_m())}
 
     def timing_values(self, rtf: float, control_period_s: float) -> dict[str, str]:
         """The diagnostic values of the pace: real-time factor, step times, control period."""

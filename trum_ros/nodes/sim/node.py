@@ -12,32 +12,39 @@ from difflib import get_close_matches
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import WrenchStamped
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
-from rclpy.serialization import deserialize_message
+from rclpy.serialization import deserialize_message, serialize_message
 from rclpy.time import Time
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool, Trigger
 
-from trum_ros.model.api import (REASONS, CommandLimits, CommandRejected, DriveCommand, LoadCommand,
+from trum_ros.io.ros2_messages import DIAGNOSTIC_ARRAY, FLOAT64_MULTI_ARRAY
+from trum_ros.model.api import (REASONS, CommandLimits, CommandRejected, DriveCommand, LoadCapacity, LoadCommand,
                                 check_drive, check_load)
 from trum_ros.model.parameter import build
 from trum_ros.model.params import ModelParams, ParameterError, load_params, params_from_dict, params_to_dict
 from trum_ros.model.runs import stepper_class
 from trum_ros.model.trajectory import Trajectory
+from trum_ros.model.warmup import warm_up
 from trum_ros.nodes.parameters import REBUILD_NOTE, declare, declare_fields, physics_fields, ros_value
+from trum_ros.nodes.runtime import interruptible
 from trum_ros.nodes.sim.diagnostics import PeriodLog, diagnostic_status
 from trum_ros.nodes.sim.pacing import Pacing, sim_ns
 from trum_ros.nodes.sim.parameters import LIMITS, SimSettings, declarations, read
 from trum_ros.nodes.sim.publisher import StatePublisher
-from trum_ros.nodes.sim.recorder import Recorder
+from trum_ros.nodes.sim.recorder import WRENCH_STAMPED, Recorder
 from trum_ros.resources import config_path
 
-NEEDS_RESET = "needs a reset: call ~/reset (physics parameters are taken while the sim is paused: ~/pause first)"
+#: why a physics parameter (or ``model``) set while running is refused, and what allows it
+#: (formatted with the node's fully qualified name; a reset does not: the model runs on)
+NEEDS_PAUSE = ("taken only while paused: pause first (ros2 service call {node}/pause std_srvs/srv/SetBool "
+               "\"{{data: true}}\"), set it again (the model is rebuilt from rest), then resume with data: false")
 IDLE = DriveCommand(0.0, 0.0, math.pi / 2, 0.0)
 
 
@@ -86,6 +93,7 @@ class SimNode(Node):
         self._check_unknown_overrides()
         self._base = base
         self.params = self._model_params({})
+        self._prepare_kernels()
         self._lock = threading.Lock()  # commands and counters
         self._step_lock = threading.RLock()  # the model (re-entered: a request may advance)
         self._requests: queue.SimpleQueue = queue.SimpleQueue()
@@ -107,7 +115,15 @@ class SimNode(Node):
         self._wake = threading.Event()
         self._thread: threading.Thread | None = None
 
-        self._outputs = StatePublisher(self, clock=self.timing != "realtime", start_s=self.stepper.t_s)
+        self.record_path = Path(self.settings.record) if self.settings.record else None
+        self._recorder = None
+        if self.record_path:
+            metadata = {"config": config, "model": self.model, "timing": self.timing,
+                        "name": self.params.name, "parameters": repr(params_to_dict(self.params))}
+            self._recorder = Recorder(self.record_path, self.get_namespace(), metadata,
+                                      samples=self.settings.record_samples)
+        self._outputs = StatePublisher(self, clock=self.timing != "realtime", start_s=self.stepper.t_s,
+                                       recorder=self._recorder)
         self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", QoSProfile(depth=10))
         command_qos = QoSProfile(depth=100)
         self._drive_sub = self.create_subscription(Float64MultiArray, "cmd/drive", self._on_drive,
@@ -119,17 +135,20 @@ class SimNode(Node):
         self._diag_timer = self.create_timer(1.0 / self.settings.diagnostics_rate_Hz, self._publish_diagnostics)
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
-        self.record_path = Path(self.settings.record) if self.settings.record else None
-        self._recorder = None
-        if self.record_path:
-            metadata = {"config": config, "model": self.model, "timing": self.timing,
-                        "name": self.params.name, "parameters": repr(params_to_dict(self.params))}
-            self._recorder = Recorder(self.record_path, self.get_namespace(), metadata)
         self.get_logger().info(
             f"{self.model} model of {self.params.name!r} ({Path(config).name}), timing {self.timing}, "
             f"control period {self.control_period_s * 1e3:g} ms, publishing at "
             f"{self.settings.publish_rate_Hz:g} Hz"
             + (f", recording to {self.record_path}" if self.record_path else "") + "; idle at 0 V")
+
+    def _prepare_kernels(self) -> None:
+        """Compile the model's kernels (or load them from numba's cache) before the node is
+        up, saying so: the first start after an install takes about a minute."""
+        self.get_logger().info(f"preparing the {self.model} model's kernels (compiled on the first start, "
+                               "then loaded from the cache; tools/setup.sh compiles them ahead)")
+        with interruptible():  # a stop signal ends a minute of compiling at once
+            seconds = warm_up(self.model, self.params)
+        self.get_logger().info(f"model kernels ready in {seconds:.1f} s")
 
     def _check_unknown_overrides(self) -> None:
         declared = set(self._parameters)
@@ -243,7 +262,7 @@ class SimNode(Node):
         self._applied = wanted
         if self._recorder is None:
             return
-        stamp = sim_ns(self.stepper.t_s)
+        stamp = int(self._pacing.stamps(np.array([self.stepper.t_s]))[0])
         if before is None or before[0] != drive:
             self._recorder.put_drive(stamp, drive)
         if before is None or before[1] != load:
@@ -282,8 +301,9 @@ class SimNode(Node):
             self.get_logger().error(f"model stopped: {exc}; paused (call ~/reset to go on)")
             return None
         finished = time.perf_counter()
-        if self._recorder is not None:
-            self._recorder.put_samples(traj)
+        if self._recorder is not None and self.settings.record_samples:
+            # logged on the clock of the other topics' stamps (ROS time in realtime)
+            self._recorder.put_samples(traj, int(self._pacing.stamps(traj.t_s[:1])[0]) - sim_ns(traj.t_s[0]))
             self.recorded_samples += len(traj)
         self._periods.add(traj, started, finished)
         return traj
@@ -358,7 +378,17 @@ class SimNode(Node):
             self._counts[f"{kind}_accepted"] += 1
             apply(command)
 
+    def _log_now_ns(self) -> int:
+        """The stamp of now: ROS time in realtime, sim time otherwise."""
+        return self.get_clock().now().nanoseconds if self.timing == "realtime" else sim_ns(self.stepper.t_s)
+
+    def _record_received(self, subscription, msgtype: str, data: bytes) -> None:
+        if self._recorder is not None:
+            self._recorder.put_message(subscription.topic_name, msgtype, self._log_now_ns(), data)
+
     def _on_drive(self, data: bytes) -> None:
+        self._record_received(self._drive_sub, FLOAT64_MULTI_ARRAY, data)
+
         def apply(drive: DriveCommand) -> None:
             self._last_drive_s = self.stepper.t_s
             self.drive = drive
@@ -368,9 +398,11 @@ class SimNode(Node):
             self.advance(1)
 
     def _on_load(self, data: bytes) -> None:
+        self._record_received(self._load_sub, WRENCH_STAMPED, data)
+
         def check(msg: WrenchStamped) -> LoadCommand:
             f, m = msg.wrench.force, msg.wrench.torque
-            return check_load((f.x, f.y, f.z), (m.x, m.y, m.z), self._limits)
+            return check_load((f.x, f.y, f.z), (m.x, m.y, m.z), self._limits, LoadCapacity.of_params(self.params))
 
         self._receive("load", data, WrenchStamped, check, lambda load: setattr(self, "load", load))
 
@@ -432,7 +464,8 @@ class SimNode(Node):
         changes = {p.name: p.value for p in params}
         rebuild = [name for name in changes if name in self._physics or name == "model"]
         if rebuild and not self.paused:
-            return SetParametersResult(successful=False, reason=f"{', '.join(rebuild)}: {NEEDS_RESET}")
+            return SetParametersResult(successful=False, reason=f"{', '.join(rebuild)}: "
+                                       + NEEDS_PAUSE.format(node=self.get_fully_qualified_name()))
         try:
             values = self._node_values(changes)
             settings = read(SimSettings, values)
@@ -442,9 +475,20 @@ class SimNode(Node):
         except ParameterError as exc:
             return SetParametersResult(successful=False, reason=str(exc))
         self.settings, self._limits = settings, limits
+        self._check_load_in_force()
         if "diagnostics_rate_Hz" in changes:
             self._diag_timer.timer_period_ns = int(1e9 / settings.diagnostics_rate_Hz)
         return SetParametersResult(successful=True)
+
+    def _check_load_in_force(self) -> None:
+        """Drop a load in force that the limits or the (rebuilt) motor no longer allow: a load
+        accepted for a stronger contact would run the rotor away."""
+        with self._lock:
+            try:
+                check_load(*self.load.wrench(), self._limits, LoadCapacity.of_params(self.params))
+            except CommandRejected as exc:
+                self.load = LoadCommand()
+                self.get_logger().warning(f"load in force dropped: {exc}")
 
     def _rebuild(self, model: str, changes: dict[str, Any]) -> None:
         params = self._model_params(changes)
@@ -467,10 +511,16 @@ class SimNode(Node):
         """Sim time over wall time across the last ``window_s`` of wall time (0 when idle or paused)."""
         return 0.0 if self.paused else self._periods.real_time_factor(window_s)
 
+    def motion(self) -> tuple[float, float]:
+        """Sim time (s) and ωz (rad/s) at the end of the last period: cheap enough to poll."""
+        return self.stepper.t_s, self._periods.speed_rad_s()
+
     def status(self) -> dict[str, Any]:
-        """Sim time, real-time factor, speed and tip vibration RMS over the last second."""
+        """Sim time, real-time factor, speed, and over the last second the arm tip's vibration
+        (RMS about the mean, ``tip_rms_m``) and static deviation (``tip_mean_m``), x y z."""
         return {"t_s": self.stepper.t_s, "rtf": self.real_time_factor(),
                 "omega_z_rad_s": self._periods.speed_rad_s(), "tip_rms_m": self._periods.tip_rms_m(),
+                "tip_mean_m": self._periods.tip_mean_m(),
                 "paused": self.paused, "diverged": self.diverged,
                 "rejected": sum(self._rejected.values()), "overruns": self._counts["overruns"]}
 
@@ -496,6 +546,7 @@ class SimNode(Node):
                 **self._periods.timing_values(rtf, self.control_period_s),
                 "published_samples": str(self.published_samples),
                 **self._periods.motor_values(),
+                **self._periods.tip_values(),
                 "drive": " ".join(f"{v:.6g}" for v in self.drive.values()),
                 "load_torque_z_Nm": f"{self.load.torque_z_Nm:.6g}",
                 "rejected_commands": str(sum(self._rejected.values())),
@@ -505,8 +556,9 @@ class SimNode(Node):
             }
             recorder = self._recorder
             if recorder is not None:
-                values.update(record=str(self.record_path), record_samples=str(recorder.writer.sample_count),
-                              record_backlog_chunks=str(recorder.backlog))
+                values.update(record=str(self.record_path), record_messages=str(recorder.written),
+                              record_backlog=str(recorder.backlog), recorded_samples=str(self.recorded_samples),
+                              record_cpu_s=f"{recorder.cpu_s:.3f}")
         return diagnostic_status(
             f"trum_ros sim: {self.get_fully_qualified_name()}", f"trum_{self.params.name}", values,
             paused=self.paused, realtime=self.timing == "realtime", rtf=rtf, wrong_type=self._wrong_type,
@@ -514,6 +566,9 @@ class SimNode(Node):
 
     def _publish_diagnostics(self) -> None:
         msg = DiagnosticArray(status=[self.diagnostics()])
-        msg.header.stamp = self.get_clock().now().to_msg() if self.timing == "realtime" else \
-            Time(nanoseconds=sim_ns(self.stepper.t_s)).to_msg()
-        self._diag_pub.publish(msg)
+        stamp = self._log_now_ns()
+        msg.header.stamp = Time(nanoseconds=stamp).to_msg()
+        data = serialize_message(msg)
+        self._diag_pub.publish(data)
+        if self._recorder is not None:
+            self._recorder.put_message(self._diag_pub.topic_name, DIAGNOSTIC_ARRAY, stamp, data)
