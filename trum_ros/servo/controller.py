@@ -209,7 +209,7 @@ class ServoParams:
 #: pure integrator behind the delay, take k1 = 120 1/s and no speed feedback (measured
 #: in-process with the delay: 150 1/s overshoots a 10-track seek by 0.07 track, 0.5 speed
 #: feedback at 150 1/s by 0.4 track) and settle 1-, 10-, 100- and 1000-track seeks in 14,
-#: 22, 32 and 36 ms, against the phase mode's 20, 44, 68 and 102 ms; at the target the
+#: 22, 32 and 36 ms, against the phase mode's 34, 38, 56 and 92 ms; at the target the
 #: rotor stands on the teeth with the drive off, so a late state does not disturb it.
 REALTIME_GAINS = {
     "sample_rate_Hz": 500.0,
