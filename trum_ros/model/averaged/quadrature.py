@@ -12,6 +12,8 @@ within :data:`ESTIMATE_TOLERANCE` of their scale, and takes that ``n``.
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 from trum_ros.model import layout as L
@@ -30,7 +32,10 @@ CANDIDATES = (2, 3, 4, 6, 8, 12, 16, 24, 32)
 _SPEED_FRACTIONS = (0.0, 0.3, 0.6, 0.9, -0.6)
 
 
-def _gauss(n: int) -> tuple[np.ndarray, np.ndarray]:
+@lru_cache(maxsize=None)
+def gauss_rule(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The ``n``-point Gauss–Legendre points and weights on [−1, 1], computed once per
+    process (NumPy's takes ≈ 10 ms at 64 points); shared: not to be written to."""
     x, w = np.polynomial.legendre.leggauss(n)
     return np.ascontiguousarray(x), np.ascontiguousarray(w)
 
@@ -56,7 +61,7 @@ def probe_states(system: MotorSystem) -> list[np.ndarray]:
     amplitude = max(abs(XA), abs(XB))
     rise = np.abs(system.nodes.row("R")).max() * amplitude
     crest = omega * amplitude * np.abs(system.nodes.row("lever_t")).max() / system.nodes.row("r").mean()
-    fine = _gauss(16)
+    fine = gauss_rule(16)
     # the height where the axial contact force carries the preload, by bisection between
     # the rotor sunk as at rest and lifted clear of the wave's crests
     low, high = y[L.S_POS + 2], P[L.P_H_COM] + 2.0 * rise + 1e-12
@@ -80,11 +85,11 @@ def choose_arc_points(system: MotorSystem) -> int:
     (:func:`probe_states`); the last candidate if none does."""
     states = probe_states(system)
     P = system.packed
-    fine = [_means(system, y, _gauss(64)) for y in states]
+    fine = [_means(system, y, gauss_rule(64)) for y in states]
     torque_scale = max(abs(aux[L.AA_MOMENT + 2]) for aux in fine) + 1e-30
     force_scale = max(P[L.P_PRELOAD], max(abs(aux[L.AA_FORCE + 2]) for aux in fine)) + 1e-30
     for n in CANDIDATES:
-        rule, doubled = _gauss(n), _gauss(2 * n)
+        rule, doubled = gauss_rule(n), gauss_rule(2 * n)
         error = 0.0
         for y in states:
             a, b = _means(system, y, rule), _means(system, y, doubled)

@@ -25,7 +25,7 @@ from trum_ros.model import layout as L
 from trum_ros.model.api import DivergenceError, DriveCommand, LoadCommand
 from trum_ros.model.averaged.contact import rhs_averaged
 from trum_ros.model.averaged.linearisation import N_STIFF
-from trum_ros.model.averaged.quadrature import choose_arc_points
+from trum_ros.model.averaged.quadrature import choose_arc_points, gauss_rule
 from trum_ros.model.averaged.rosenbrock import STEP_FLOOR_S, integrate_averaged
 from trum_ros.model.averaged.samples import rebuild_samples
 from trum_ros.model.divergence import divergence_message, underflow_message
@@ -61,8 +61,7 @@ class AveragedStepper:
         self._limits = self.system.limits
         #: Gauss points per panel of each contact arc: the parameter's, or the model's choice
         self.arc_points = params.averaged.arc_points or choose_arc_points(self.system)
-        x, w = np.polynomial.legendre.leggauss(self.arc_points)
-        self.gauss_x, self.gauss_w = np.ascontiguousarray(x), np.ascontiguousarray(w)
+        self.gauss_x, self.gauss_w = gauss_rule(self.arc_points)
         self.reset()
 
     def reset(self) -> None:
