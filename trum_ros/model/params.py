@@ -9,9 +9,11 @@ range. ``--set KEY=VALUE`` overrides use dotted keys, e.g. ``spring.preload_N=1.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 from dataclasses import dataclass, field
+from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
@@ -417,14 +419,21 @@ def load_params(path: str | Path | None = None, overrides: list[str] | None = No
         path = config_path("hdd_pull_spring.yaml")
     path = Path(path)
     try:
-        data = yaml.safe_load(path.read_text()) or {}
+        data = _parsed_yaml(path, path.stat().st_mtime_ns)
     except yaml.YAMLError as exc:
         raise ParameterError(f"{path}: malformed YAML: {exc}") from None
     except OSError as exc:
         raise ParameterError(f"{path}: cannot read: {exc.strerror}") from None
     if not isinstance(data, dict):
         raise ParameterError(f"{path}: top level must be a mapping of sections")
-    return params_from_dict(apply_overrides(data, overrides or []))
+    return params_from_dict(apply_overrides(copy.deepcopy(data), overrides or []))
+
+
+@lru_cache(maxsize=32)
+def _parsed_yaml(path: Path, mtime_ns: int) -> Any:
+    """A YAML file's contents, parsed once per version of the file (the commented default
+    config takes ≈ 40 ms to parse); callers copy before changing it."""
+    return yaml.safe_load(path.read_text()) or {}
 
 
 def params_to_dict(params: ModelParams) -> dict:
