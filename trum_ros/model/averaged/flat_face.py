@@ -367,7 +367,6 @@ def flat_face_means(y, P, nodes, gauss_x, gauss_w, stiff):
                             (kc * (q0z + h) + cv * d0, kc * amplitude + cv * dc, cv * ds))
         for k in range(MAX_PANELS):
             work[b, _W_PANEL + 2 * k, l], work[b, _W_PANEL + 2 * k + 1, l] = panels[k]
-            used = used if panels[k][1] == 0.0 else max(used, k + 1)
         work[b, _W_D, l], work[b, _W_D + 1, l], work[b, _W_D + 2, l] = d0, dc, ds
         work[b, _W_TOP, l], work[b, _W_TOP + 1, l] = tr, ti
         for k in range(3):
@@ -376,6 +375,9 @@ def flat_face_means(y, P, nodes, gauss_x, gauss_w, stiff):
     whole = False
     for j in range(m):
         whole = whole or work[j // _LANES, _W_HALF, j % _LANES] == WHOLE_PERIOD
+        # counted here, not in the loop above: a reduction there keeps it from vectorising
+        for k in range(MAX_PANELS):
+            used = used if work[j // _LANES, _W_PANEL + 2 * k + 1, j % _LANES] == 0.0 else max(used, k + 1)
     for b in range(n_blocks):
         for k in range(_N_SUMS):
             for l in range(_LANES):
