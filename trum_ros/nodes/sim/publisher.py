@@ -40,6 +40,13 @@ STATE_TOPICS = (
 )
 
 
+#: arm_tip/waveform carries the vibration rounded to this: the model's own rounding noise
+#: (≈ 1e-19 m on the perfect motor, the difference of the tip's deviation and its
+#: quasi-static part) made the log incompressible (8 MB per simulated second instead of
+#: 0.05); 1 fm is a millionth of the nanometre vibrations the studies read
+WAVEFORM_RESOLUTION_M = 1e-15
+
+
 class StatePublisher:
     """The node's output topics, fed one control period at a time.
 
@@ -103,7 +110,7 @@ class StatePublisher:
                 for data, stamp in zip(template.encode_many(columns(traj, rows), row_stamps), row_stamps):
                     sent.append((publisher, int(stamp), data))
             self.published += len(rows)
-        tip = traj.arm_tip_vibration_m[::decimation]
+        tip = np.round(traj.arm_tip_vibration_m[::decimation] / WAVEFORM_RESOLUTION_M) * WAVEFORM_RESOLUTION_M
         period = float(t[decimation] - t[0]) if len(t) > decimation else sample_period_s * decimation
         first_ns = int(stamps(t[:1])[0])
         sec, nanosec = divmod(first_ns, 1_000_000_000)
