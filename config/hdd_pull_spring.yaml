@@ -115,7 +115,7 @@ spring:  # Preload spring: axial, radial and angular stiffness and damping (5.12
   # axial force pressing the rotor onto the teeth [N]
   preload_N: 1.0  # design brief: 1 N preload
 contact:  # Stator–rotor contact through the rotor's viscoelastic friction layer (5.63, 5.101).
-  # k_R: contact pressure per penetration (5.63; up to 1e15, a steel layer's E/t = 200 GPa / 0.2 mm: stiffer, the rotor's tilt mode on it needs steps below the averaged model's 1 ns floor) [N/m³]
+  # k_R: contact pressure per penetration (5.63) [N/m³]
   # plausible [5e+11, 2e+13] (log): E/t of polymer friction layers: E 0.1–2 GPa, t 0.1–0.2 mm
   stiffness_N_m3: 2000000000000.0  # assumed: E/t of a friction layer, E = 0.2 GPa, t = 0.1 mm
   # c_V: contact pressure per penetration rate (5.63) [Pa·s/m]

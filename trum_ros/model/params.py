@@ -189,10 +189,7 @@ class SpringParams:
 class ContactParams:
     """Stator–rotor contact through the rotor's viscoelastic friction layer (5.63, 5.101)."""
 
-    stiffness_N_m3: float = param(2.0e12, 1e6, 1e15, description="k_R: contact pressure per penetration (5.63; "
-                                                                 "up to 1e15, a steel layer's E/t = 200 GPa / 0.2 mm: "
-                                                                 "stiffer, the rotor's tilt mode on it needs steps "
-                                                                 "below the averaged model's 1 ns floor)",
+    stiffness_N_m3: float = param(2.0e12, 1e6, 1e18, description="k_R: contact pressure per penetration (5.63)",
                                   source="assumed: E/t of a friction layer, E = 0.2 GPa, t = 0.1 mm",
                                   plausible=Plausible(5e11, 2e13, "E/t of polymer friction layers: E 0.1–2 GPa, "
                                                                   "t 0.1–0.2 mm"))
