@@ -198,6 +198,14 @@ def plot_trends(summary: Sequence[Mapping[str, float]], label: str, path: Path) 
     return _save(fig, path)
 
 
+def _panel_grid(n: int, panel_height_in: float) -> tuple[Figure, np.ndarray]:
+    """A figure of ``n`` panels, up to four a row, and its axes flattened."""
+    columns = min(n, 4)
+    rows = -(-n // columns)
+    fig = Figure(figsize=(4.4 * columns, panel_height_in * rows))
+    return fig, np.asarray(fig.subplots(rows, columns)).ravel()
+
+
 def plot_bands(outputs: Mapping[str, Mapping[str, np.ndarray]], titles: Mapping[str, str],
                references: Mapping[str, Sequence[tuple[str, float, float]]], title: str, path: Path) -> Path:
     """Histograms of each output over the samples, one colour per group (case), on a log
@@ -212,10 +220,7 @@ def plot_bands(outputs: Mapping[str, Mapping[str, np.ndarray]], titles: Mapping[
     path : PNG to write.
     """
     n = len(outputs)
-    columns = min(n, 4)
-    rows = -(-n // columns)
-    fig = Figure(figsize=(4.4 * columns, 3.6 * rows))
-    axes = np.asarray(fig.subplots(rows, columns)).ravel()
+    fig, axes = _panel_grid(n, 3.6)
     for ax, (name, groups) in zip(axes, outputs.items()):
         finite = np.concatenate([v[np.isfinite(v)] for v in groups.values()] or [np.array([])])
         refs = list(references.get(name, ()))
@@ -259,10 +264,7 @@ def plot_tornado(ranks: Mapping[str, Mapping[str, float]], titles: Mapping[str, 
     path : PNG to write.
     """
     n = len(ranks)
-    columns = min(n, 4)
-    rows = -(-n // columns)
-    fig = Figure(figsize=(4.4 * columns, 3.4 * rows))
-    axes = np.asarray(fig.subplots(rows, columns)).ravel()
+    fig, axes = _panel_grid(n, 3.4)
     noise = 1.96 / np.sqrt(max(samples - 1, 1))
     for ax, (name, rho) in zip(axes, ranks.items()):
         keys = [key for key in rho if np.isfinite(rho[key])][::-1]

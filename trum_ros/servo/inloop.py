@@ -78,14 +78,20 @@ def _lti_step(a_rows, a_columns, a_values, b, c, d, x, scratch, value):
     for i in range(n):
         out += c[i] * x[i]
     out += d * value
-    for i in range(n):
+    _advance(a_rows, a_columns, a_values, b, x, scratch, value)
+    return out
+
+
+@njit(nogil=True, inline="always")
+def _advance(a_rows, a_columns, a_values, b, x, scratch, value):
+    """x⁺ = A·x + B·v in place (A as :func:`sparse_rows`; ``scratch`` as long as x)."""
+    for i in range(x.shape[0]):
         s = 0.0
         for m in range(a_rows[i], a_rows[i + 1]):
             s += a_values[m] * x[a_columns[m]]
         scratch[i] = s + b[i] * value
-    for i in range(n):
+    for i in range(x.shape[0]):
         x[i] = scratch[i]
-    return out
 
 
 @njit(nogil=True, inline="always")
@@ -132,14 +138,7 @@ def run_vcm(a_rows, a_columns, a_values, plant_b, plant_c, plant_x, ar, ac, av, 
             _control(pes_out[k], ar, ac, av, b, c, d, x, has_filter, far, fac, fav, fb, fc, fd, fx, scratch, fscratch,
                      u_out[k])
         for j in range(u_out.shape[1]):
-            value = u_out[k, j] + force_A[k, j]
-            for i in range(n_plant):
-                s = 0.0
-                for m in range(a_rows[i], a_rows[i + 1]):
-                    s += a_values[m] * plant_x[a_columns[m]]
-                plant_next[i] = s + plant_b[i] * value
-            for i in range(n_plant):
-                plant_x[i] = plant_next[i]
+            _advance(a_rows, a_columns, a_values, plant_b, plant_x, plant_next, u_out[k, j] + force_A[k, j])
 
 
 @njit(nogil=True, inline="always")
