@@ -324,6 +324,13 @@ def _run_variants(args, setup) -> int:
     return 0
 
 
+#: The realtime sim's output samples: the servo reads one state a period, and the arm tip's
+#: modes are below 25 kHz; the default 500 kHz (which resolves the drive's carrier) cost
+#: 0.3 ms of each 2 ms period in rebuilt samples, a fifth of a seek's budget (an --set
+#: of averaged.output_rate_Hz overrides it)
+REALTIME_SIM_OUTPUT_RATE_HZ = 50e3
+
+
 def start_sim_process(args: argparse.Namespace, sp: ServoParams) -> subprocess.Popen:
     """A realtime sim node in a process of its own (in this one, the two nodes' Python would
     share one interpreter lock and the servo would fall behind the states)."""
@@ -332,7 +339,7 @@ def start_sim_process(args: argparse.Namespace, sp: ServoParams) -> subprocess.P
     options = ["--no-record", "--timing", "realtime", "--namespace", args.namespace,
                "--publish-rate", repr(sp.sample_rate_Hz)]
     options += ["--config", str(args.config)] if args.config else []
-    for text in args.overrides:
+    for text in [f"averaged.output_rate_Hz={REALTIME_SIM_OUTPUT_RATE_HZ!r}", *args.overrides]:
         options += ["--set", text]
     return sim_process(options + ["--ros-args", "-p", f"control_period_s:={sp.sample_period_s!r}"])
 
