@@ -391,5 +391,7 @@ def test_parameter_table_lists_every_node_parameter():
             assert rows[name] == f"`{str(default).lower()}`", name
         elif isinstance(default, str):
             assert rows[name] == (f"`{default}`" if default else '`""`'), name
+        elif isinstance(default, list):
+            assert rows[name] == f"`{default}`", name
         else:
             assert float(rows[name]) == default, name

@@ -90,7 +90,7 @@ def declare_fields(node: Node, cls: type, prefix: str = "") -> dict[str, Any]:
     ParameterError
         An override of the wrong type or out of range, naming the parameter.
     """
-    return {f.name: declare(node, prefix + f.name, f, default_of(f)) for f in dataclasses.fields(cls)}
+    return {f.name: ros_value(declare(node, prefix + f.name, f, default_of(f)), f) for f in dataclasses.fields(cls)}
 
 
 def declare(node: Node, name: str, f: dataclasses.Field, value: Any, additional_constraints: str = "") -> Any:
@@ -143,7 +143,7 @@ def ros_value(value: Any, f: dataclasses.Field) -> Any:
     """A parameter value as the model wants it (:data:`EMPTY_NUMBERS`, or an unset array, is [])."""
     if not isinstance(default_of(f), list):
         return value
-    if value is None or (len(value) == 1 and math.isnan(value[0])):
+    if value is None or (len(value) == 1 and isinstance(value[0], float) and math.isnan(value[0])):
         return []
     return list(value)
 

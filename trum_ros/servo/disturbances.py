@@ -132,21 +132,41 @@ def flutter_modes(params: NssDisturbanceParams) -> list[signal.TransferFunction]
     return modes
 
 
-def flutter_m(params: NssDisturbanceParams, timing: SectorTiming, samples: int, seed: int) -> np.ndarray:
-    """Flutter at each sample (SetFlutterDist.m): each mode's response to its own white
-    noise of unit power, randn/√(2 Ts) held over Ts, discretised exactly with the hold."""
-    period = timing.sample_period_s
-    rng = _rng(seed, "flutter")
-    total = np.zeros(samples)
+def flutter_filters(params: NssDisturbanceParams, timing: SectorTiming) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Each flutter mode discretised exactly with the hold over Ts: (numerator, denominator)."""
+    filters = []
     for mode in flutter_modes(params):
-        num, den, _ = signal.cont2discrete((mode.num, mode.den), period, method="zoh")
-        total += signal.lfilter(np.ravel(num), den, rng.standard_normal(samples) / math.sqrt(2.0 * period))
+        num, den, _ = signal.cont2discrete((mode.num, mode.den), timing.sample_period_s, method="zoh")
+        filters.append((np.ravel(num), np.asarray(den, dtype=float)))
+    return filters
+
+
+def flutter_m(params: NssDisturbanceParams, timing: SectorTiming, samples: int, seed: int,
+              rng: np.random.Generator | None = None, states: list[np.ndarray] | None = None) -> np.ndarray:
+    """Flutter at each sample (SetFlutterDist.m): each mode's response to its own white
+    noise of unit power, randn/√(2 Ts) held over Ts, discretised exactly with the hold.
+
+    ``rng`` (default: the source's generator of ``seed``) and ``states`` (each mode's
+    filter state, advanced in place; default: at rest) continue a sequence block by block.
+    """
+    period = timing.sample_period_s
+    rng = _rng(seed, "flutter") if rng is None else rng
+    total = np.zeros(samples)
+    for i, (num, den) in enumerate(flutter_filters(params, timing)):
+        drive = rng.standard_normal(samples) / math.sqrt(2.0 * period)
+        if states is None:
+            total += signal.lfilter(num, den, drive)
+        else:
+            response, states[i][:] = signal.lfilter(num, den, drive, zi=states[i])
+            total += response
     return params.gain("flutter") * total
 
 
-def sensor_noise_m(params: NssDisturbanceParams, timing: SectorTiming, samples: int, seed: int) -> np.ndarray:
-    """White PES demodulation noise at each sample (SetSensorNoise.m)."""
-    return params.gain("noise") * params.sensor_noise_sigma_m * _rng(seed, "noise").standard_normal(samples)
+def sensor_noise_m(params: NssDisturbanceParams, timing: SectorTiming, samples: int, seed: int,
+                   rng: np.random.Generator | None = None) -> np.ndarray:
+    """White PES demodulation noise at each sample (SetSensorNoise.m); ``rng`` as :func:`flutter_m`'s."""
+    rng = _rng(seed, "noise") if rng is None else rng
+    return params.gain("noise") * params.sensor_noise_sigma_m * rng.standard_normal(samples)
 
 
 def force_sigma_A(params: NssDisturbanceParams, timing: SectorTiming) -> float:
@@ -154,10 +174,12 @@ def force_sigma_A(params: NssDisturbanceParams, timing: SectorTiming) -> float:
     return params.force_sigma_A_sqrt_s / math.sqrt(2.0 * timing.hold_period_s)
 
 
-def force_disturbance_A(params: NssDisturbanceParams, timing: SectorTiming, samples: int, seed: int) -> np.ndarray:
-    """White force disturbance as VCM current, (samples, outputs per sample) (SetForceDist.m)."""
-    shape = (samples, timing.outputs_per_sample)
-    return params.gain("force") * force_sigma_A(params, timing) * _rng(seed, "force").standard_normal(shape)
+def force_disturbance_A(params: NssDisturbanceParams, timing: SectorTiming, samples: int, seed: int,
+                        rng: np.random.Generator | None = None) -> np.ndarray:
+    """White force disturbance as VCM current, (samples, outputs per sample) (SetForceDist.m);
+    ``rng`` as :func:`flutter_m`'s."""
+    rng = _rng(seed, "force") if rng is None else rng
+    return params.gain("force") * force_sigma_A(params, timing) * rng.standard_normal((samples, timing.outputs_per_sample))
 
 
 def force_torque_Nm(current_A: np.ndarray, force_constant_N_A: float, arm_length_m: float) -> np.ndarray:
@@ -186,3 +208,58 @@ class Disturbances:
         """No disturbance at all."""
         zero = np.zeros(samples)
         return cls(zero, zero, zero, np.zeros((samples, timing.outputs_per_sample)))
+
+    def __len__(self) -> int:
+        return self.runout_m.size
+
+
+class DisturbanceStream:
+    """The NSS sources without an end, generated ahead a block at a time: what a loop that
+    runs until stopped (the sim node's in-loop controller) draws from.
+
+    Block 0 is :meth:`Disturbances.nss` of ``block_samples`` samples and ``seed``; block b
+    draws its white noises from generators seeded (seed, source, b), and the flutter's
+    filters and the runout's phase run on across blocks (no restart at a block's edge).
+
+    Parameters
+    ----------
+    params, timing, seed : as :meth:`Disturbances.nss`; ``params`` None: no disturbance.
+    block_samples : samples per block, rounded up to whole revolutions (the runout repeats).
+    """
+
+    def __init__(self, params: NssDisturbanceParams | None, timing: SectorTiming, seed: int,
+                 block_samples: int = 26400) -> None:
+        revolution = timing.sectors_per_revolution
+        self.params, self.timing, self.seed = params, timing, seed
+        self.block_samples = max(1, math.ceil(block_samples / revolution)) * revolution
+        self._blocks = 0
+        self._flutter_states = None if params is None else [
+            np.zeros(max(len(num), len(den)) - 1) for num, den in flutter_filters(params, timing)]
+        self._ahead = Disturbances.none(timing, 0)
+
+    def _next_block(self) -> Disturbances:
+        n, b, timing = self.block_samples, self._blocks, self.timing
+        self._blocks += 1
+        if self.params is None:
+            return Disturbances.none(timing, n)
+
+        def rng(source: str) -> np.random.Generator:
+            return _rng(self.seed, source) if b == 0 else np.random.default_rng([self.seed, SOURCES.index(source), b])
+
+        p, seed = self.params, self.seed
+        return Disturbances(repeatable_runout_m(p, timing, n, seed),
+                            flutter_m(p, timing, n, seed, rng("flutter"), self._flutter_states),
+                            sensor_noise_m(p, timing, n, seed, rng("noise")),
+                            force_disturbance_A(p, timing, n, seed, rng("force")))
+
+    def take(self, samples: int) -> Disturbances:
+        """The next ``samples`` samples of every source."""
+        while len(self._ahead) < samples:
+            block, ahead = self._next_block(), self._ahead
+            self._ahead = Disturbances(*(np.concatenate([getattr(ahead, f), getattr(block, f)])
+                                         for f in ("runout_m", "flutter_m", "noise_m", "force_A")))
+        ahead = self._ahead
+        self._ahead = Disturbances(ahead.runout_m[samples:], ahead.flutter_m[samples:], ahead.noise_m[samples:],
+                                   ahead.force_A[samples:])
+        return Disturbances(ahead.runout_m[:samples], ahead.flutter_m[:samples], ahead.noise_m[:samples],
+                            ahead.force_A[:samples])

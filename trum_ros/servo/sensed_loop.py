@@ -212,6 +212,10 @@ class SensedLoop:
     disturbances : at least ``targets.size`` samples of each source.
     targets : tracks, one per sample.
     pes_quantum_track : the sensed PES is rounded to this (0: not quantised).
+    first_sample : the index of the loop's first sample in a longer run (its sector and
+        time); not 0: the loop goes on from an earlier one with the same controller, which
+        is not reset.
+    previous_target : the earlier loop's last target (a change at the first sample is a seek).
 
     Raises
     ------
@@ -220,19 +224,22 @@ class SensedLoop:
     """
 
     def __init__(self, controller: Controller, timing: SectorTiming, disturbances: Disturbances,
-                 targets: np.ndarray, pes_quantum_track: float = 0.0) -> None:
+                 targets: np.ndarray, pes_quantum_track: float = 0.0, first_sample: int = 0,
+                 previous_target: float | None = None) -> None:
         period = getattr(controller, "sample_period_s", timing.sample_period_s)
         if not math.isclose(period, timing.sample_period_s, rel_tol=1e-9):
             raise ValueError(f"the controller runs at {period:g} s, the servo at {timing.sample_period_s:g} s")
         self.controller, self.timing, self.disturbances = controller, timing, disturbances
         self.targets, self.pes_quantum_track = targets, pes_quantum_track
         n = targets.size
-        self.sector = np.arange(n) % timing.sectors_per_revolution
+        self.first_sample, self.previous_target = first_sample, previous_target
+        self.sector = (first_sample + np.arange(n)) % timing.sectors_per_revolution
         self.pes, self.true_error = np.empty(n), np.empty(n)
         self.u = np.empty((n, timing.outputs_per_sample))
         self.samples = 0
         self._seek = getattr(controller, "seek", None)
-        controller.reset()
+        if first_sample == 0:
+            controller.reset()
 
     def sample(self, position_m: float) -> np.ndarray:
         """The next sample with the head at ``position_m``: u, one value per output.
@@ -243,8 +250,9 @@ class SensedLoop:
             The controller gave more output values than the timing holds.
         """
         k, d, pitch, targets = self.samples, self.disturbances, self.timing.track_pitch_m, self.targets
-        if k and targets[k] != targets[k - 1] and self._seek is not None:
-            self._seek(float(targets[k] - targets[k - 1]))
+        before = targets[k - 1] if k else self.previous_target
+        if before is not None and targets[k] != before and self._seek is not None:
+            self._seek(float(targets[k] - before))
         error_m = position_m - targets[k] * pitch + d.runout_m[k] + d.flutter_m[k]
         sensed = (error_m + d.noise_m[k]) / pitch
         if self.pes_quantum_track > 0.0:
@@ -279,7 +287,7 @@ class SensedLoop:
     def record(self) -> SensedRecord:
         """The samples so far."""
         n = self.samples
-        return SensedRecord(np.arange(n) * self.timing.sample_period_s, self.sector[:n],
+        return SensedRecord((self.first_sample + np.arange(n)) * self.timing.sample_period_s, self.sector[:n],
                             self.targets[:n].astype(float), self.pes[:n].copy(), self.true_error[:n].copy(),
                             self.u[:n].copy())
 

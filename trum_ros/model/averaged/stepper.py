@@ -165,6 +165,21 @@ class AveragedStepper:
         samples = rebuild_samples(t_out, times, states, rates, aux, self.system.packed, *self.system.output_constants)
         return self.system.trajectory_from_columns(t_out, *samples)
 
+    def now(self) -> Trajectory:
+        """The output sample at the current time, without a step: what a caller that moved
+        the state by other means (the compiled servo loop, :mod:`trum_ros.servo.inloop`)
+        publishes."""
+        if not self._fresh:
+            rhs_averaged(self.state, self.system.packed, self.system.nodes.table, self.gauss_x, self.gauss_w,
+                         self._f0, self._aux0, self._stiff0)
+            self._fresh = True
+        # the rebuild interpolates between two steps: at the left one's time it is that step
+        t_out = np.array([self.t_s])
+        times = np.array([self.t_s, self.t_s + 1.0])
+        states, rates, aux = (np.vstack([row, row]) for row in (self.state, self._f0, self._aux0))
+        samples = rebuild_samples(t_out, times, states, rates, aux, self.system.packed, *self.system.output_constants)
+        return self.system.trajectory_from_columns(t_out, *samples)
+
 
 def simulate_averaged(params: ModelParams, duration_s: float, chunk_s: float = 5e-3, progress=None) -> tuple[Trajectory, float]:
     """Run the averaged model from rest for ``duration_s``; returns (trajectory, wall seconds

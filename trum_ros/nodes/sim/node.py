@@ -35,6 +35,7 @@ from trum_ros.model.warmup import warm_up
 from trum_ros.nodes.parameters import REBUILD_NOTE, declare, declare_fields, physics_fields, ros_value
 from trum_ros.nodes.runtime import interruptible
 from trum_ros.nodes.sim.diagnostics import PeriodLog, diagnostic_status
+from trum_ros.nodes.sim.inloop import InLoopServo, servo_motor
 from trum_ros.nodes.sim.pacing import Pacing, sim_ns
 from trum_ros.nodes.sim.parameters import LIMITS, SimSettings, declarations, read
 from trum_ros.nodes.sim.publisher import StatePublisher
@@ -93,6 +94,11 @@ class SimNode(Node):
         self._check_unknown_overrides()
         self._base = base
         self.params = self._model_params({})
+        if self.settings.controller:
+            if self.model != "averaged":
+                raise ParameterError(f"controller {self.settings.controller!r} runs on the averaged model, not "
+                                     f"model = {self.model}")
+            self.params = servo_motor(self.params)
         self._prepare_kernels()
         self._lock = threading.Lock()  # commands and counters
         self._step_lock = threading.RLock()  # the model (re-entered: a request may advance)
@@ -124,6 +130,14 @@ class SimNode(Node):
                                       samples=self.settings.record_samples)
         self._outputs = StatePublisher(self, clock=self.timing != "realtime", start_s=self.stepper.t_s,
                                        recorder=self._recorder)
+        self._servo: InLoopServo | None = None
+        self._servo_rows = None  # the last period's servo samples, published with its states
+        if self.settings.controller:
+            s = self.settings
+            self._servo = InLoopServo(self, s.controller, s.servo_seed, s.servo_disturbances, list(s.servo_seeks),
+                                      s.servo_dwell_s, self._on_servo_target,
+                                      self._recorder.put_message if self._recorder is not None else None)
+            self._servo.start(self.stepper)
         self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", QoSProfile(depth=10))
         command_qos = QoSProfile(depth=100)
         self._drive_sub = self.create_subscription(Float64MultiArray, "cmd/drive", self._on_drive,
@@ -139,7 +153,10 @@ class SimNode(Node):
             f"{self.model} model of {self.params.name!r} ({Path(config).name}), timing {self.timing}, "
             f"control period {self.control_period_s * 1e3:g} ms, publishing at "
             f"{self.settings.publish_rate_Hz:g} Hz"
-            + (f", recording to {self.record_path}" if self.record_path else "") + "; idle at 0 V")
+            + (f", recording to {self.record_path}" if self.record_path else "")
+            + (f"; controller {self.settings.controller} in the loop at {self._servo.timing.sample_rate_Hz:g} Hz, "
+               f"{self._servo.samples_per_period(self.control_period_s)} samples per period"
+               if self._servo else "; idle at 0 V"))
 
     def _prepare_kernels(self) -> None:
         """Compile the model's kernels (or load them from numba's cache) before the node is
@@ -159,8 +176,8 @@ class SimNode(Node):
 
     def _node_values(self, changes: dict[str, Any]) -> dict[str, Any]:
         """The node parameters' declared values, with ``changes`` on top."""
-        return {name: changes[name] if name in changes else self.get_parameter(name).value
-                for name in declarations()}
+        return {name: ros_value(changes[name] if name in changes else self.get_parameter(name).value, f)
+                for name, f in declarations().items()}
 
     def _model_params(self, changes: dict[str, Any]) -> ModelParams:
         """The model parameters from the declared values plus ``changes`` (validated)."""
@@ -251,14 +268,18 @@ class SimNode(Node):
                 call()
 
     def _apply_commands(self) -> None:
-        """Hand the commands in force to the model (and the log) if they changed."""
+        """Hand the commands in force to the model (and the log) if they changed; with an
+        in-loop controller only the load (the controller drives)."""
         with self._lock:
             wanted = (self.drive, self.load)
         if wanted == self._applied:
             return
         (drive, load), before = wanted, self._applied
-        self.stepper.set_drive(drive)
-        self.stepper.set_load(load)
+        if self._servo is None:
+            self.stepper.set_drive(drive)
+            self.stepper.set_load(load)
+        else:
+            self._servo.set_load(load)
         self._applied = wanted
         if self._recorder is None:
             return
@@ -294,7 +315,10 @@ class SimNode(Node):
         self._apply_commands()
         started = time.perf_counter()
         try:
-            traj = self.stepper.advance(self.control_period_s)
+            if self._servo is None:
+                traj = self.stepper.advance(self.control_period_s)
+            else:
+                traj, self._servo_rows = self._servo.advance(self.control_period_s, self.stepper)
         except Exception as exc:  # DivergenceError, or a model bug: never silently
             self.diverged = str(exc)
             self.paused = True
@@ -311,6 +335,9 @@ class SimNode(Node):
     def _publish(self, traj: Trajectory) -> None:
         self._outputs.publish(traj, self._pacing.stamps, self.settings.publish_rate_Hz,
                               self.settings.waveform_decimation, self.stepper.sample_period_s)
+        if self._servo is not None and self._servo_rows is not None:
+            rows, self._servo_rows = self._servo_rows, None
+            self._servo.publish(rows, int(self._pacing.stamps(rows[:1, 0])[0]))
 
     def _loop(self) -> None:
         """realtime and fast: advance period after period until closed."""
@@ -388,12 +415,22 @@ class SimNode(Node):
 
     def _on_drive(self, data: bytes) -> None:
         self._record_received(self._drive_sub, FLOAT64_MULTI_ARRAY, data)
+        if self._servo is not None:
+            with self._lock:
+                self._counts["drive_received"] += 1
+            self.get_logger().warning(f"cmd/drive ignored: controller {self.settings.controller} drives the motor "
+                                      "(targets go to servo/target)", throttle_duration_sec=5.0)
+            return
 
         def apply(drive: DriveCommand) -> None:
             self._last_drive_s = self.stepper.t_s
             self.drive = drive
 
         self._receive("drive", data, Float64MultiArray, lambda msg: check_drive(msg.data, self._limits), apply)
+        if self.timing == "lockstep" and not self.paused:
+            self.advance(1)
+
+    def _on_servo_target(self) -> None:
         if self.timing == "lockstep" and not self.paused:
             self.advance(1)
 
@@ -416,6 +453,8 @@ class SimNode(Node):
             self.drive = replace(IDLE, frequency_Hz=self.drive.frequency_Hz)
             self.load = LoadCommand()
         self._applied = None
+        if self._servo is not None:
+            self._servo.start(self.stepper)
         self._apply_commands()
         if self.diverged:
             self.diverged = ""
@@ -492,6 +531,10 @@ class SimNode(Node):
 
     def _rebuild(self, model: str, changes: dict[str, Any]) -> None:
         params = self._model_params(changes)
+        if self._servo is not None:
+            if model != "averaged":
+                raise ParameterError(f"controller {self.settings.controller!r} runs on the averaged model only")
+            params = servo_motor(params)
         try:
             stepper = stepper_class(model)(params)
         except Exception as exc:
@@ -499,6 +542,8 @@ class SimNode(Node):
         stepper.t_s = self.stepper.t_s
         self.stepper, self.params = stepper, params
         self._applied = None
+        if self._servo is not None:
+            self._servo.start(self.stepper)
         self._apply_commands()
         self.diverged = ""
         self._counts["rebuilds"] += 1
@@ -553,6 +598,7 @@ class SimNode(Node):
                 **{f"rejected_{reason}": str(count) for reason, count in self._rejected.items()},
                 **{key: str(count) for key, count in self._counts.items()},
                 "wrong_type_publishers": str(len(self._wrong_type)),
+                **(self._servo.values() if self._servo is not None else {}),
             }
             recorder = self._recorder
             if recorder is not None:

@@ -81,6 +81,27 @@ class SimSettings:
         source="off: every sample costs about 330 B of log, and the demo's real-time factor halves "
                "(docs/recording.md)")
 
+    controller: str = param(
+        "", read_only=True,
+        description="run this servo controller in the node's own loop at the NSS benchmark's 26.4 kHz (a built-in "
+                    "name such as trum-pi, an entry point of trum_ros.controllers, or module:attr; set at start "
+                    "only); targets on servo/target, samples on servo/samples; cmd/drive is then ignored",
+        source="none: the drive comes from cmd/drive")
+    servo_seed: int = param(1, 0, 2**31 - 1, read_only=True,
+                            description="seed of the in-loop controller's disturbances",
+                            source="the NSS benchmark's seeds 1-4 (one per source) come from it")
+    servo_disturbances: bool = param(True, read_only=True,
+                                     description="the in-loop controller's loop has the NSS runout, flutter, "
+                                                 "sensor noise and force disturbance (false: none)",
+                                     source="a drive has them (NSS/IEEJ HDD benchmark)")
+    servo_seeks: list = param([], None, None, read_only=True,
+                              description="scripted seeks (tracks) of the in-loop controller, one every "
+                                          "servo_dwell_s; a servo/target message overrides the script",
+                              source="none: track 0 until a target arrives")
+    servo_dwell_s: float = param(5e-3, 1e-4, 10.0, read_only=True,
+                                 description="sim time between the scripted seeks (the first at servo_dwell_s)",
+                                 source="the sensed benchmark's dwell (trum servo --plant)")
+
     def __post_init__(self) -> None:
         validate(self)
 
