@@ -71,6 +71,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="servo: revolutions on the TRUM's averaged model (default 20; 1000 is 8.33 s simulated)")
     parser.add_argument("--python-revolutions", type=int, default=1,
                         help="servo: revolutions of the per-sample Python loop beside each, for the ratio (default 1)")
+    parser.add_argument("--node-seconds", type=float, default=3.0, metavar="S",
+                        help="servo: wall seconds of a realtime sim node with trum-pi in its own loop (default 3; "
+                             "0: not measured)")
     parser.add_argument("--json", action="store_true", help="print the figures as JSON")
 
 
@@ -133,20 +136,21 @@ def run_averaged(args: argparse.Namespace) -> int:
     return 0
 
 
-#: why the sim node's figures are null
-NODE_NOT_MEASURED = "the sim node does not run an in-loop controller yet (issue 16, the sim-node part)"
-
-
 def run_servo(args: argparse.Namespace) -> int:
     from trum_ros.servo.loop_speed import loop_speed
 
     motor = load_params(args.config, args.overrides)
     vcm = loop_speed("vcm", args.vcm_revolutions, args.python_revolutions, repeats=3).as_dict()
     trum = loop_speed("trum", args.trum_revolutions, args.python_revolutions, motor).as_dict()
+    node = None
+    if args.node_seconds > 0:
+        from trum_ros.nodes.sim.speed import inloop_realtime_speed
+
+        node = inloop_realtime_speed(args.node_seconds)
     figures = {"trum_in_process_rtf": trum["rtf"], "vcm_in_process_rtf": vcm["rtf"],
                "trum_in_process_cpu_rtf": trum["cpu_rtf"], "vcm_in_process_cpu_rtf": vcm["cpu_rtf"],
-               "node_realtime_rtf_mean": None, "node_realtime_rtf_p1": None, "node_reason": NODE_NOT_MEASURED,
-               "vcm": vcm, "trum": trum}
+               "node_realtime_rtf_mean": node and node["rtf_mean"], "node_realtime_rtf_p1": node and node["rtf_p1"],
+               "vcm": vcm, "trum": trum, "node": node}
     if args.json:
         print(json.dumps(figures, indent=2))
         return 0
@@ -160,7 +164,10 @@ def run_servo(args: argparse.Namespace) -> int:
         if f["model_evaluations_per_sample"] is not None:
             print(f"     the model: {f['model_evaluations_per_sample']:.1f} right-hand-side evaluations per sample "
                   f"at {f['model_evaluation_us_cpu']:.1f} CPU µs each")
-    print(f"sim node in realtime: not measured ({NODE_NOT_MEASURED})")
+    if node is not None:
+        print(f"sim node, realtime, trum-pi in its loop: {node['simulated_s'] * 1e3:.1f} ms simulated in "
+              f"{node['wall_s']:.1f} s: real-time factor mean {node['rtf_mean']:.4g}, 1st percentile "
+              f"{node['rtf_p1']:.4g} (over 0.1 s windows)")
     return 0
 
 
