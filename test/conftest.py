@@ -4,6 +4,7 @@ node tests' ``ros`` fixture."""
 from __future__ import annotations
 
 import functools
+import warnings
 from pathlib import Path
 
 import pytest
@@ -38,3 +39,5 @@ def ros():
     ros = Ros()
     yield ros
     ros.close()
+    for exc in ros.errors:  # said, not hidden: the spinning went on past them
+        warnings.warn(f"the test executor raised {exc!r}", stacklevel=1)

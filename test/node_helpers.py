@@ -39,14 +39,22 @@ class Ros:
         rclpy.init()
         self.executor = SingleThreadedExecutor()
         self._nodes = []
+        self._closing = threading.Event()
+        self.errors: list[BaseException] = []
+        """Exceptions the executor raised (a callback's, or one of a node being destroyed)."""
         self._thread = threading.Thread(target=self._spin, daemon=True)
         self._thread.start()
 
     def _spin(self) -> None:
-        try:
-            self.executor.spin()
-        except Exception:  # shutdown while spinning
-            pass
+        # spin_once in a loop: one callback's exception must not end the spinning for the
+        # rest of the module (every later test would wait for callbacks that never run)
+        while not self._closing.is_set() and rclpy.ok():
+            try:
+                self.executor.spin_once(timeout_sec=0.05)
+            except Exception as exc:  # shutdown while spinning, or a callback's error
+                if self._closing.is_set() or not rclpy.ok():
+                    return
+                self.errors.append(exc)
 
     def add(self, node):
         self.executor.add_node(node)
@@ -68,6 +76,7 @@ class Ros:
     def close(self) -> None:
         for node in list(self._nodes):
             self.remove(node)
+        self._closing.set()
         self.executor.shutdown()
         rclpy.try_shutdown()
         self._thread.join(timeout=5.0)
