@@ -58,6 +58,17 @@ def nonnegative_int(text: str) -> int:
     return value
 
 
+def float_list(text: str) -> list[float]:
+    """Comma-separated numbers, at least one."""
+    try:
+        values = [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a comma-separated list of numbers") from None
+    if not values:
+        raise argparse.ArgumentTypeError(f"{text!r} holds no number")
+    return values
+
+
 def existing_file(text: str) -> Path:
     """The path of a file that exists."""
     path = Path(text)

@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from trum_ros.cli import servo_frf
-from trum_ros.cli.arguments import nonnegative_float, nonnegative_int, positive_float, revolutions
+from trum_ros.cli.arguments import float_list, nonnegative_float, nonnegative_int, positive_float, revolutions
 from trum_ros.cli.examples import Example, render_epilog
 from trum_ros.model.parameter import ParameterError
 from trum_ros.servo.controller import ServoParams
@@ -68,16 +68,6 @@ EXAMPLES = (
 EPILOG = render_epilog(EXAMPLES)
 
 
-def _floats(text: str) -> list[float]:
-    try:
-        values = [float(v) for v in text.split(",") if v.strip()]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a comma-separated list of numbers") from None
-    if not values:
-        raise argparse.ArgumentTypeError(f"{text!r} holds no number")
-    return values
-
-
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     sub = parser.add_subparsers(dest="servo_command", metavar="frf", help=f"frf: {servo_frf.HELP}")
     frf = sub.add_parser("frf", help=servo_frf.HELP, description=servo_frf.HELP, epilog=servo_frf.EPILOG,
@@ -91,7 +81,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--servo-set", dest="servo_overrides", action="append", default=[], metavar="KEY=VALUE",
                         help="override one servo parameter, e.g. --servo-set track_pitch_m=1e-7 "
                              f"(keys: {', '.join(f.name for f in dataclasses.fields(ServoParams))})")
-    parser.add_argument("--seeks", type=_floats, default=None, metavar="N,N,...",
+    parser.add_argument("--seeks", type=float_list, default=None, metavar="N,N,...",
                         help="successive seek lengths in tracks (default 1,10,100,1000; with --plant vcm-nss "
                              "none: track following only)")
     parser.add_argument("--dwell", type=nonnegative_float, default=None, metavar="S",

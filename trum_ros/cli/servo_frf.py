@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from trum_ros.cli.arguments import nonnegative_int, positive_float
+from trum_ros.cli.arguments import float_list, nonnegative_int, positive_float
 from trum_ros.cli.examples import Example, render_epilog
 from trum_ros.model.parameter import ParameterError
 from trum_ros.servo.benchmark_run import PLANTS
@@ -46,11 +46,8 @@ EPILOG = render_epilog(EXAMPLES)
 
 
 def _rms_list(text: str) -> list[float]:
-    try:
-        values = [float(v) for v in text.split(",") if v.strip()]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a comma-separated list of numbers") from None
-    if not values or not all(math.isfinite(v) and v > 0 for v in values):
+    values = float_list(text)
+    if not all(math.isfinite(v) and v > 0 for v in values):
         raise argparse.ArgumentTypeError(f"{text!r}: one or more positive amplitudes")
     return values
 
