@@ -25,7 +25,7 @@ a parameter of the run, the disturbance is not) and the force is in ampere of VC
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from importlib import resources
 
 import numpy as np
@@ -212,6 +212,14 @@ class Disturbances:
     def __len__(self) -> int:
         return self.runout_m.size
 
+    def __getitem__(self, samples: slice) -> Disturbances:
+        """These samples of every source."""
+        return Disturbances(*(getattr(self, f.name)[samples] for f in fields(self)))
+
+    def then(self, later: Disturbances) -> Disturbances:
+        """These samples followed by ``later``'s."""
+        return Disturbances(*(np.concatenate([getattr(self, f.name), getattr(later, f.name)]) for f in fields(self)))
+
 
 class DisturbanceStream:
     """The NSS sources without an end, generated ahead a block at a time: what a loop that
@@ -255,11 +263,6 @@ class DisturbanceStream:
     def take(self, samples: int) -> Disturbances:
         """The next ``samples`` samples of every source."""
         while len(self._ahead) < samples:
-            block, ahead = self._next_block(), self._ahead
-            self._ahead = Disturbances(*(np.concatenate([getattr(ahead, f), getattr(block, f)])
-                                         for f in ("runout_m", "flutter_m", "noise_m", "force_A")))
-        ahead = self._ahead
-        self._ahead = Disturbances(ahead.runout_m[samples:], ahead.flutter_m[samples:], ahead.noise_m[samples:],
-                                   ahead.force_A[samples:])
-        return Disturbances(ahead.runout_m[:samples], ahead.flutter_m[:samples], ahead.noise_m[:samples],
-                            ahead.force_A[:samples])
+            self._ahead = self._ahead.then(self._next_block())
+        taken, self._ahead = self._ahead[:samples], self._ahead[samples:]
+        return taken

@@ -53,6 +53,7 @@ class InLoopServo:
     Parameters
     ----------
     node : the sim node (its publishers and subscription are made here).
+    stepper : the node's model, on which the servo starts (:meth:`start`).
     spec : the controller: a built-in name, an entry point's or ``module:attr``.
     seed : the disturbances' seed; disturbances : False: none.
     seeks : scripted seeks (tracks), one every ``dwell_s`` of sim time from ``dwell_s`` on.
@@ -65,8 +66,9 @@ class InLoopServo:
         The controller does not resolve.
     """
 
-    def __init__(self, node: Node, spec: str, seed: int, disturbances: bool, seeks: list[float], dwell_s: float,
-                 on_target: Callable[[], None], put_message: Callable | None) -> None:
+    def __init__(self, node: Node, stepper: AveragedStepper, spec: str, seed: int, disturbances: bool,
+                 seeks: list[float], dwell_s: float, on_target: Callable[[], None],
+                 put_message: Callable | None) -> None:
         self.timing = SectorTiming()
         self.spec, self.seed, self.with_disturbances = spec, seed, disturbances
         self.script = np.cumsum(seeks) if seeks else np.zeros(0)
@@ -74,10 +76,8 @@ class InLoopServo:
         self._put, self._on_target = put_message, on_target
         self._pub = node.create_publisher(Float64MultiArray, "servo/samples", QoSProfile(depth=10))
         self._sub = node.create_subscription(Float64, "servo/target", self._on_target_msg, QoSProfile(depth=100))
-        self._topic_target: float | None = None
         self.targets_received = 0
-        self.servo: StreamingServo | None = None
-        self._recent = np.zeros((0, 2))
+        self.start(stepper)
 
     def start(self, stepper: AveragedStepper) -> None:
         """A fresh run on ``stepper``, reset to rest (sim time goes on, from the next whole
@@ -121,7 +121,7 @@ class InLoopServo:
         done = int(np.floor(t_s / self.dwell_s + 1e-9)) if self.dwell_s > 0 else 0
         return float(self.script[min(done, self.script.size) - 1]) if done and self.script.size else 0.0
 
-    def advance(self, control_period_s: float, stepper: AveragedStepper) -> tuple[Trajectory, np.ndarray]:
+    def advance(self, control_period_s: float) -> tuple[Trajectory, np.ndarray]:
         """One control period: its samples; returns the state at its end and the rows."""
         servo = self.servo
         servo.set_target(self._target_now(servo.samples * self.timing.sample_period_s))
@@ -130,7 +130,7 @@ class InLoopServo:
                                 record.true_error_track, record.u[:, 0]])
         window = self.timing.sectors_per_revolution
         self._recent = np.concatenate([self._recent, rows[:, [2, 3]]])[-window:]
-        return stepper.now(), rows
+        return servo.actuator.stepper.now(), rows
 
     def publish(self, rows: np.ndarray, stamp_ns: int) -> None:
         """The period's rows on ``servo/samples`` (and to the log)."""
@@ -143,9 +143,8 @@ class InLoopServo:
     def values(self) -> dict[str, str]:
         """Diagnostic values: the controller, the target, the PES and true error 3σ (about
         the mean) over the last revolution."""
-        servo = self.servo
         sigma = 3.0 * self._recent.std(axis=0) if len(self._recent) else (np.nan, np.nan)
-        return {"servo_controller": self.spec, "servo_samples": str(servo.samples if servo else 0),
-                "servo_target_track": f"{servo.target_track if servo else 0.0:g}",
+        return {"servo_controller": self.spec, "servo_samples": str(self.servo.samples),
+                "servo_target_track": f"{self.servo.target_track:g}",
                 "servo_pes_3sigma_track": f"{sigma[0]:.6g}", "servo_true_error_3sigma_track": f"{sigma[1]:.6g}",
                 "servo_targets_received": str(self.targets_received)}

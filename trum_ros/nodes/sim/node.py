@@ -134,10 +134,9 @@ class SimNode(Node):
         self._servo_rows = None  # the last period's servo samples, published with its states
         if self.settings.controller:
             s = self.settings
-            self._servo = InLoopServo(self, s.controller, s.servo_seed, s.servo_disturbances, list(s.servo_seeks),
-                                      s.servo_dwell_s, self._on_servo_target,
+            self._servo = InLoopServo(self, self.stepper, s.controller, s.servo_seed, s.servo_disturbances,
+                                      list(s.servo_seeks), s.servo_dwell_s, self._step_on_command,
                                       self._recorder.put_message if self._recorder is not None else None)
-            self._servo.start(self.stepper)
         self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", QoSProfile(depth=10))
         command_qos = QoSProfile(depth=100)
         self._drive_sub = self.create_subscription(Float64MultiArray, "cmd/drive", self._on_drive,
@@ -318,7 +317,7 @@ class SimNode(Node):
             if self._servo is None:
                 traj = self.stepper.advance(self.control_period_s)
             else:
-                traj, self._servo_rows = self._servo.advance(self.control_period_s, self.stepper)
+                traj, self._servo_rows = self._servo.advance(self.control_period_s)
         except Exception as exc:  # DivergenceError, or a model bug: never silently
             self.diverged = str(exc)
             self.paused = True
@@ -427,10 +426,10 @@ class SimNode(Node):
             self.drive = drive
 
         self._receive("drive", data, Float64MultiArray, lambda msg: check_drive(msg.data, self._limits), apply)
-        if self.timing == "lockstep" and not self.paused:
-            self.advance(1)
+        self._step_on_command()
 
-    def _on_servo_target(self) -> None:
+    def _step_on_command(self) -> None:
+        """lockstep: a command (cmd/drive, or servo/target with an in-loop controller) advances one period."""
         if self.timing == "lockstep" and not self.paused:
             self.advance(1)
 
