@@ -4,6 +4,8 @@ resolve stops the start."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -16,16 +18,17 @@ from std_msgs.msg import Float64, Float64MultiArray  # noqa: E402
 
 from trum_ros.model.params import ParameterError, load_params  # noqa: E402
 from trum_ros.nodes.sim import SimNode  # noqa: E402
-from trum_ros.nodes.sim.inloop import SAMPLE_FIELDS  # noqa: E402
+from trum_ros.nodes.sim.inloop import SAMPLE_FIELDS, SEEK_FIELDS  # noqa: E402
 from trum_ros.servo.benchmark_run import BenchmarkSetup, make_actuator  # noqa: E402
 from trum_ros.servo.disturbances import DisturbanceStream, NssDisturbanceParams  # noqa: E402
+from trum_ros.servo.metrics import seek_metrics  # noqa: E402
 from trum_ros.servo.plugins import ControllerContext, load_controller, sensed_servo_params  # noqa: E402
 from trum_ros.servo.sectors import SectorTiming  # noqa: E402
 from trum_ros.servo.streaming import StreamingServo  # noqa: E402
 
 TIMING = SectorTiming()
 CHUNK = 26  # samples per control period
-TARGETS = [0.0, 0.0, 5.0, 5.0, 5.0, 5.0, 5.0, 5.0, 5.0, 5.0]
+TARGETS = [0.0, 0.0, 5.0, 5.0, 5.0, 5.0, 5.0, 5.0, 5.0, 5.0, 6.0]
 
 
 def test_lockstep_in_loop_controller_gives_the_in_process_pes(ros: Ros):
@@ -33,10 +36,12 @@ def test_lockstep_in_loop_controller_gives_the_in_process_pes(ros: Ros):
         Parameter("timing", value="lockstep"), Parameter("controller", value="trum-pi"),
         Parameter("control_period_s", value=CHUNK * TIMING.sample_period_s)]))
     probe = ros.add(rclpy_node("inloop_probe"))
-    rows, joints = [], []
+    rows, joints, seeks = [], [], []
     probe.create_subscription(Float64MultiArray, "/inloop/servo/samples",
                               lambda m: rows.append(np.reshape(m.data, (-1, len(SAMPLE_FIELDS)))), 100)
     probe.create_subscription(JointState, "/inloop/joint_states", joints.append, 100)
+    probe.create_subscription(Float64MultiArray, "/inloop/servo/seeks",
+                              lambda m: seeks.append(np.reshape(m.data, (-1, len(SEEK_FIELDS)))), 100)
     target = probe.create_publisher(Float64, "/inloop/servo/target", 100)
     wait_for(lambda: target.get_subscription_count() > 0 and sim.count_publishers("/inloop/servo/target") > 0,
              10.0, "the sim's servo/target subscription")
@@ -62,11 +67,19 @@ def test_lockstep_in_loop_controller_gives_the_in_process_pes(ros: Ros):
     # the samples' instants: sample k at Ts/2 + k·Ts (the actuator's reset holds it at rest for Ts/2)
     np.testing.assert_allclose(got[:, 0], TIMING.sample_period_s * (0.5 + np.arange(got.shape[0])), rtol=1e-12)
     assert np.ptp(got[:, 1] + got[:, 3]) > 2.0  # the head moved towards track 5
+    # the seek to track 5 is complete when the one to 6 starts: its figures as from the whole run
+    wait_for(lambda: len(seeks) == 1, 10.0, "servo/seeks")
+    true_error = np.concatenate([r.true_error_track for r in expected])
+    whole = seek_metrics(got[:, 0], true_error, got[:, 1])
+    assert [s.distance_track for s in whole] == [5.0, 1.0]
+    np.testing.assert_allclose(seeks[0], [dataclasses.astuple(whole[0])], rtol=1e-9, atol=1e-12)
+    assert 0.0 < whole[0].settle_write_s < 8 * CHUNK * TIMING.sample_period_s  # settled before the next seek
     # the state topics at 1 kHz: one state a period, but for the periods (0.985 ms) no 1 ms instant falls in
     wait_for(lambda: len(joints) >= len(TARGETS) - 1, 10.0, "joint_states")
     values = diagnostic_values(sim)
     assert values["servo_controller"] == "trum-pi" and values["servo_samples"] == str(len(TARGETS) * CHUNK)
     assert float(values["servo_pes_3sigma_track"]) > 0.0
+    assert values["servo_seeks_done"] == "1" and values["servo_last_seek_track"] == "5"
 
     refused = sim.set_parameters([Parameter("controller", value="ptos")])[0]
     assert not refused.successful

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -9,7 +10,9 @@ import pytest
 
 from trum_ros.servo.controller import DriveMap, Measurement, ServoParams, TrackServo, head_angle_rad
 from trum_ros.servo.loop import ScriptRunner, ScriptStep, follow_samples, seek_script
-from trum_ros.servo.metrics import following_metrics, format_metrics, metrics_dict, seek_metrics, settle_time
+from trum_ros.servo.metrics import (
+    SeekTracker, following_metrics, format_metrics, metrics_dict, seek_metrics, settle_time,
+)
 from trum_ros.servo.speed_map import SpeedMap, speed_map_at
 
 #: the default motor's drive frequency
@@ -138,3 +141,29 @@ def test_the_optional_friction_hold_switches_the_drive_off_and_releases():
     servo.set_target(0.2)
     driven = servo.step(Measurement(4e-5, 0.0, 0.0, (0.02, 0.0, 0.0)))
     assert servo.state.mode == "seek" and driven.amplitude_A_V > 0
+
+
+def test_seek_tracker_gives_the_whole_runs_seek_metrics_chunk_by_chunk():
+    """Damped seeks (one that never settles, one that starts settled, a first sample that is
+    already a seek), cut into chunks of 1 to 40 samples, so that chunk edges fall on samples
+    outside the band and right after them: each seek's figures as from the whole run, when
+    the next seek starts."""
+    rng = np.random.default_rng(3)
+    t = np.arange(600) * 1e-4
+    target = np.repeat([2.0, 12.0, 11.0, 11.05, 3.0, 4.0], 100)
+    error = np.empty_like(t)
+    for k in range(0, 600, 100):
+        step = target[k] - (target[k - 1] if k else 0.0)
+        decay = 0.0 if k == 400 else 0.08  # never settles: cut at full error
+        error[k:k + 100] = -step * np.exp(-decay * np.arange(100)) * np.cos(0.3 * np.arange(100))
+    # the whole run with a sample on track 0 before it: the first sample is a seek from there
+    expected = seek_metrics(np.r_[-1e-4, t], np.r_[0.0, error], np.r_[0.0, target])
+    tracker, got, k = SeekTracker(0.0), [], 0
+    while k < t.size:
+        n = int(rng.integers(1, 41))
+        got += tracker.add(t[k:k + n], error[k:k + n], target[k:k + n])
+        k += n
+    assert len(got) == 5 == len(expected) - 1  # the last seek is still open
+    assert got[0].settle_write_s > 0 and got[3].settle_write_s == 0.0 and math.isnan(got[4].settle_read_s)
+    for g, e in zip(got, expected):
+        assert dataclasses.astuple(g) == pytest.approx(dataclasses.astuple(e), nan_ok=True, rel=0, abs=0)

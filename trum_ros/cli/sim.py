@@ -32,7 +32,8 @@ EXAMPLES = (
     Example("ros2 topic pub --once /trum/cmd/drive std_msgs/msg/Float64MultiArray \"{data: [50, 50, 1.5708, 121000]}\"",
             requires="ros2cli"),
     Example("ros2 run trum_ros sim --timing fast --ros-args -p controller:=trum-pi -p \"servo_seeks:=[1.0, 10.0]\"",
-            "a 26.4 kHz servo in the sim's own loop: PES on servo/samples, targets on servo/target",
+            "a 26.4 kHz servo in the sim's own loop: PES on servo/samples, seeks' figures on servo/seeks, "
+            "targets on servo/target",
             requires="ros2cli"),
 )
 EPILOG = render_epilog(EXAMPLES, "Runs until stopped (Ctrl-C or SIGTERM: a log is finished, exit status 0), "

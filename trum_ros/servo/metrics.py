@@ -84,6 +84,77 @@ def seek_metrics(t_s: np.ndarray, pes_track: np.ndarray, target_track: np.ndarra
     return out
 
 
+#: the settle bands in :class:`SeekMetrics`'s order
+_BANDS = (WRITE_BAND_TRACK, READ_BAND_TRACK)
+
+
+@dataclass
+class _OpenSeek:
+    """A seek whose samples are still coming: per band the time it settles from, if no
+    sample after the last one outside comes yet (``pending``) not at all."""
+
+    start_s: float
+    distance_track: float
+    settled_from_s: list[float]
+    pending: list[bool]
+    overshoot_track: float = 0.0
+    final_pes_track: float = math.nan
+
+
+class SeekTracker:
+    """:func:`seek_metrics` for samples that come a chunk at a time, in constant memory: a
+    seek's figures are complete when the next seek starts (its settling is the last entry
+    into the band before it).
+
+    Parameters
+    ----------
+    target_track : the target before the first sample (a first sample with another target
+        is a seek).
+    """
+
+    def __init__(self, target_track: float = 0.0) -> None:
+        self._target = float(target_track)
+        self._seek: _OpenSeek | None = None
+
+    def add(self, t_s: np.ndarray, pes_track: np.ndarray, target_track: np.ndarray) -> list[SeekMetrics]:
+        """Take the next samples; returns the seeks that a target change among them ends."""
+        starts = {int(k) for k in np.flatnonzero(np.diff(np.concatenate([[self._target], target_track])))}
+        edges = sorted({0, t_s.size} | starts)
+        done = []
+        for k0, k1 in zip(edges[:-1], edges[1:]):
+            if k0 in starts:
+                if self._seek is not None:
+                    done.append(self._metrics())
+                start = float(t_s[k0])
+                self._seek = _OpenSeek(start, float(target_track[k0] - self._target), [start, start], [False, False])
+            if self._seek is not None:
+                self._extend(t_s[k0:k1], pes_track[k0:k1])
+            self._target = float(target_track[k1 - 1])
+        return done
+
+    def _extend(self, t_s: np.ndarray, pes_track: np.ndarray) -> None:
+        seek = self._seek
+        for i, band in enumerate(_BANDS):
+            outside = np.flatnonzero(np.abs(pes_track) > band)
+            if outside.size:
+                last = int(outside[-1])
+                seek.pending[i] = last + 1 >= t_s.size
+                if not seek.pending[i]:
+                    seek.settled_from_s[i] = float(t_s[last + 1])
+            elif seek.pending[i]:
+                seek.settled_from_s[i], seek.pending[i] = float(t_s[0]), False
+        seek.overshoot_track = max(seek.overshoot_track,
+                                   float(np.max(pes_track * math.copysign(1.0, seek.distance_track))))
+        seek.final_pes_track = float(pes_track[-1])
+
+    def _metrics(self) -> SeekMetrics:
+        seek = self._seek
+        write, read = (math.nan if pending else settled - seek.start_s
+                       for settled, pending in zip(seek.settled_from_s, seek.pending))
+        return SeekMetrics(seek.start_s, seek.distance_track, write, read, seek.overshoot_track,
+                           100.0 * seek.overshoot_track / abs(seek.distance_track), seek.final_pes_track)
+
+
 def following_metrics(t_s: np.ndarray, pes_track: np.ndarray, revolution_s: float,
                       samples_per_revolution: int) -> FollowingMetrics:
     """The NSS figures (:func:`~trum_ros.servo.pes_metric.pes_metrics`) of samples at times

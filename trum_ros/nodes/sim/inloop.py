@@ -10,14 +10,16 @@ and disturbances (seeded, generated ahead in blocks). Targets (tracks) arrive on
 from the scripted ``servo_seeks``. Published per period, batched:
 ``servo/samples`` (``std_msgs/Float64MultiArray``, rows of :data:`SAMPLE_FIELDS`); the
 state topics carry the period's last instant; ``/diagnostics`` the PES 3σ of the last
-revolution.
+revolution. Each seek's figures (:data:`SEEK_FIELDS`, of the true error as ``trum servo``
+reports them) go on ``servo/seeks`` once the next seek starts: its settling is the last
+entry into the band before that.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable
-from dataclasses import replace
 
 import numpy as np
 from rclpy.node import Node
@@ -31,6 +33,7 @@ from trum_ros.model.trajectory import Trajectory
 from trum_ros.servo.benchmark_run import sample_aligned
 from trum_ros.servo.controller import DriveMap
 from trum_ros.servo.disturbances import DisturbanceStream, NssDisturbanceParams
+from trum_ros.servo.metrics import SeekMetrics, SeekTracker
 from trum_ros.servo.plugins import ControllerContext, load_controller, sensed_servo_params
 from trum_ros.servo.sectors import SectorTiming
 from trum_ros.servo.sensed_loop import TrumActuator
@@ -39,6 +42,8 @@ from trum_ros.servo.vcm_plant import VcmParams
 
 #: the columns of each ``servo/samples`` row
 SAMPLE_FIELDS = ("t_s", "target_track", "pes_track", "true_error_track", "u")
+#: the columns of each ``servo/seeks`` row (sim time; NaN: not settled before the next seek)
+SEEK_FIELDS = tuple(f.name for f in dataclasses.fields(SeekMetrics))
 
 
 def servo_motor(params):
@@ -75,6 +80,7 @@ class InLoopServo:
         self.dwell_s = dwell_s
         self._put, self._on_target = put_message, on_target
         self._pub = node.create_publisher(Float64MultiArray, "servo/samples", QoSProfile(depth=10))
+        self._seeks_pub = node.create_publisher(Float64MultiArray, "servo/seeks", QoSProfile(depth=100))
         self._sub = node.create_subscription(Float64, "servo/target", self._on_target_msg, QoSProfile(depth=100))
         self.targets_received = 0
         self.start(stepper)
@@ -98,12 +104,16 @@ class InLoopServo:
         self._origin_s = stepper.t_s  # sample 0's instant: the actuator's reset held the rotor for a hold
         self._topic_target = None
         self._recent = np.zeros((0, 2))
+        self._seeks = SeekTracker(0.0)
+        self._completed: list[SeekMetrics] = []
+        self.seeks_done = 0
+        self._last_seek: SeekMetrics | None = None
 
     def set_load(self, load: LoadCommand) -> None:
         """The external load from the next sample on (the force disturbance's torque adds to it)."""
         actuator = self.servo.actuator
         actuator.base_load = load
-        actuator.stepper.set_load(replace(load, torque_z_Nm=load.torque_z_Nm + actuator.torque_Nm))
+        actuator.stepper.set_load(dataclasses.replace(load, torque_z_Nm=load.torque_z_Nm + actuator.torque_Nm))
 
     def samples_per_period(self, control_period_s: float) -> int:
         """Whole servo samples in one control period (at least one)."""
@@ -130,21 +140,33 @@ class InLoopServo:
                                 record.true_error_track, record.u[:, 0]])
         window = self.timing.sectors_per_revolution
         self._recent = np.concatenate([self._recent, rows[:, [2, 3]]])[-window:]
+        self._completed += self._seeks.add(rows[:, 0], rows[:, 3], rows[:, 1])
         return servo.actuator.stepper.now(), rows
 
     def publish(self, rows: np.ndarray, stamp_ns: int) -> None:
-        """The period's rows on ``servo/samples`` (and to the log)."""
-        data = encode_float64_multi_array(rows, [("samples", rows.shape[0], rows.size),
-                                                 ("fields", len(SAMPLE_FIELDS), len(SAMPLE_FIELDS))])
-        self._pub.publish(data)
+        """The period's rows on ``servo/samples``, and the seeks it completed on
+        ``servo/seeks`` (and to the log)."""
+        self._publish(self._pub, rows, SAMPLE_FIELDS, "samples", stamp_ns)
+        if self._completed:
+            seeks = np.array([dataclasses.astuple(m) for m in self._completed])
+            self.seeks_done += len(self._completed)
+            self._last_seek, self._completed = self._completed[-1], []
+            self._publish(self._seeks_pub, seeks, SEEK_FIELDS, "seeks", stamp_ns)
+
+    def _publish(self, publisher, rows: np.ndarray, fields: tuple[str, ...], label: str, stamp_ns: int) -> None:
+        data = encode_float64_multi_array(rows, [(label, rows.shape[0], rows.size), ("fields", len(fields), len(fields))])
+        publisher.publish(data)
         if self._put is not None:
-            self._put(self._pub.topic_name, FLOAT64_MULTI_ARRAY, stamp_ns, data)
+            self._put(publisher.topic_name, FLOAT64_MULTI_ARRAY, stamp_ns, data)
 
     def values(self) -> dict[str, str]:
         """Diagnostic values: the controller, the target, the PES and true error 3σ (about
-        the mean) over the last revolution."""
+        the mean) over the last revolution, the seeks completed and the last one's settling."""
         sigma = 3.0 * self._recent.std(axis=0) if len(self._recent) else (np.nan, np.nan)
+        last = self._last_seek
         return {"servo_controller": self.spec, "servo_samples": str(self.servo.samples),
                 "servo_target_track": f"{self.servo.target_track:g}",
                 "servo_pes_3sigma_track": f"{sigma[0]:.6g}", "servo_true_error_3sigma_track": f"{sigma[1]:.6g}",
-                "servo_targets_received": str(self.targets_received)}
+                "servo_targets_received": str(self.targets_received), "servo_seeks_done": str(self.seeks_done),
+                "servo_last_seek_track": "" if last is None else f"{last.distance_track:g}",
+                "servo_last_settle_write_ms": "" if last is None else f"{1e3 * last.settle_write_s:.4g}"}
