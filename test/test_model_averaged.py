@@ -251,6 +251,48 @@ def test_contact_linearisation_matches_finite_differences():
     assert -slope(S_XI, 1e-10, AA_QMODAL) == pytest.approx(2 * K[6, 6], rel=0.25)
 
 
+@pytest.mark.parametrize("name", ["hdd_pull_spring", "thesis_case1"])
+def test_new_drive_amplitudes_phase_and_load_on_a_carried_evaluation_are_a_new_evaluation(name):
+    """The drive's amplitudes and phase and the load do not enter the contact, so a carried
+    evaluation brought to new ones (``reapply_inputs``, what the steppers do on a command
+    at the same frequency) is bit for bit a new evaluation; and the stepper that carries it
+    gives the same trajectory as one that evaluates afresh."""
+    from trum_ros.model.averaged.contact import reapply_inputs, rhs_averaged
+    from trum_ros.model.averaged.linearisation import N_STIFF
+    from trum_ros.model.layout import N_AUX_AVERAGED, N_STATE
+
+    stepper = AveragedStepper(params(name, "solver.initial_spin_rad_s=-100"))
+    stepper.advance(2e-3)
+    y, P, nodes = stepper.state.copy(), stepper.system.packed.copy(), stepper.system.nodes.table
+
+    def evaluation(P):
+        dy, aux = np.empty(N_STATE), np.empty(N_AUX_AVERAGED)
+        rhs_averaged(y, P, nodes, stepper.gauss_x, stepper.gauss_w, dy, aux, np.empty(N_STIFF))
+        return dy, aux
+
+    carried = evaluation(P)
+    stepper.system.set_drive(DriveCommand(23.0, 41.0, 1.2, F_DRIVE))
+    stepper.system.set_load(LoadCommand(torque_z_Nm=-2e-3, bias_x_Nm=1e-4, force_y_N=0.3))
+    reapply_inputs(y, stepper.system.packed, *carried)
+    fresh = evaluation(stepper.system.packed)
+    np.testing.assert_array_equal(carried[0], fresh[0])
+    np.testing.assert_array_equal(carried[1], fresh[1])
+    assert not np.array_equal(carried[0], evaluation(P)[0])  # the commands did change the rates
+
+    runs = []
+    for evaluate_afresh in (False, True):
+        s = AveragedStepper(params(name, "solver.initial_spin_rad_s=-100"))
+        s.advance(1e-3)
+        parts = []
+        for k in range(6):
+            s.set_drive(DriveCommand(50.0 - 5 * k, 50.0, -1.5 + 0.1 * k, F_DRIVE))
+            s.set_load(LoadCommand(torque_z_Nm=-1e-3 * k))
+            s._fresh = s._fresh and not evaluate_afresh
+            parts.append(np.r_[s.advance(2e-4).theta_z_rad, s.state])
+        runs.append(np.concatenate(parts))
+    np.testing.assert_array_equal(runs[0], runs[1])
+
+
 def _flat_and_point_by_point(name, press_m, tilt_rad=0.0):
     """The averaged rates, averages and linearisation of a running state, pressed in by
     ``press_m`` and tilted by ``tilt_rad``, by the flat face's node-parallel path and by the

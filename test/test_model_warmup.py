@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from trum_ros.model.averaged.contact import rhs_averaged
+from trum_ros.model.averaged.contact import reapply_inputs, rhs_averaged
 from trum_ros.model.averaged.rosenbrock import integrate_averaged
 from trum_ros.model.averaged.samples import rebuild_samples
 from trum_ros.model.outputs import output_columns, period_summary
@@ -12,7 +12,7 @@ from trum_ros.model.params import load_params
 from trum_ros.model.resolved.rk4 import integrate_rk4
 from trum_ros.model.warmup import main, warm_up
 
-KERNELS = {"averaged": (rhs_averaged, integrate_averaged, rebuild_samples, period_summary),
+KERNELS = {"averaged": (rhs_averaged, reapply_inputs, integrate_averaged, rebuild_samples, period_summary),
            "resolved": (integrate_rk4, output_columns, period_summary)}
 
 

@@ -12,6 +12,7 @@ import argparse
 import sys
 import time
 
+from trum_ros.model.api import LoadCommand
 from trum_ros.model.outputs import period_summary
 from trum_ros.model.params import ModelParams, ParameterError, load_params
 from trum_ros.model.runs import MODELS, stepper_class
@@ -24,6 +25,7 @@ def warm_up(model: str, params: ModelParams) -> float:
     started = time.perf_counter()
     stepper = stepper_class(model)(params)
     traj = stepper.advance(2 * stepper.sample_period_s)
+    stepper.set_load(LoadCommand())  # a command between periods (the averaged model's reapply_inputs)
     period_summary(traj.input_power_W, traj.output_power_W, traj.contact_fraction, traj.modal_m,
                    traj.arm_tip_vibration_m, traj.arm_tip_quasi_static_m)
     return time.perf_counter() - started

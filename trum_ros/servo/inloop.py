@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from trum_ros.model.averaged.contact import rhs_averaged
+from trum_ros.model.averaged.contact import reapply_inputs, rhs_averaged
 from trum_ros.model.averaged.rosenbrock import integrate_averaged
 from trum_ros.model.averaged.samples import rebuild_samples
 from trum_ros.model.layout import P_LOAD_TZ, P_OMEGA, P_PHI, P_VA, P_VB, S_ANG
@@ -214,18 +214,23 @@ def run_trum(y, P, nodes, gauss_x, gauss_w, stepper_state, f0, aux0, stiff0, set
             _control(pes_out[k], ar, ac, av, b, c, d, x, has_filter, far, fac, fav, fb, fc, fd, fx, scratch, fscratch,
                      u_out[k])
         for j in range(u_out.shape[1]):
-            if torque_Nm[k, j] != torque_now:  # a new load: the carried evaluation is stale
+            if torque_Nm[k, j] != torque_now:  # a new load (AveragedStepper.set_load)
                 torque_now = torque_Nm[k, j]
                 P[P_LOAD_TZ] = base_torque_Nm + torque_now
-                fresh = False
+                if fresh:
+                    reapply_inputs(y, P, f0, aux0)
             for part in range(2):
                 if part == 0:
                     duration = delay
                     if duration <= 0.0:
                         continue
-                else:
+                else:  # the new drive (AveragedStepper.set_drive)
+                    omega = P[P_OMEGA]
                     P[P_VA], P[P_VB], P[P_PHI], P[P_OMEGA] = _drive(u_out[k, j], drive_params, speed_table)
-                    fresh = False
+                    if fresh and P[P_OMEGA] == omega:
+                        reapply_inputs(y, P, f0, aux0)
+                    else:
+                        fresh = False
                     duration = rest
                 # AveragedStepper.advance: the left end, then steps to the end
                 if not fresh:

@@ -219,6 +219,45 @@ def rhs_averaged(y, P, nodes, gauss_x, gauss_w, dy, aux, stiff):
     else:
         sums = flat_face_means(y, P, nodes, gauss_x, gauss_w, stiff)
     F0, F1, F2, M0, M1, M2, QA, QB, FH0, FH1, FH2, MH0, MH1, MH2, contacts, elastic, d_fric, d_visc = sums
+    aux[AA_FORCE] = F0
+    aux[AA_FORCE + 1] = F1
+    aux[AA_FORCE + 2] = F2
+    aux[AA_MOMENT] = M0
+    aux[AA_MOMENT + 1] = M1
+    aux[AA_MOMENT + 2] = M2
+    aux[AA_QMODAL] = QA.real
+    aux[AA_QMODAL + 1] = QB.real
+    aux[AA_QMODAL + 2] = QA.imag
+    aux[AA_QMODAL + 3] = QB.imag
+    aux[AA_CONTACTS] = contacts
+    aux[AA_ELASTIC] = elastic
+    for i, v in enumerate((FH0, FH1, FH2)):
+        aux[AA_FORCE_H1 + i] = v.real
+        aux[AA_FORCE_H1 + 3 + i] = v.imag
+    for i, v in enumerate((MH0, MH1, MH2)):
+        aux[AA_MOMENT_H1 + i] = v.real
+        aux[AA_MOMENT_H1 + 3 + i] = v.imag
+    dy[S_D_FRICTION] = d_fric
+    dy[S_D_CONTACT] = d_visc
+    _inputs_applied(y, P, dy, aux)
+
+
+@njit(cache=True, nogil=True, error_model="numpy", fastmath={"contract"})
+def reapply_inputs(y, P, dy, aux):
+    """``dy`` and ``aux`` of a full evaluation at ``y`` (:func:`rhs_averaged`) brought to
+    the drive amplitudes and phase and the load now in ``P``, bit for bit as a new
+    evaluation: they enter only the envelope equation's excitation and the rotor's
+    equations, not the contact, whose sums ``aux`` and ``dy`` keep. The drive frequency
+    and the state must be the evaluation's."""
+    _inputs_applied(y, P, dy, aux)
+
+
+@njit(cache=True, nogil=True, error_model="numpy", fastmath={"contract"})
+def _inputs_applied(y, P, dy, aux):
+    """The rates from the contact's sums (in ``aux`` and ``dy``), the drive and the load:
+    the averaged actuator equation and the rotor's."""
+    QA = complex(aux[AA_QMODAL], aux[AA_QMODAL + 2])
+    QB = complex(aux[AA_QMODAL + 1], aux[AA_QMODAL + 3])
     XA = complex(y[S_XI], y[S_XID])
     XB = complex(y[S_XI + 1], y[S_XID + 1])
     omega = P[P_OMEGA]
@@ -238,26 +277,5 @@ def rhs_averaged(y, P, nodes, gauss_x, gauss_w, dy, aux, stiff):
     # period means: v·Y·ξ̇ = ½·Re(V̄·Y·iωX), c·ξ̇² = ½·c·ω²|X|²
     dy[S_E_DRIVE] = 0.5 * Y * omega * ((VA.conjugate() * 1j * XA).real + (VB.conjugate() * 1j * XB).real)
     dy[S_D_MODAL] = 0.5 * c * omega * omega * (abs(XA) ** 2 + abs(XB) ** 2)
-    dy[S_D_FRICTION] = d_fric
-    dy[S_D_CONTACT] = d_visc
-    hold = rotor_rates(y, P, F0, F1, F2, M0, M1, M2, dy)
-
-    aux[AA_FORCE] = F0
-    aux[AA_FORCE + 1] = F1
-    aux[AA_FORCE + 2] = F2
-    aux[AA_MOMENT] = M0
-    aux[AA_MOMENT + 1] = M1
-    aux[AA_MOMENT + 2] = M2
-    aux[AA_QMODAL] = QA.real
-    aux[AA_QMODAL + 1] = QB.real
-    aux[AA_QMODAL + 2] = QA.imag
-    aux[AA_QMODAL + 3] = QB.imag
-    aux[AA_CONTACTS] = contacts
-    aux[AA_ELASTIC] = elastic
-    aux[AA_HOLD_TORQUE] = hold
-    for i, v in enumerate((FH0, FH1, FH2)):
-        aux[AA_FORCE_H1 + i] = v.real
-        aux[AA_FORCE_H1 + 3 + i] = v.imag
-    for i, v in enumerate((MH0, MH1, MH2)):
-        aux[AA_MOMENT_H1 + i] = v.real
-        aux[AA_MOMENT_H1 + 3 + i] = v.imag
+    aux[AA_HOLD_TORQUE] = rotor_rates(y, P, aux[AA_FORCE], aux[AA_FORCE + 1], aux[AA_FORCE + 2],
+                                      aux[AA_MOMENT], aux[AA_MOMENT + 1], aux[AA_MOMENT + 2], dy)

@@ -23,7 +23,7 @@ import numpy as np
 
 from trum_ros.model import layout as L
 from trum_ros.model.api import DivergenceError, DriveCommand, LoadCommand
-from trum_ros.model.averaged.contact import rhs_averaged
+from trum_ros.model.averaged.contact import reapply_inputs, rhs_averaged
 from trum_ros.model.averaged.linearisation import N_STIFF
 from trum_ros.model.averaged.rosenbrock import integrate_averaged
 from trum_ros.model.averaged.samples import rebuild_samples
@@ -83,13 +83,24 @@ class AveragedStepper:
 
         The envelopes are referred to the drive phase ψ, which stays continuous, so a
         frequency or phase change is a smooth transient of X, as in the resolved model."""
+        omega = self.system.packed[L.P_OMEGA]
         self.system.set_drive(drive)
-        self._fresh = False
+        self._inputs_changed(self.system.packed[L.P_OMEGA] == omega)
 
     def set_load(self, load: LoadCommand) -> None:
         """The external wrench on the rotor in the stator frame from the next chunk on."""
         self.system.set_load(load)
-        self._fresh = False
+        self._inputs_changed(True)
+
+    def _inputs_changed(self, same_frequency: bool) -> None:
+        """The carried evaluation under the new commands: the drive's amplitudes and phase
+        and the load do not enter the contact, so its sums stay (:func:`reapply_inputs`,
+        the same bits as a new evaluation at a fraction of its cost); a new frequency
+        changes the stator's velocities and needs the whole evaluation."""
+        if self._fresh and same_frequency:
+            reapply_inputs(self.state, self.system.packed, self._f0, self._aux0)
+        else:
+            self._fresh = False
 
     @property
     def time_step_s(self) -> float:
