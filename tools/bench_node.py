@@ -15,7 +15,9 @@
 3. lockstep: control periods per second with this process as the controller (one
    ``cmd/drive``, wait for ``/clock``, repeat).
 4. baseline, same run, same machine: the model stepped offline (no ROS) — periods per
-   second, and the ratios of the node's figures to it.
+   second, and the ratios of the node's figures to it; and its speed in 1 s windows (1st
+   percentile and minimum against the median): how steadily the host runs a busy thread,
+   beside which the node's 1st-percentile real-time factor is read.
 
 Every run prints the host's load average before and after it (other work on the cores
 shows in the real-time factor).
@@ -137,19 +139,28 @@ class Probe:
         self.rclpy.try_shutdown()
 
 
-def offline_periods_per_s(model: str | None, overrides: list[str], seconds: float = 5.0) -> float:
-    """Control periods of 1 ms per wall second of the stepper alone (no ROS)."""
+def offline_periods_per_s(model: str | None, overrides: list[str], seconds: float = 30.0) -> dict[str, float]:
+    """Control periods of 1 ms per wall second of the stepper alone (no ROS), overall and
+    in 1 s windows: their 1st percentile and minimum against their median are what the
+    host gives a thread that is busy all the time (a steady drive is the same work every
+    period), the baseline of the node's 1st-percentile real-time factor."""
     from trum_ros.model.params import load_params
     from trum_ros.model.runs import stepper_class
 
     stepper = stepper_class(model or "averaged")(load_params(None, overrides))
     stepper.set_drive(DriveCommand(*DRIVE))
     stepper.advance(1e-3)  # compile
-    count, start = 0, time.perf_counter()
+    windows, start = [], time.perf_counter()
     while time.perf_counter() - start < seconds:
-        stepper.advance(1e-3)
-        count += 1
-    return count / (time.perf_counter() - start)
+        count, window_start = 0, time.perf_counter()
+        while time.perf_counter() - window_start < 1.0:
+            stepper.advance(1e-3)
+            count += 1
+        windows.append(count / (time.perf_counter() - window_start))
+    rates = np.array(windows)
+    median = float(np.median(rates))
+    return {"periods_per_s": float(rates.mean()), "window_p1": float(np.percentile(rates, 1)) / median,
+            "window_min": float(rates.min()) / median, "windows": len(rates)}
 
 
 def rtf_figures(diagnostics: list[dict[str, str]]) -> dict[str, float]:
@@ -256,10 +267,13 @@ def main() -> int:
     parser.add_argument("--record-samples", action="store_true", help="... every model sample too")
     parser.add_argument("--demo", action="store_true", help="also run the trum sim demo")
     parser.add_argument("--no-lockstep", dest="lockstep", action="store_false", help="skip the lockstep run")
+    parser.add_argument("--baseline-seconds", type=float, default=30.0, metavar="S",
+                        help="offline stepper baseline, s (default 30)")
     args = parser.parse_args()
     args.record = args.record or args.record_samples
     load = [f"{os.getloadavg()[0]:.1f}"]
-    offline = offline_periods_per_s(args.model, args.overrides)
+    baseline = offline_periods_per_s(args.model, args.overrides, args.baseline_seconds)
+    offline = baseline["periods_per_s"]
     probe = Probe()
     folder = Path(tempfile.mkdtemp(prefix="trum_bench_"))
     try:
@@ -277,7 +291,9 @@ def main() -> int:
         else "not recording"
     print(f"model {args.model or 'default'} {' '.join(args.overrides)}; {recording}; host {os.cpu_count()} cores, "
           f"1-min load average before/between/after the runs {' / '.join(load)}")
-    print(f"baseline  offline stepper: {offline:9.1f} control periods/s (offline real-time factor {offline / 1e3:.3f})")
+    print(f"baseline  offline stepper: {offline:9.1f} control periods/s (offline real-time factor {offline / 1e3:.3f}); "
+          f"in {baseline['windows']} windows of 1 s the 1st percentile {baseline['window_p1']:.3f} and the minimum "
+          f"{baseline['window_min']:.3f} of the median: the host's own steadiness for a busy thread")
     if demo is not None:
         print(f"demo      {demo['summary']}")
         print(f"          real-time factor mean {demo['rtf_mean']:.3f}, 1st percentile {demo['rtf_p1']:.3f} "

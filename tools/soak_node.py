@@ -6,7 +6,9 @@ The sim runs in a process of its own (``trum sim --no-demo --record ...``) drive
 factor and the recording backlog from its ``/diagnostics``, and at the end the RSS growth
 between the first and the last quarter of the run (the baseline of the same run) and the
 log's size. The log holds every published topic (``--record-samples``: every model sample
-too). It is deleted unless ``--keep``.
+too). It is deleted unless ``--keep``. Before the soak the model runs offline for
+``--baseline-seconds`` in 1 s windows: how steadily the host runs a busy thread, the
+baseline of the soak's 1st-percentile real-time factor.
 
 Example::
 
@@ -23,7 +25,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from bench_node import Probe, rss_MB, start_sim, stop  # noqa: E402
+from bench_node import Probe, offline_periods_per_s, rss_MB, rtf_figures, start_sim, stop  # noqa: E402
 
 
 def main() -> int:
@@ -34,7 +36,10 @@ def main() -> int:
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
     parser.add_argument("--keep", action="store_true", help="keep the recorded log")
     parser.add_argument("--record-samples", action="store_true", help="the log holds every model sample too")
+    parser.add_argument("--baseline-seconds", type=float, default=60.0, metavar="S",
+                        help="the offline stepper's steadiness in 1 s windows first, s (default 60; 0: none)")
     args = parser.parse_args()
+    baseline = offline_periods_per_s(args.model, args.overrides, args.baseline_seconds) if args.baseline_seconds else None
     folder = Path(tempfile.mkdtemp(prefix="trum_soak_"))
     log = folder / "soak.mcap"
     probe = Probe()
@@ -43,6 +48,8 @@ def main() -> int:
     try:
         probe.wait_matched()
         probe.publish_drive()
+        probe.spin_for(2.0)  # settle in: the real-time factor's first window holds the start
+        probe.diagnostics.clear()
         start = time.perf_counter()
         print(f"{'wall s':>8} {'sim s':>9} {'RSS MB':>8} {'RTF':>6} {'backlog':>8} {'log MB':>8}")
         while time.perf_counter() - start < args.duration:
@@ -64,6 +71,12 @@ def main() -> int:
         last = sum(r[2] for r in samples[-quarter:]) / quarter
         print(f"RSS first quarter {first:.1f} MB, last quarter {last:.1f} MB: growth {last - first:+.1f} MB "
               f"({100 * (last / first - 1):+.1f} %)")
+    rtf = rtf_figures(probe.diagnostics)
+    print(f"real-time factor over the soak's 1 s windows: mean {rtf['rtf_mean']:.3f}, 1st percentile "
+          f"{rtf['rtf_p1']:.3f} ({rtf['rtf_samples']} diagnostics)")
+    if baseline is not None:
+        print(f"baseline, the model offline over {baseline['windows']} windows of 1 s before the soak: 1st percentile "
+              f"{baseline['window_p1']:.3f}, minimum {baseline['window_min']:.3f} of the median speed")
     print(f"log {log}: {log.stat().st_size / 1e6:.1f} MB" if log.exists() else "no log written")
     if not args.keep and log.exists():
         log.unlink()
