@@ -11,7 +11,8 @@ import time
 from pathlib import Path
 from typing import Any
 
-from trum_ros.cli.arguments import nonnegative_float, nonnegative_int, positive_float, revolutions
+from trum_ros.cli import servo_frf
+from trum_ros.cli.arguments import float_list, nonnegative_float, nonnegative_int, positive_float, revolutions
 from trum_ros.cli.examples import Example, render_epilog
 from trum_ros.model.parameter import ParameterError
 from trum_ros.servo.controller import ServoParams
@@ -61,21 +62,18 @@ EXAMPLES = (
     Example("ros2 run trum_ros sim --no-demo --ros-args -p control_period_s:=0.002 -p publish_rate_Hz:=500.0",
             requires="ros2cli"),
     Example("ros2 run trum_ros servo --timing realtime --seeks 10,100", requires="ros2cli"),
+    "the plant's frequency response (`trum servo frf --help`):",
+    *servo_frf.EXAMPLES,
 )
 EPILOG = render_epilog(EXAMPLES)
 
 
-def _floats(text: str) -> list[float]:
-    try:
-        values = [float(v) for v in text.split(",") if v.strip()]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a comma-separated list of numbers") from None
-    if not values:
-        raise argparse.ArgumentTypeError(f"{text!r} holds no number")
-    return values
-
-
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    sub = parser.add_subparsers(dest="servo_command", metavar="frf", help=f"frf: {servo_frf.HELP}")
+    frf = sub.add_parser("frf", help=servo_frf.HELP, description=servo_frf.HELP, epilog=servo_frf.EPILOG,
+                         formatter_class=argparse.RawDescriptionHelpFormatter)
+    servo_frf.add_arguments(frf)
+    frf.set_defaults(handler=servo_frf.run)
     parser.add_argument("--config", type=Path, default=None,
                         help="motor parameter YAML (default: the packaged hdd_pull_spring.yaml)")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
@@ -83,7 +81,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--servo-set", dest="servo_overrides", action="append", default=[], metavar="KEY=VALUE",
                         help="override one servo parameter, e.g. --servo-set track_pitch_m=1e-7 "
                              f"(keys: {', '.join(f.name for f in dataclasses.fields(ServoParams))})")
-    parser.add_argument("--seeks", type=_floats, default=None, metavar="N,N,...",
+    parser.add_argument("--seeks", type=float_list, default=None, metavar="N,N,...",
                         help="successive seek lengths in tracks (default 1,10,100,1000; with --plant vcm-nss "
                              "none: track following only)")
     parser.add_argument("--dwell", type=nonnegative_float, default=None, metavar="S",
@@ -320,6 +318,13 @@ def _run_variants(args, setup) -> int:
     return 0
 
 
+#: The realtime sim's output samples: the servo reads one state a period, and the arm tip's
+#: modes are below 25 kHz; the default 500 kHz (which resolves the drive's carrier) cost
+#: 0.3 ms of each 2 ms period in rebuilt samples, a fifth of a seek's budget (an --set
+#: of averaged.output_rate_Hz overrides it)
+REALTIME_SIM_OUTPUT_RATE_HZ = 50e3
+
+
 def start_sim_process(args: argparse.Namespace, sp: ServoParams) -> subprocess.Popen:
     """A realtime sim node in a process of its own (in this one, the two nodes' Python would
     share one interpreter lock and the servo would fall behind the states)."""
@@ -328,7 +333,7 @@ def start_sim_process(args: argparse.Namespace, sp: ServoParams) -> subprocess.P
     options = ["--no-record", "--timing", "realtime", "--namespace", args.namespace,
                "--publish-rate", repr(sp.sample_rate_Hz)]
     options += ["--config", str(args.config)] if args.config else []
-    for text in args.overrides:
+    for text in [f"averaged.output_rate_Hz={REALTIME_SIM_OUTPUT_RATE_HZ!r}", *args.overrides]:
         options += ["--set", text]
     return sim_process(options + ["--ros-args", "-p", f"control_period_s:={sp.sample_period_s!r}"])
 

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from trum_ros.model.averaged.contact import rhs_averaged
+from trum_ros.model.averaged.contact import reapply_inputs, rhs_averaged
 from trum_ros.model.averaged.rosenbrock import integrate_averaged
 from trum_ros.model.averaged.samples import rebuild_samples
 from trum_ros.model.layout import P_LOAD_TZ, P_OMEGA, P_PHI, P_VA, P_VB, S_ANG
@@ -78,14 +78,20 @@ def _lti_step(a_rows, a_columns, a_values, b, c, d, x, scratch, value):
     for i in range(n):
         out += c[i] * x[i]
     out += d * value
-    for i in range(n):
+    _advance(a_rows, a_columns, a_values, b, x, scratch, value)
+    return out
+
+
+@njit(nogil=True, inline="always")
+def _advance(a_rows, a_columns, a_values, b, x, scratch, value):
+    """x⁺ = A·x + B·v in place (A as :func:`sparse_rows`; ``scratch`` as long as x)."""
+    for i in range(x.shape[0]):
         s = 0.0
         for m in range(a_rows[i], a_rows[i + 1]):
             s += a_values[m] * x[a_columns[m]]
         scratch[i] = s + b[i] * value
-    for i in range(n):
+    for i in range(x.shape[0]):
         x[i] = scratch[i]
-    return out
 
 
 @njit(nogil=True, inline="always")
@@ -132,14 +138,7 @@ def run_vcm(a_rows, a_columns, a_values, plant_b, plant_c, plant_x, ar, ac, av, 
             _control(pes_out[k], ar, ac, av, b, c, d, x, has_filter, far, fac, fav, fb, fc, fd, fx, scratch, fscratch,
                      u_out[k])
         for j in range(u_out.shape[1]):
-            value = u_out[k, j] + force_A[k, j]
-            for i in range(n_plant):
-                s = 0.0
-                for m in range(a_rows[i], a_rows[i + 1]):
-                    s += a_values[m] * plant_x[a_columns[m]]
-                plant_next[i] = s + plant_b[i] * value
-            for i in range(n_plant):
-                plant_x[i] = plant_next[i]
+            _advance(a_rows, a_columns, a_values, plant_b, plant_x, plant_next, u_out[k, j] + force_A[k, j])
 
 
 @njit(nogil=True, inline="always")
@@ -192,7 +191,7 @@ def run_trum(y, P, nodes, gauss_x, gauss_w, stepper_state, f0, aux0, stiff0, set
     torque in force] its other state (all advanced in place). ``settings`` [delay, hold −
     delay, time_step_s, quiet_time_step_s, tolerance, offset limit, tilt limit, output
     rate, the model's arm length and node count (its output constants), origin angle, the
-    head's arm length]; ``drive_params``, ``speed_table`` the
+    head's arm length, rotor steps per period]; ``drive_params``, ``speed_table`` the
     drive map (:func:`drive_tables`); ``torque_Nm`` (samples, outputs) the force
     disturbance's torque. Returns (status, samples done); at a failure ``stepper_state[0]``
     and ``y`` are the failing step's time and state.
@@ -200,13 +199,13 @@ def run_trum(y, P, nodes, gauss_x, gauss_w, stepper_state, f0, aux0, stiff0, set
     delay, rest, max_dt, quiet_dt, tolerance = settings[0], settings[1], settings[2], settings[3], settings[4]
     limit_offset, limit_tilt, rate, arm, node_count, origin = (settings[5], settings[6], settings[7], settings[8],
                                                                settings[9], settings[10])
-    head_arm = settings[11]
+    head_arm, rotor_steps = settings[11], settings[12]
     scratch, fscratch = np.empty(x.shape[0]), np.empty(fx.shape[0])
     times, states = np.empty(64), np.empty((64, y.shape[0]))
     rates, aux = np.empty((64, y.shape[0])), np.empty((64, aux0.shape[0]))
     t_read = np.empty(1)
     t, next_dt, quiet, fresh = stepper_state[0], stepper_state[1], stepper_state[2] != 0.0, stepper_state[3] != 0.0
-    angle, torque_now = stepper_state[4], stepper_state[5]
+    angle, torque_now, resolve = stepper_state[4], stepper_state[5], stepper_state[6] != 0.0
     status, done = DONE, 0
     for k in range(targets.shape[0]):
         pes_out[k], error_out[k] = _sense((angle - origin) * head_arm, targets[k], runout_m[k], flutter_m[k],
@@ -215,18 +214,23 @@ def run_trum(y, P, nodes, gauss_x, gauss_w, stepper_state, f0, aux0, stiff0, set
             _control(pes_out[k], ar, ac, av, b, c, d, x, has_filter, far, fac, fav, fb, fc, fd, fx, scratch, fscratch,
                      u_out[k])
         for j in range(u_out.shape[1]):
-            if torque_Nm[k, j] != torque_now:  # a new load: the carried evaluation is stale
+            if torque_Nm[k, j] != torque_now:  # a new load (AveragedStepper.set_load)
                 torque_now = torque_Nm[k, j]
                 P[P_LOAD_TZ] = base_torque_Nm + torque_now
-                fresh = False
+                if fresh:
+                    reapply_inputs(y, P, f0, aux0)
             for part in range(2):
                 if part == 0:
                     duration = delay
                     if duration <= 0.0:
                         continue
-                else:
+                else:  # the new drive (AveragedStepper.set_drive)
+                    omega = P[P_OMEGA]
                     P[P_VA], P[P_VB], P[P_PHI], P[P_OMEGA] = _drive(u_out[k, j], drive_params, speed_table)
-                    fresh = False
+                    if fresh and P[P_OMEGA] == omega:
+                        reapply_inputs(y, P, f0, aux0)
+                    else:
+                        fresh = False
                     duration = rest
                 # AveragedStepper.advance: the left end, then steps to the end
                 if not fresh:
@@ -239,8 +243,9 @@ def run_trum(y, P, nodes, gauss_x, gauss_w, stepper_state, f0, aux0, stiff0, set
                 while t < t_end:
                     if row == times.shape[0]:
                         times, states, rates, aux = _grow(times), _grow(states), _grow(rates), _grow(aux)
-                    written, next_dt, sound, quiet = integrate_averaged(
-                        y, P, nodes, gauss_x, gauss_w, t, t_end, next_dt, max_dt, quiet_dt, quiet, tolerance,
+                    written, next_dt, sound, quiet, resolve = integrate_averaged(
+                        y, P, nodes, gauss_x, gauss_w, t, t_end, next_dt, max_dt, quiet_dt, quiet, resolve,
+                        rotor_steps, tolerance,
                         f0, aux0, stiff0, fresh, times[row:], states[row:], rates[row:], aux[row:],
                         limit_offset, limit_tilt)
                     fresh = sound
@@ -266,7 +271,7 @@ def run_trum(y, P, nodes, gauss_x, gauss_w, stepper_state, f0, aux0, stiff0, set
         done = k + 1
     stepper_state[0], stepper_state[1] = t, next_dt
     stepper_state[2], stepper_state[3] = (1.0 if quiet else 0.0), (1.0 if fresh else 0.0)
-    stepper_state[4], stepper_state[5] = angle, torque_now
+    stepper_state[4], stepper_state[5], stepper_state[6] = angle, torque_now, (1.0 if resolve else 0.0)
     return status, done
 
 

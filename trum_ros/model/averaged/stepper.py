@@ -23,7 +23,7 @@ import numpy as np
 
 from trum_ros.model import layout as L
 from trum_ros.model.api import DivergenceError, DriveCommand, LoadCommand
-from trum_ros.model.averaged.contact import rhs_averaged
+from trum_ros.model.averaged.contact import reapply_inputs, rhs_averaged
 from trum_ros.model.averaged.linearisation import N_STIFF
 from trum_ros.model.averaged.rosenbrock import integrate_averaged
 from trum_ros.model.averaged.samples import rebuild_samples
@@ -65,8 +65,10 @@ class AveragedStepper:
         """Back to the initial state at t = 0 (commands keep their current values)."""
         self.state = self.system.initial_state()
         self.t_s = 0.0
+        self.system.reset_outputs()
         self._next_dt = self.params.averaged.time_step_s / 100.0  # the controller grows it in a few steps
         self._quiet = False  # whether the next step may be a quiet one (integrate_averaged)
+        self._resolve = False  # whether the next step resolves the rotor's lateral and tilt modes
         # the full evaluation at the current state, carried from chunk to chunk: the next
         # step's first stage and the left end of the output interpolation
         self._f0, self._aux0, self._stiff0 = np.empty(L.N_STATE), np.empty(L.N_AUX_AVERAGED), np.empty(N_STIFF)
@@ -81,13 +83,24 @@ class AveragedStepper:
 
         The envelopes are referred to the drive phase ψ, which stays continuous, so a
         frequency or phase change is a smooth transient of X, as in the resolved model."""
+        omega = self.system.packed[L.P_OMEGA]
         self.system.set_drive(drive)
-        self._fresh = False
+        self._inputs_changed(self.system.packed[L.P_OMEGA] == omega)
 
     def set_load(self, load: LoadCommand) -> None:
         """The external wrench on the rotor in the stator frame from the next chunk on."""
         self.system.set_load(load)
-        self._fresh = False
+        self._inputs_changed(True)
+
+    def _inputs_changed(self, same_frequency: bool) -> None:
+        """The carried evaluation under the new commands: the drive's amplitudes and phase
+        and the load do not enter the contact, so its sums stay (:func:`reapply_inputs`,
+        the same bits as a new evaluation at a fraction of its cost); a new frequency
+        changes the stator's velocities and needs the whole evaluation."""
+        if self._fresh and same_frequency:
+            reapply_inputs(self.state, self.system.packed, self._f0, self._aux0)
+        else:
+            self._fresh = False
 
     @property
     def time_step_s(self) -> float:
@@ -113,9 +126,10 @@ class AveragedStepper:
             if row == self._steps[0].shape[0]:
                 self._steps = tuple(np.concatenate([rows, np.empty_like(rows)]) for rows in self._steps)
             times, states, rates, aux = (rows[row:] for rows in self._steps)
-            written, self._next_dt, sound, self._quiet = integrate_averaged(
+            written, self._next_dt, sound, self._quiet, self._resolve = integrate_averaged(
                 y, self.system.packed, self.system.nodes.table, self.gauss_x, self.gauss_w, t, t_end,
-                self._next_dt, a.time_step_s, a.quiet_time_step_s, self._quiet, a.tolerance,
+                self._next_dt, a.time_step_s, a.quiet_time_step_s, self._quiet, self._resolve,
+                float(a.rotor_steps_per_period), a.tolerance,
                 self._f0, self._aux0, self._stiff0, self._fresh,
                 times, states, rates, aux, DIVERGENCE_LIMITS[1], DIVERGENCE_LIMITS[2])
             self._fresh = sound
@@ -159,6 +173,21 @@ class AveragedStepper:
         t_out = np.arange(first, last + 1) / rate
         if t_out.size == 0:
             t_out = times[-1:].copy()
+        samples = rebuild_samples(t_out, times, states, rates, aux, self.system.packed, *self.system.output_constants)
+        return self.system.trajectory_from_columns(t_out, *samples)
+
+    def now(self) -> Trajectory:
+        """The output sample at the current time, without a step: what a caller that moved
+        the state by other means (the compiled servo loop, :mod:`trum_ros.servo.inloop`)
+        publishes."""
+        if not self._fresh:
+            rhs_averaged(self.state, self.system.packed, self.system.nodes.table, self.gauss_x, self.gauss_w,
+                         self._f0, self._aux0, self._stiff0)
+            self._fresh = True
+        # the rebuild interpolates between two steps: at the left one's time it is that step
+        t_out = np.array([self.t_s])
+        times = np.array([self.t_s, self.t_s + 1.0])
+        states, rates, aux = (np.vstack([row, row]) for row in (self.state, self._f0, self._aux0))
         samples = rebuild_samples(t_out, times, states, rates, aux, self.system.packed, *self.system.output_constants)
         return self.system.trajectory_from_columns(t_out, *samples)
 
