@@ -20,9 +20,9 @@ SEED = "imperfection.initial_tilt_x_rad=1e-9"
 #: the drive off, the rotor sliding at 120 rad/s over the still teeth, seated in the
 #: contact layer from the start (no bounce)
 SLIDING = ("drive.amplitude_A_V=0", "drive.amplitude_B_V=0", "solver.initial_spin_rad_s=-120", SEED, COARSE)
-#: the drive on under 1.2 mN·m (≈ 2/3 of stall), started at its steady speed: the friction's
-#: tilt moment drives the 3.3 kHz tilt whirl
-DRIVEN = ("load.torque_z_Nm=0.0012", "solver.initial_spin_rad_s=-107", SEED, COARSE)
+#: the drive on under 1.2 mN·m (≈ 2/3 of stall), started at its steady speed (−64.7 rad/s,
+#: averaged): the friction's tilt moment drives the tilt whirl
+DRIVEN = ("load.torque_z_Nm=0.0012", "solver.initial_spin_rad_s=-64.7", SEED, COARSE)
 
 
 def growth_rate(tr, start_s: float) -> float:
@@ -36,7 +36,7 @@ def growth_rate(tr, start_s: float) -> float:
     # measured: 622.6 /s resolved, 612.5 /s averaged (1.6 %; before the averaged step
     # resolved the rotor's modes: −190 /s)
     pytest.param(SLIDING, 8e-3, 2e-3, 0.05, id="sliding"),
-    # measured: 113.7 /s resolved, 107.9 /s averaged (5 %; before: −1000 /s)
+    # measured: 133.5 /s resolved, 125.3 /s averaged (6 %)
     pytest.param(DRIVEN, 15e-3, 5e-3, 0.15, id="driven"),
 ])
 def test_the_averaged_model_grows_a_seeded_tilt_as_the_resolved_one(overrides, duration_s, start_s, rel):

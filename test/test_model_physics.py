@@ -135,8 +135,8 @@ def test_stall_torque_is_as_documented_and_below_the_coulomb_limit():
 
 def test_no_load_speed_is_as_documented_and_below_the_wave_crest_speed():
     p = params()
-    omega0 = no_load_speed_rad_s(p, guess_rad_s=-100.0)
-    assert omega0 == pytest.approx(-129.7, rel=0.02)  # README's figure; measured −129.55 rad/s
+    omega0 = no_load_speed_rad_s(p, guess_rad_s=-65.0)
+    assert omega0 == pytest.approx(-82.1, rel=0.02)  # README's figure; measured −82.13 rad/s
     point = torque_at_speed(p, omega0)
     assert abs(point["torque_Nm"]) < 2e-5
     system = MotorSystem.from_params(p)

@@ -91,8 +91,9 @@ def test_drive_amplitude_at_resonance_is_microns():
     stator = build_stator(p.stator, p.teeth)
     static = abs(stator.coupling_N_V) * p.drive.amplitude_A_V / stator.modal_stiffness_N_m
     resonant = static * p.stator.quality_factor
-    # Y·V·Q/k of the default stator: 2.72 µm (the thesis's 100 V drive makes microns)
-    assert resonant == pytest.approx(2.72e-6, rel=0.02)
+    # Y·V·Q/k of the default stator with the teeth's inertia: 1.76 µm (the thesis's 100 V
+    # drive makes microns)
+    assert resonant == pytest.approx(1.76e-6, rel=0.02)
 
 
 @pytest.mark.parametrize("preset, radial_Hz, angular_Hz", [("cylinder", 330.0, 87.0), ("pull", 1031.0, 34.0)])

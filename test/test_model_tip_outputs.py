@@ -14,14 +14,14 @@ COARSE = "contact.nodes_per_tooth=4"
 
 
 def _run(stepper_class, chunks: int, chunk_s: float) -> Trajectory:
-    stepper = stepper_class(params("hdd_pull_spring", "solver.initial_spin_rad_s=-120", COARSE))
+    stepper = stepper_class(params("hdd_pull_spring", "solver.initial_spin_rad_s=-65", COARSE))
     return Trajectory.concatenate([stepper.advance(chunk_s) for _ in range(chunks)])
 
 
 @pytest.mark.parametrize("stepper_class", [ResolvedStepper, AveragedStepper], ids=["resolved", "averaged"])
 def test_the_vibration_is_about_the_lift_which_is_reported_apart(stepper_class):
     """Driven and steady, the quasi-static z is the rotor's lift on the wave (measured
-    0.978 µm in both models), the displacement's mean; the vibration about it has a mean
+    0.64 µm in both models), the displacement's mean; the vibration about it has a mean
     below 1 % of the lift (measured 0.5 %, the lift still settling after 50 ms), and the
     two add up to the tip's displacement from a rigid arm."""
     p = params()
@@ -32,7 +32,7 @@ def test_the_vibration_is_about_the_lift_which_is_reported_apart(stepper_class):
     np.testing.assert_allclose(total[:, 2], deviation_z, rtol=0, atol=1e-15)
     lift = tail.arm_tip_quasi_static_m[:, 2]
     assert lift.mean() == pytest.approx(deviation_z.mean(), rel=0.01)
-    assert 0.9e-6 < lift.mean() < 1.1e-6
+    assert 0.58e-6 < lift.mean() < 0.70e-6
     assert abs(tail.arm_tip_vibration_m[:, 2].mean()) < 0.01 * lift.mean()
 
 

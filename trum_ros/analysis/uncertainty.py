@@ -175,7 +175,7 @@ def pooled_rank_correlations(rows: Sequence[Mapping], keys: Sequence[str], outpu
 
 
 def uncertainty_study(case_params: Mapping[str, ModelParams], runner: Runner, *, samples: int, seed: int,
-                      design: str = "lhs", model: str = "averaged", warm_spin_rad_s: float = -100.0,
+                      design: str = "lhs", model: str = "averaged", warm_spin_rad_s: float = -65.0,
                       on_s: float = 0.02, settle_s: float = 0.005, off_s: float = 0.01,
                       ranges: Mapping[str, Plausible] | None = None,
                       progress: ProgressFactory = lambda label: None) -> dict:

@@ -79,7 +79,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def _steady_state(config) -> np.ndarray:
     """A state with the wave built up and the rotor spinning (node count does not enter it)."""
-    params = load_params(config, ["solver.initial_spin_rad_s=-100"])
+    params = load_params(config, ["solver.initial_spin_rad_s=-65"])
     return simulate_resolved(MotorSystem.from_params(params), 1.5e-3).states[-1].copy()
 
 
@@ -109,7 +109,7 @@ def streaming_speed(model: str, config, duration_s: float, overrides: list[str])
     """Simulated seconds per wall second of ``model`` stepped in 1 ms chunks (as the sim node
     does) from a spinning start, after a 20 ms warm-up: integration alone, and with the
     output samples."""
-    stepper = stepper_class(model)(load_params(config, ["solver.initial_spin_rad_s=-100", *overrides]))
+    stepper = stepper_class(model)(load_params(config, ["solver.initial_spin_rad_s=-65", *overrides]))
     stepper.advance(20e-3)
     integrate = 0.0
     start = time.perf_counter()

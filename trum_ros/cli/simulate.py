@@ -20,7 +20,7 @@ HELP = "offline run of the motor model to an MCAP log, without ROS (`trum sim` i
 #: The default config for 50 ms (a short run in the test).
 DEFAULT_RUN = Example("trum simulate --duration 0.05 --out runs/default.mcap --json", replace={"--duration": "0.002"})
 #: Thesis case 1 from a spinning start: the log `trum analyze` reads in its examples.
-CASE1_RUN = Example("trum simulate --config config/thesis_case1.yaml --set solver.initial_spin_rad_s=-100 \\\n"
+CASE1_RUN = Example("trum simulate --config config/thesis_case1.yaml --set solver.initial_spin_rad_s=-65 \\\n"
                     "      --duration 0.03 --out runs/case1.mcap", replace={"--duration": "0.006"})
 EXAMPLES = (DEFAULT_RUN, CASE1_RUN)
 EPILOG = render_epilog(EXAMPLES, "Writes the log offline, as fast as the model runs; nothing is published on ROS topics.")

@@ -88,9 +88,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                           "part, 0.02)")
     vib.add_argument("--settle", type=nonnegative_float, default=0.005, metavar="SECONDS",
                      help="settling skipped before measuring (default 0.005)")
-    vib.add_argument("--initial-spin", type=finite_float, default=-100.0, metavar="RAD_S",
-                     help="rotor spin at t = 0, near the no-load speed to skip the spin-up (default -100; "
-                          "uncertainty: its warm start)")
+    vib.add_argument("--initial-spin", type=finite_float, default=-65.0, metavar="RAD_S",
+                     help="rotor spin at t = 0, below the no-load speed to skip most of the spin-up (default -65, "
+                          "0.8 of the shipped motors' ≈ 82 rad/s: a rotor started above it overruns the wave and "
+                          "grows a tilt whirl; uncertainty: its warm start)")
     vib.add_argument("--scatter-rms", type=nonnegative_float, default=10e-9, metavar="M",
                      help="cases: tooth-height scatter RMS of the second set of runs (default 10e-9; 0: none)")
     vib.add_argument("--scatter-seed", type=nonnegative_int, default=7, help="cases: seed of that scatter (default 7)")

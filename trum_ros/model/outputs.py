@@ -139,7 +139,7 @@ QUASI_STATIC_TIME_CONSTANT_S = 10e-3
 @njit(cache=True, nogil=True)
 def split_quasi_static(t_s, deviation, memory):
     """Split the arm tip's deviation from a rigid arm into its quasi-static part (returned,
-    (n, 3): the lift ≈ 1 µm in z while driven, the sink into the contact layer at rest, a
+    (n, 3): the lift ≈ 0.64 µm in z while driven, the sink into the contact layer at rest, a
     static tilt's offset) and the vibration about it (left in ``deviation``, in place).
 
     The quasi-static part is the deviation through a one-pole low-pass of time constant

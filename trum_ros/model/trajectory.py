@@ -36,7 +36,7 @@ class Trajectory:
     arm_tip_quasi_static_m : (n, 3) the quasi-static part of the tip's displacement from
         an ideal rigid arm at the same theta_z, same axes: the deviation through a 16 Hz
         low-pass (:func:`trum_ros.model.outputs.split_quasi_static`); z is the lift
-        (≈ 1 µm while driven; the sink into the contact layer at rest). The two add up to
+        (≈ 0.64 µm while driven; the sink into the contact layer at rest). The two add up to
         the displacement.
     voltage_V : (n, 2) phase voltages (A, B).
     current_A : (n, 2) phase currents from the sensor equation (5.48).
