@@ -239,23 +239,17 @@ def rhs_averaged(y, P, nodes, gauss_x, gauss_w, dy, aux, stiff):
         aux[AA_MOMENT_H1 + 3 + i] = v.imag
     dy[S_D_FRICTION] = d_fric
     dy[S_D_CONTACT] = d_visc
-    _inputs_applied(y, P, dy, aux)
+    reapply_inputs(y, P, dy, aux)
 
 
 @njit(cache=True, nogil=True, error_model="numpy", fastmath={"contract"})
 def reapply_inputs(y, P, dy, aux):
-    """``dy`` and ``aux`` of a full evaluation at ``y`` (:func:`rhs_averaged`) brought to
-    the drive amplitudes and phase and the load now in ``P``, bit for bit as a new
-    evaluation: they enter only the envelope equation's excitation and the rotor's
-    equations, not the contact, whose sums ``aux`` and ``dy`` keep. The drive frequency
-    and the state must be the evaluation's."""
-    _inputs_applied(y, P, dy, aux)
-
-
-@njit(cache=True, nogil=True, error_model="numpy", fastmath={"contract"})
-def _inputs_applied(y, P, dy, aux):
     """The rates from the contact's sums (in ``aux`` and ``dy``), the drive and the load:
-    the averaged actuator equation and the rotor's."""
+    the averaged actuator equation and the rotor's. On ``dy`` and ``aux`` of a full
+    evaluation at ``y`` (:func:`rhs_averaged`) it brings them to the drive amplitudes and
+    phase and the load now in ``P``, bit for bit as a new evaluation: these enter only the
+    envelope equation's excitation and the rotor's equations, not the contact. The drive
+    frequency and the state must be the evaluation's."""
     QA = complex(aux[AA_QMODAL], aux[AA_QMODAL + 2])
     QB = complex(aux[AA_QMODAL + 1], aux[AA_QMODAL + 3])
     XA = complex(y[S_XI], y[S_XID])
