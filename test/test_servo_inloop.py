@@ -17,7 +17,6 @@ from trum_ros.servo.disturbances import Disturbances, NssDisturbanceParams
 from trum_ros.servo.plugins import (ControllerContext, LtiController, load_controller, nss_pid,
                                     sensed_servo_params, trum_pi)
 from trum_ros.servo.sectors import SectorTiming
-from trum_ros.servo import sensed_loop
 from trum_ros.servo.sensed_loop import SensedLoop, TrumActuator, VcmActuator, run_sensed
 from trum_ros.servo.vcm_plant import VcmParams, vcm_plant
 
@@ -98,14 +97,14 @@ def test_replaying_the_runs_u_open_loop_retraces_its_pes():
     np.testing.assert_array_equal(replay.record().pes_track, closed.pes_track)
 
 
-def test_a_diverging_trum_stops_the_compiled_loop_with_the_models_error(monkeypatch):
+def test_a_diverging_trum_stops_the_compiled_loop_with_the_models_error():
     motor = ModelParams()
     context = ControllerContext(TIMING, sensed_servo_params(), motor.drive.frequency_Hz)
     actuator = TrumActuator(AveragedStepper(motor), DriveMap(context.servo_params, motor.drive.frequency_Hz), TIMING,
                             VcmParams().force_constant_N_A, motor.rotor.arm_length_m)
     targets = _targets(20, 0, 1.0)
     # bounds the rotor's lateral offset leaves at once under a full drive
-    monkeypatch.setattr(sensed_loop, "DIVERGENCE_LIMITS", (1.0, 1e-12, 1.0))
+    actuator.stepper._limits = np.array([1.0, 1e-12, 1.0])
     with pytest.raises(DivergenceError, match="averaged integration diverged"):
         run_sensed(actuator, load_controller("trum-pi", context), TIMING, Disturbances.none(TIMING, targets.size),
                    targets)
