@@ -1,6 +1,7 @@
 """`trum simulate` end to end: JSON summary, a log that rosbags reads, clear errors."""
 
 import json
+import re
 
 import pytest
 from rosbags.highlevel import AnyReader
@@ -49,11 +50,17 @@ def test_bad_override_is_a_clear_error(tmp_path, capsys):
     assert not (tmp_path / "x.mcap").exists()
 
 
+#: a lightly damped stator driven hard at its resonance with the rotor lifted off: the wave
+#: grows past the 0.1 mm bound within the millisecond
+RESONANT_RUNAWAY = ["--set", "stator.quality_factor=1e5", "--set", "drive.frequency_Hz=121425",
+                    "--set", "drive.amplitude_A_V=1000", "--set", "drive.amplitude_B_V=1000",
+                    "--set", "spring.preload_N=0"]
+
+
 def test_divergence_writes_no_log(tmp_path, capsys):
     out = tmp_path / "x.mcap"
     code = main(["simulate", "--duration", "0.001", "--out", str(out), "--quiet",
-                 "--set", "solver.steps_per_period=8", "--set", "solver.output_decimation=1",
-                 "--set", "contact.stiffness_N_m3=1e17", "--set", "contact.damping_Pa_s_m=0"])
+                 *RESONANT_RUNAWAY])
     assert code == 3
-    assert "diverged at t =" in capsys.readouterr().err
+    assert re.search(r"diverged at t = [0-9.e-]+ s: xi_. = [-0-9.e]+ m \(limit ±0.0001 m\)", capsys.readouterr().err)
     assert not out.exists()

@@ -91,6 +91,6 @@ def test_past_the_friction_capacity_the_rotor_wobbles_off_its_seat():
     stepper.set_load(LoadCommand(3e-3))
     early = stepper.advance(0.1).angular_velocity_rad_s[-1, 2]
     assert early / 0.1 == pytest.approx((3e-3 - 1.73e-3) / 6e-7, rel=0.05)
-    with pytest.raises(DivergenceError, match=r"averaged integration diverged .*tilt_[xy] = \S+ \(limit ±0.05\)"):
+    with pytest.raises(DivergenceError, match=r"averaged integration diverged .*tilt_[xy] = \S+ rad \(limit ±0.05 rad\)"):
         for _ in range(100):
             stepper.advance(0.01)

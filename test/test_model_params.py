@@ -51,7 +51,7 @@ def test_thesis_cases_follow_table_6_1():
 
 
 def test_out_of_range_names_key_value_and_range():
-    with pytest.raises(ParameterError, match=r"spring\.preload_N = -1\.0 is outside the allowed range \[0\.0, 100\.0\]"):
+    with pytest.raises(ParameterError, match=r"spring\.preload_N = -1\.0 is outside the allowed range \[0\.0, 2000\.0\]"):
         load_params(config("hdd_pull_spring"), ["spring.preload_N=-1"])
 
 

@@ -11,6 +11,7 @@ from trum_ros.analysis.spectrum import line_amplitude, line_phasor, peak_in_band
 from trum_ros.analysis.speed_torque import no_load_speed_rad_s, stall_torque_Nm, torque_at_speed
 from trum_ros.model import layout as L
 from trum_ros.model.api import DivergenceError
+from trum_ros.model.parameter import ParameterError
 from trum_ros.model.resolved import energy_balance, simulate_resolved
 from trum_ros.model.system import MotorSystem
 
@@ -205,9 +206,17 @@ def test_halving_the_step_changes_speed_ripple_and_drive_line_below_one_percent(
 # --- divergence -----------------------------------------------------------------------------
 
 def test_divergence_names_time_and_state():
-    p = params("hdd_pull_spring", "solver.steps_per_period=8", "solver.output_decimation=1",
-               "contact.stiffness_N_m3=1e17", "contact.damping_Pa_s_m=0")
-    with pytest.raises(DivergenceError, match=r"diverged at t = [0-9.e-]+ s: .*(xi_|z|nan|inf)"):
+    # a lightly damped stator driven hard at its resonance, the rotor lifted off: the wave
+    # grows past its bound
+    p = params("hdd_pull_spring", "stator.quality_factor=1e5", "drive.frequency_Hz=121425",
+               "drive.amplitude_A_V=1000", "drive.amplitude_B_V=1000", "spring.preload_N=0")
+    with pytest.raises(DivergenceError, match=r"diverged at t = [0-9.e-]+ s: xi_. = [-0-9.e]+ m \(limit ±0.0001 m\)"):
+        simulate_resolved(MotorSystem.from_params(p), 2e-3)
+
+
+def test_a_step_too_long_for_the_contact_is_refused_before_the_run():
+    p = params("hdd_pull_spring", "solver.steps_per_period=8", "contact.stiffness_N_m3=1e17")
+    with pytest.raises(ParameterError, match=r"cannot take the stator mode in contact .* raise solver.steps_per_period"):
         simulate_resolved(MotorSystem.from_params(p), 2e-3)
 
 

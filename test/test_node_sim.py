@@ -226,9 +226,9 @@ def test_command_timeout_and_demo_profile(ros, fast):
 def test_parameters_refused_while_running_taken_while_paused(ros, fast):
     sim, probe, record = fast
     preload = sim.describe_parameter("spring.preload_N")
-    assert preload.floating_point_range[0].from_value == 0.0 and preload.floating_point_range[0].to_value == 100.0
+    assert preload.floating_point_range[0].from_value == 0.0 and preload.floating_point_range[0].to_value == 2000.0
     assert "preload" in preload.description
-    assert sim.describe_parameter("contact.nodes_per_tooth").integer_range[0].to_value == 4000
+    assert sim.describe_parameter("contact.nodes_per_tooth").integer_range[0].to_value == 512
     request = SetParameters.Request(parameters=[Parameter("spring.preload_N", value=1.5).to_parameter_msg()])
     result = ros.call(probe.set_params, request).results[0]
     assert not result.successful and result.reason.startswith("spring.preload_N: taken only while paused")

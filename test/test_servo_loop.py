@@ -222,3 +222,14 @@ def test_the_demo_and_the_servo_drive_at_the_configs_drive_frequency():
             assert np.all((frequencies >= 119e3) & (frequencies <= 126e3))
         else:
             assert np.all(frequencies == 119e3)
+
+
+def test_the_phase_modes_gain_is_the_default_motors():
+    """The phase mode's A is a measurement of the model: re-measured, it agrees (a changed
+    model's plant shows here as a stale gain, as it did when the contact quadrature
+    changed)."""
+    from trum_ros.servo.push_gain import phase_acceleration_rad_s2
+
+    sp = ServoParams()
+    measured = phase_acceleration_rad_s2(load_params(None, OVERRIDES)) * sp.track_per_rad
+    assert measured == pytest.approx(sp.acceleration_track_s2, rel=0.03)

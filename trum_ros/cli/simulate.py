@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import time
 from pathlib import Path
 
-from trum_ros.analysis.summary import steady_summary
+from trum_ros.analysis.summary import steady_summary, steady_window
 from trum_ros.cli.arguments import nonnegative_float, nonnegative_int, positive_float
 from trum_ros.cli.examples import Example, render_epilog
 from trum_ros.model.params import load_params, params_to_dict
@@ -51,6 +52,38 @@ def _decimation(rate_Hz: float, sample_rate_Hz: float) -> int:
     return max(1, int(round(sample_rate_Hz / rate_Hz)))
 
 
+#: what the summary's efficiency is (``--json`` carries it with the value)
+EFFICIENCY_DEFINITION = ("shaft power / electrical input power over the steady window, while motoring (both "
+                         "positive; null otherwise); shaft power = the work per second against the torques about "
+                         "the spin axis (load.torque_z_Nm and, at a prescribed spin, the holding torque); the "
+                         "lateral forces' and tilting torques' work is not output")
+
+
+def _motoring_efficiency(steady: dict, traj, params) -> None:
+    """Add ``shaft_power_W`` and the definition to ``steady`` and set its ``efficiency`` as
+    :data:`EFFICIENCY_DEFINITION` says (None unless motoring)."""
+    w = steady_window(traj, params.solver.steady_window_fraction)
+    lateral = (w.velocity_m_s[:, 0] * params.load.force_x_N + w.velocity_m_s[:, 1] * params.load.force_y_N
+               + w.angular_velocity_rad_s[:, 0] * params.load.bias_torque_x_Nm
+               + w.angular_velocity_rad_s[:, 1] * params.load.bias_torque_y_Nm)
+    shaft = float((w.output_power_W + lateral).mean())
+    p_in = steady["input_power_W"]
+    steady["shaft_power_W"] = shaft
+    steady["efficiency"] = shaft / p_in if p_in > 0 and shaft >= 0 else None
+    steady["efficiency_definition"] = EFFICIENCY_DEFINITION
+
+
+def _finite_or_null(value):
+    """``value`` with every non-finite float (NaN, ±inf) as None: strict JSON has no NaN."""
+    if isinstance(value, dict):
+        return {k: _finite_or_null(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_finite_or_null(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
 def run(args: argparse.Namespace) -> int:
     from trum_ros.io.trajectory_log import write_trajectory
 
@@ -79,8 +112,9 @@ def run(args: argparse.Namespace) -> int:
         "steady_window_fraction": params.solver.steady_window_fraction,
         "steady": steady_summary(traj, params.solver.steady_window_fraction, params.rotor.com_height_m),
     }
+    _motoring_efficiency(summary["steady"], traj, params)
     if args.json:
-        print(json.dumps(summary, indent=2))
+        print(json.dumps(_finite_or_null(summary), indent=2, allow_nan=False))
     else:
         s = summary["steady"]
         print(f"wrote {args.out}: {traj.t_s[-1] * 1e3:.2f} ms simulated by the {args.model} model "

@@ -9,9 +9,11 @@ range. ``--set KEY=VALUE`` overrides use dotted keys, e.g. ``spring.preload_N=1.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 from dataclasses import dataclass, field
+from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
@@ -59,13 +61,14 @@ class StatorParams:
                                 source="Table 4.2, PIC181 c^E")
     piezo_c44_Pa: float = param(2.83e10, 1e8, 1e12, description="PZT shear stiffness c44 at constant field",
                                 source="Table 4.2, PIC181 c^E")
-    piezo_d31_C_N: float = param(-1.2e-10, -1e-8, 1e-8,
+    piezo_d31_C_N: float = param(-1.2e-10, -3e-9, 3e-9,
                                  description="PZT piezoelectric charge constant d31 (in-plane strain per field "
                                              "across the thickness)", source="Table 4.2, PIC181 d")
-    piezo_d33_C_N: float = param(2.65e-10, -1e-8, 1e-8,
+    piezo_d33_C_N: float = param(2.65e-10, -3e-9, 3e-9,
                                  description="PZT piezoelectric charge constant d33 (thickness strain per field "
                                              "across the thickness)", source="Table 4.2, PIC181 d")
-    piezo_d15_C_N: float = param(4.75e-10, -1e-8, 1e-8, description="PZT piezoelectric charge constant d15 (shear)",
+    piezo_d15_C_N: float = param(4.75e-10, -5e-9, 5e-9, description="PZT piezoelectric charge constant d15 (shear; "
+                                                                     "the range: up to a PMN-PT crystal's, as d31, d33)",
                                  source="Table 4.2, PIC181 d")
     piezo_eps11_rel: float = param(1500.0, 1.0, 1e5, unit="1",
                                    description="PZT relative permittivity ε11 at constant stress",
@@ -106,7 +109,8 @@ class StatorParams:
 class TeethParams:
     """Teeth on the top face of the substrate, tips shaped by the surface function (5.50)."""
 
-    count: int = param(36, 1, 1000, unit="1", description="number of evenly spaced teeth N",
+    count: int = param(36, 3, 1000, unit="1", description="number of evenly spaced teeth N (at least 3, the "
+                                                          "fewest a rotor rests on without tipping over)",
                        source="assumed: the thesis gives no tooth count; 36 ≫ n + 1 keeps the perfect motor free "
                               "of a drive line")
     height_m: float = param(
@@ -119,8 +123,10 @@ class TeethParams:
                                   source="assumed: teeth on the outer rim of the stator")
     outer_radius_m: float = param(6.5e-3, 1e-4, 0.2, description="outer radius of the teeth",
                                   source="assumed: teeth reach the stator rim")
-    height_error_rms_m: float = param(0.0, 0.0, 1e-5, description="rms of a random per-tooth height error "
-                                                                  "(an imperfection)",
+    height_error_rms_m: float = param(0.0, 0.0, 5e-6, description="rms of a random per-tooth height error "
+                                                                  "(an imperfection; up to 5 µm, several wave "
+                                                                  "amplitudes: beyond, the rotor rocks off the "
+                                                                  "tallest teeth and tips over)",
                                       source="the perfect motor",
                                       plausible=Plausible(0.0, 100e-9, "lapped tips are flat to ≈ 0.1–1 µm; the "
                                                                        "friction layer wears in to them, leaving a "
@@ -140,10 +146,11 @@ class RotorParams:
 
     mass_kg: float = param(3.0e-3, 1e-6, 10.0, description="mass of the rotor with the actuator arm",
                            source="section 4.4: HDD actuator mass 3 g")
-    inertia_axial_kg_m2: float = param(600e-9, 1e-12, 1.0, description="moment of inertia about the spin axis",
+    inertia_axial_kg_m2: float = param(600e-9, 1e-10, 1.0, description="moment of inertia about the spin axis "
+                                                                       "(from 1e-10: a millimetre rotor's)",
                                        source="section 4.4: 600 g·mm²")
     inertia_tilt_kg_m2: float = param(
-        300e-9, 1e-12, 1.0, description="moment of inertia about a diameter (tilt)",
+        300e-9, 1e-10, 1.0, description="moment of inertia about a diameter (tilt) (from 1e-10: a millimetre rotor's)",
         source="assumed: flat axisymmetric rotor+arm, perpendicular-axis theorem I_tilt = I_axial/2",
         plausible=Plausible(200e-9, 450e-9, "a flat body has I_x + I_y = I_axial; the arm makes the two unequal "
                                             "(the model takes one): 1/3 to 3/4 of I_axial"))
@@ -158,8 +165,9 @@ class RotorParams:
         5.75e-3, 0.0, 0.2, description="radius where a conical or curved face touches the undeformed tooth tips",
         source="assumed: the middle of the teeth")
     face_curvature_1_m: float = param(
-        0.0, -1e4, 1e4, description="quadratic profile term c of the face, z = c·(r − r_ref)² (any surface of "
-                                    "revolution to second order)", source="assumed flat")
+        0.0, -1e3, 1e3, description="quadratic profile term c of the face, z = c·(r − r_ref)² (any surface of "
+                                    "revolution to second order; |c| up to 1000 1/m, the range both models are "
+                                    "run over)", source="assumed flat")
     arm_length_m: float = param(20e-3, 1e-4, 1.0, description="moment arm from the motor axis to the arm tip",
                                 source="chapter 6: nominal 20 mm")
 
@@ -182,7 +190,8 @@ class SpringParams:
                                  source="assumed: light structural damping",
                                  plausible=Plausible(0.005, 0.1, "a steel flexure alone 0.1–1 %; its clamps, the "
                                                                  "arm's pivot and air add up to a few %"))
-    preload_N: float = param(1.0, 0.0, 100.0, description="axial force pressing the rotor onto the teeth",
+    preload_N: float = param(1.0, 0.0, 2000.0, description="axial force pressing the rotor onto the teeth (up to "
+                                                         "the hundreds of newtons of a 60–100 mm motor)",
                              source="design brief: 1 N preload")
 
 
@@ -225,7 +234,10 @@ class ContactParams:
                                   source="assumed: E/t of a friction layer, E = 0.2 GPa, t = 0.1 mm",
                                   plausible=Plausible(5e11, 2e13, "E/t of polymer friction layers: E 0.1–2 GPa, "
                                                                   "t 0.1–0.2 mm"))
-    damping_Pa_s_m: float = param(2.0e5, 0.0, 1e12, description="c_V: contact pressure per penetration rate (5.63)",
+    damping_Pa_s_m: float = param(2.0e5, 0.0, 1e8, description="c_V: contact pressure per penetration rate (5.63; "
+                                                                "up to 1e8, a damping time c_V/k_R of 50 µs at the "
+                                                                "default k_R: stiffer damping makes the averaged "
+                                                                "model's step underflow)",
                                   source="assumed: a contact damping time c_V/k_R = 0.1 µs (≈ 1/80 wave period)",
                                   plausible=Plausible(5e4, 2e6, "c_V = η·k_R/ω: polymer loss factors η 0.02–0.2 "
                                                                 "between the 25 kHz contact modes and the 120 kHz "
@@ -235,10 +247,13 @@ class ContactParams:
     slip_regularization_m_s: float = param(
         2.0e-3, 1e-6, 1.0, description="slip speed over which the Coulomb friction's sign is smoothed",
         source="assumed: < 1 % of the crest speed; step-refinement tests show it converged")
-    nodes_radial: int = param(3, 1, 400, unit="1", description="contact nodes across each tooth (radially)",
+    nodes_radial: int = param(3, 1, 64, unit="1", description="contact nodes across each tooth (radially; up to "
+                                                             "64: with nodes_per_tooth the thesis's 40,000 nodes "
+                                                             "in all fit)",
                               source="assumed (thesis: 40,000 nodes in all)")
-    nodes_per_tooth: int = param(8, 1, 4000, unit="1",
-                                 description="contact nodes along each tooth (circumferentially), resolved model",
+    nodes_per_tooth: int = param(8, 1, 512, unit="1",
+                                 description="contact nodes along each tooth (circumferentially), resolved model "
+                                             "(up to 512)",
                                  source="assumed (thesis: 40,000 nodes in all)")
 
 
@@ -254,7 +269,7 @@ class DriveParams:
                              description="phase φ of B relative to A; its sign sets the direction",
                              source="90° apart: a pure travelling wave (3.5)")
     frequency_Hz: float = param(
-        121.0e3, 1.0, 1e7, description="drive frequency of both phases",
+        121.0e3, 1e3, 1e6, description="drive frequency of both phases (1 kHz–1 MHz: every TRUM's drive)",
         source="assumed: just below the (0,4) resonance (121.4 kHz free, ≈122 kHz in contact), as the thesis "
                "drives at 119 kHz below its 122.5 kHz mode (Tables 4.3, 6.2)")
 
@@ -263,25 +278,32 @@ class DriveParams:
 class LoadParams:
     """External wrench on the rotor in the stator frame (a brake on a +z spin has torque_z < 0)."""
 
-    torque_z_Nm: float = param(0.0, -1.0, 1.0, description="external torque about the spin axis", source="no load")
-    bias_torque_x_Nm: float = param(0.0, -1.0, 1.0, description="constant external torque about x (tilting)",
+    torque_z_Nm: float = param(0.0, -20.0, 20.0, description="external torque about the spin axis (up to the "
+                                                              "several N·m of a 100 mm motor's stall torque)",
+                               source="no load")
+    bias_torque_x_Nm: float = param(0.0, -20.0, 20.0, description="constant external torque about x (tilting)",
                                     source="none (Table 6.1 cases 3 and 4 have one)")
-    bias_torque_y_Nm: float = param(0.0, -1.0, 1.0, description="constant external torque about y (tilting)",
+    bias_torque_y_Nm: float = param(0.0, -20.0, 20.0, description="constant external torque about y (tilting)",
                                     source="none (Table 6.1 cases 3 and 4 have one)")
-    force_x_N: float = param(0.0, -100.0, 100.0, description="external lateral force along x", source="no load")
-    force_y_N: float = param(0.0, -100.0, 100.0, description="external lateral force along y", source="no load")
+    force_x_N: float = param(0.0, -2000.0, 2000.0, description="external lateral force along x", source="no load")
+    force_y_N: float = param(0.0, -2000.0, 2000.0, description="external lateral force along y", source="no load")
 
 
 @dataclass
 class ImperfectionParams:
     """Assembly imperfections (chapter 6): each is zero for the perfect motor."""
 
-    initial_tilt_x_rad: float = param(0.0, -0.01, 0.01, description="rotor tilt about x at t = 0",
+    initial_tilt_x_rad: float = param(0.0, -1e-3, 1e-3, description="rotor tilt about x at t = 0 (up to 1 mrad: "
+                                                                     "a rotor released more tilted slams onto the "
+                                                                     "teeth, which neither model follows)",
                                       source="the perfect motor (chapter 6's cases: 1e-5 rad)")
-    initial_tilt_y_rad: float = param(0.0, -0.01, 0.01, description="rotor tilt about y at t = 0",
+    initial_tilt_y_rad: float = param(0.0, -1e-3, 1e-3, description="rotor tilt about y at t = 0 (up to 1 mrad, "
+                                                                     "as initial_tilt_x_rad)",
                                       source="the perfect motor (chapter 6's cases: 1e-5 rad)")
     radial_misalignment_m: float = param(
-        0.0, -1e-3, 1e-3, description="offset of the spring's anchor along x: the rotor axis off the stator axis",
+        0.0, -1e-2, 1e-2, description="offset of the spring's anchor along x: the rotor axis off the stator axis "
+                                      "(with the lateral loads' deflection at most half the lateral bound, which "
+                                      "scales with the stator: 0.5 mm on a 6.5 mm stator)",
         source="the perfect motor",
         plausible=Plausible(0.0, 5e-6, "shaft-to-bore fits of a precision assembly: a few µm"))
     axial_clearance_m: float = param(0.0, 0.0, 1e-4, description="free play of the axial spring (the preload "
@@ -325,16 +347,20 @@ class AveragedParams:
                     "layer) while the rotor moves laterally or in tilt: a step that does not resolve a lightly "
                     "damped mode damps it, and would suppress a growing tilt",
         source="measured: see docs/numerics.md")
-    tolerance: float = param(1e-2, 1e-8, 1.0, unit="1",
+    tolerance: float = param(1e-2, 1e-5, 1.0, unit="1",
                              description="local error per step (of the embedded first-order solution) as a "
-                                         "fraction of each state's natural scale",
+                                         "fraction of each state's natural scale (from 1e-5: tighter, the step "
+                                         "meets its 1 ns floor on the contact's stiff modes)",
                              source="measured: see docs/numerics.md")
-    nodes_per_tooth: int = param(1, 1, 4000, unit="1",
+    nodes_per_tooth: int = param(1, 1, 64, unit="1",
                                  description="circumferential contact nodes per tooth of the period averages "
-                                             "(radially: contact.nodes_radial)",
+                                             "(radially: contact.nodes_radial; up to 64: 1 and 8 agree to 1e-5)",
                                  source="measured: see docs/numerics.md")
-    arc_points: int = param(6, 2, 64, unit="1", description="Gauss points over each contact arc",
-                            source="measured: see docs/numerics.md")
+    arc_points: int = param(0, 0, 64, unit="1",
+                            description="Gauss points on each panel of a contact arc (the arc cut at the stick "
+                                        "points and where the pressure ends); 0: chosen by the model from an "
+                                        "error estimate at the running motor",
+                            source="0: chosen by the model (see docs/numerics.md)")
     output_rate_Hz: float = param(500e3, 1e3, 1e7, description="output samples per second",
                                   source="assumed: > 2× the drive frequency keeps the rebuilt drive line")
 
@@ -386,11 +412,25 @@ def _check_consistency(p: ModelParams) -> None:
         raise ParameterError(
             f"teeth.inner_radius_m = {t.inner_radius_m}, teeth.outer_radius_m = {t.outer_radius_m} must satisfy "
             f"stator.inner_radius_m <= inner < outer <= stator.outer_radius_m = {s.outer_radius_m}")
+    if not (s.piezo_c11_Pa > abs(s.piezo_c12_Pa) and s.piezo_c33_Pa * (s.piezo_c11_Pa + s.piezo_c12_Pa)
+            > 2 * s.piezo_c13_Pa ** 2):
+        raise ParameterError(f"stator.piezo_c11_Pa, c12, c13, c33 = {s.piezo_c11_Pa:g}, {s.piezo_c12_Pa:g}, "
+                             f"{s.piezo_c13_Pa:g}, {s.piezo_c33_Pa:g} are not a stable material (needs c11 > |c12| "
+                             f"and c33·(c11 + c12) > 2·c13²)")
     if t.height_errors_m and len(t.height_errors_m) != t.count:
         raise ParameterError(f"teeth.height_errors_m has {len(t.height_errors_m)} entries; teeth.count = {t.count}")
     if s.modal_frequency_Hz > 0 and (s.modal_mass_kg <= 0 or s.capacitance_F <= 0 or s.coupling_N_V == 0):
         raise ParameterError("stator.modal_frequency_Hz > 0 needs stator.modal_mass_kg > 0, stator.coupling_N_V != 0 "
                              "and stator.capacitance_F > 0")
+    stiffnesses = ("axial_stiffness_N_m", "radial_stiffness_N_m", "angular_stiffness_Nm_rad")
+    for name in stiffnesses:
+        value = getattr(p.spring, name)
+        if -1.0 < value < 0.0:
+            raise ParameterError(f"spring.{name} = {value!r} must be -1 (the preset's) or >= 0")
+    missing = [name for name in stiffnesses if getattr(p.spring, name) < 0.0]
+    if p.spring.preset == "custom" and missing:
+        raise ParameterError(f"spring.preset = custom needs spring.{missing[0]} (and every stiffness) given >= 0; "
+                             f"it is -1 (the preset's)")
     if p.solver.output_decimation > p.solver.steps_per_period * 1_000_000:
         raise ParameterError(f"solver.output_decimation = {p.solver.output_decimation} is absurdly large")
 
@@ -438,14 +478,21 @@ def load_params(path: str | Path | None = None, overrides: list[str] | None = No
         path = config_path("hdd_pull_spring.yaml")
     path = Path(path)
     try:
-        data = yaml.safe_load(path.read_text()) or {}
+        data = _parsed_yaml(path, path.stat().st_mtime_ns)
     except yaml.YAMLError as exc:
         raise ParameterError(f"{path}: malformed YAML: {exc}") from None
     except OSError as exc:
         raise ParameterError(f"{path}: cannot read: {exc.strerror}") from None
     if not isinstance(data, dict):
         raise ParameterError(f"{path}: top level must be a mapping of sections")
-    return params_from_dict(apply_overrides(data, overrides or []))
+    return params_from_dict(apply_overrides(copy.deepcopy(data), overrides or []))
+
+
+@lru_cache(maxsize=32)
+def _parsed_yaml(path: Path, mtime_ns: int) -> Any:
+    """A YAML file's contents, parsed once per version of the file (the commented default
+    config takes ≈ 40 ms to parse); callers copy before changing it."""
+    return yaml.safe_load(path.read_text()) or {}
 
 
 def params_to_dict(params: ModelParams) -> dict:

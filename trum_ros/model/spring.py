@@ -18,6 +18,7 @@ import dataclasses
 import math
 from dataclasses import dataclass
 
+from trum_ros.model.parameter import ParameterError
 from trum_ros.model.params import RotorParams, SpringParams, SupportParams
 
 #: Table 4.5: axial N/m, radial N/m, angular N·m/rad.
@@ -51,8 +52,8 @@ def build_spring(spring: SpringParams, rotor: RotorParams) -> SpringModel:
     values = [explicit if explicit >= 0 else default for explicit, default in zip(
         (spring.axial_stiffness_N_m, spring.radial_stiffness_N_m, spring.angular_stiffness_Nm_rad), preset)]
     if any(math.isnan(v) for v in values):
-        raise ValueError("spring.preset = custom needs axial_stiffness_N_m, radial_stiffness_N_m and "
-                         "angular_stiffness_Nm_rad to be given (>= 0)")
+        raise ParameterError("spring.preset = custom needs spring.axial_stiffness_N_m, spring.radial_stiffness_N_m "
+                             "and spring.angular_stiffness_Nm_rad given (>= 0)")
     kz, kr, ka = values
     zeta = spring.damping_ratio
     return SpringModel(kz, kr, ka,

@@ -10,6 +10,7 @@ import numpy as np
 
 from trum_ros.model import layout as L
 from trum_ros.model.api import DriveCommand, LoadCommand
+from trum_ros.model.divergence import DEFAULT_STATOR_RADIUS_M, check_static_deflections, divergence_limits
 from trum_ros.model.params import ModelParams
 from trum_ros.model.outputs import output_columns, split_quasi_static
 from trum_ros.model.spring import SpringModel, build_spring, with_bearing
@@ -17,8 +18,9 @@ from trum_ros.model.stator import StatorModel, build_stator
 from trum_ros.model.teeth import ContactNodes, build_nodes, node_block_length
 from trum_ros.model.trajectory import Trajectory
 
-#: The run stops when the state leaves these bounds: |ξ|, lateral or axial offset, tilt.
-DIVERGENCE_LIMITS = np.array([1e-4, 1e-3, 0.05])
+#: The run stops when the state leaves these bounds: |ξ|, lateral or axial offset, tilt
+#: (the default motor's; :attr:`MotorSystem.limits` holds a motor's own).
+DIVERGENCE_LIMITS = divergence_limits(DEFAULT_STATOR_RADIUS_M)
 
 
 @dataclass
@@ -38,9 +40,16 @@ class MotorSystem:
         stator = build_stator(params.stator, params.teeth)
         spring = with_bearing(build_spring(params.spring, params.rotor), params.support, params.rotor)
         nodes = build_nodes(stator, params.teeth, params.contact)
+        check_static_deflections(params, spring.radial_stiffness_N_m, float(nodes.row("area").sum()),
+                                 divergence_limits(params.stator.outer_radius_m))
         packed = pack(params, stator, spring)
         packed[L.P_NODE_BLOCK] = node_block_length(nodes.table, stator.n)
         return cls(params, stator, spring, nodes, packed)
+
+    @property
+    def limits(self) -> np.ndarray:
+        """The bounds a run of this motor stops at (|ξ|, lateral and axial offset, tilt)."""
+        return divergence_limits(self.params.stator.outer_radius_m)
 
     @property
     def time_step_s(self) -> float:
@@ -66,8 +75,7 @@ class MotorSystem:
         contact carries the preload; initial tilt and spin from the parameters."""
         p = self.params
         y = np.zeros(L.N_STATE)
-        full_contact_area = float(self.nodes.row("area").sum())
-        sink = self.spring.preload_N / (p.contact.stiffness_N_m3 * full_contact_area)
+        sink = self.preload_sink_m()
         y[L.S_POS + 0] = p.imperfection.radial_misalignment_m
         y[L.S_POS + 2] = p.rotor.com_height_m - sink
         y[L.S_ANG + 0] = p.imperfection.initial_tilt_x_rad
@@ -75,6 +83,23 @@ class MotorSystem:
         spin = p.solver.prescribed_spin_rad_s if math.isfinite(p.solver.prescribed_spin_rad_s) else p.solver.initial_spin_rad_s
         y[L.S_OMB + 2] = spin
         return y
+
+    def preload_sink_m(self) -> float:
+        """How far the still rotor's face sinks below the tooth tips that it touches first
+        for the contact layer to carry the preload: on a flat face the preload over k_R and
+        the whole tip area; on a cone or curved face the nodes touch in turn as it sinks."""
+        P = self.packed
+        s = self.nodes.row("r") - P[L.P_RHO_REF]
+        face = P[L.P_CONE] * s + P[L.P_CURV] * s * s  # the face's height above z = −h at each node
+        order = np.argsort(face)
+        depth, area = face[order] - face[order[0]], self.nodes.row("area")[order]
+        # the layer's force k_R·Σ dA·(sink − depth) over the nodes deeper than the sink is
+        # piecewise linear in it: find the piece that carries the preload
+        kc, preload = P[L.P_K_CONTACT], self.spring.preload_N
+        carried = kc * (np.cumsum(area) * depth - np.cumsum(area * depth))  # at a sink of depth[k]
+        k = int(np.searchsorted(carried, preload, side="right")) - 1
+        touching = float(area[:k + 1].sum())
+        return float(depth[k] + (preload - carried[k]) / (kc * touching) + face[order[0]])
 
     def stored_energy_J(self, y: np.ndarray, elastic_contact_J: float) -> float:
         """Kinetic and potential energy of stator modes, rotor, spring (and bearing), crash
@@ -188,7 +213,7 @@ def face_floor_m(p: ModelParams) -> float:
     up to the divergence limit, so the band is widened by that much. A node below this
     floor cannot touch the face, which is the kernel's cheap first test.
     """
-    margin = DIVERGENCE_LIMITS[1]
+    margin = divergence_limits(p.stator.outer_radius_m)[1]
     cone, curv, ref = math.tan(p.rotor.face_cone_angle_rad), p.rotor.face_curvature_1_m, p.rotor.face_reference_radius_m
     lo, hi = max(p.teeth.inner_radius_m - margin, 0.0), p.teeth.outer_radius_m + margin
     candidates = [lo, hi]

@@ -96,10 +96,11 @@ class ServoParams:
         0.0, 0.0, 1.0, unit="1", read_only=True, description="sin φ at the smallest effort (phase mode)",
         source="assumed: the whole range of sin φ")
     acceleration_track_s2: float = param(
-        2.5e9, 1.0, 1e15, read_only=True,
+        3.48e9, 1.0, 1e15, read_only=True,
         description="A, the rotor's acceleration per unit effort at small effort (phase mode)",
-        source="measured in phase mode on the default motor: ≈ 9000 rad/s² per unit sin φ (the rotor floats "
-               "on the standing wave and the travelling part pushes it)")
+        source="measured in phase mode on the default motor by python -m trum_ros.servo.push_gain: 13 000 rad/s² "
+               "per unit sin φ about sin φ = 0 (the rotor floats on the standing wave and the travelling part "
+               "pushes it)")
     profile_acceleration_track_s2: float = param(
         4e8, 1.0, 1e15, read_only=True, description="deceleration the PTOS speed profile asks for",
         source="half the ≈ 3000 rad/s² the default motor gives at full effort (stall torque over the rotor "
@@ -190,11 +191,17 @@ class ServoParams:
 #: command answering the state at t_k arrives while [t_k, t_k + T] is already being
 #: computed, so it acts over [t_k + T, t_k + 2T]: one period of delay on top of the
 #: zero-order hold. Derived from the discrete-time loop of the linearised plant (the rotor's
-#: acceleration follows the effort as A·u, A ≈ 7800 rad/s² per unit effort measured in
-#: ``phase`` mode, through the wave envelope's ≈ 0.3 ms lag; 2 ms samples, one period of
-#: delay): ωn = 150 rad/s, ζ = 0.7 (k1 = ωn/2ζ, k2 = 2ζωn), ki = 4.5·10⁴ 1/s² (the integral's
-#: zero at ≈ 1.4·ωn) and a 2 ms lead put the slowest closed-loop pole at |z| = 0.85 per
-#: sample, the best of a grid over ωn, ζ, ki and τ. The integral is never cleared (band
+#: acceleration follows the effort as A·u through the wave envelope's ≈ 0.3 ms lag; 2 ms
+#: samples, one period of delay): ωn = 150 rad/s, ζ = 0.7 (k1 = ωn/2ζ, k2 = 2ζωn),
+#: ki = 4.5·10⁴ 1/s² (the integral's zero at ≈ 1.4·ωn) and a 2 ms lead put the slowest
+#: closed-loop pole at |z| = 0.85 per sample, the best of a grid over ωn, ζ, ki and τ. The
+#: model's plant has more lag at this loop's crossover than that double integrator (the
+#: friction's drag, ≈ 95 1/s at the hold point, and the floating rotor's height), so the loop
+#: runs below its design gain: its A is 1.45 times the measured one (``phase`` mode,
+#: 13 000 rad/s² per unit effort, :mod:`trum_ros.servo.push_gain`). Measured in-process
+#: with the delay: at the measured A a 10-track seek rings at ±20 tracks, at 1.45 times it
+#: settles on both springs (at 1.16 times, which the staircase quadrature's plant took, it
+#: does not settle within 0.1 track). The integral is never cleared (band
 #: 10⁶ tracks): at this bandwidth the standing wave's push (≈ 0.1 % effort, 7 rad/s²) would
 #: otherwise throw the head tens of tracks after every long seek, so the integral is kept as
 #: the estimate of that push; the lead-in on track 0 (the node's ``lead_s``) lets it learn
@@ -202,10 +209,11 @@ class ServoParams:
 #: pure integrator behind the delay, take k1 = 120 1/s and no speed feedback (measured
 #: in-process with the delay: 150 1/s overshoots a 10-track seek by 0.07 track, 0.5 speed
 #: feedback at 150 1/s by 0.4 track) and settle 1-, 10-, 100- and 1000-track seeks in 14,
-#: 22, 32 and 36 ms, against the phase mode's 20, 44, 68 and 102 ms; at the target the
+#: 22, 32 and 36 ms, against the phase mode's 34, 38, 56 and 92 ms; at the target the
 #: rotor stands on the teeth with the drive off, so a late state does not disturb it.
 REALTIME_GAINS = {
     "sample_rate_Hz": 500.0,
+    "acceleration_track_s2": 1.45 * ServoParams().acceleration_track_s2,
     "position_gain_1_s": 107.0,
     "speed_gain_1_s": 210.0,
     "speed_integral_gain_1_s2": 4.5e4,

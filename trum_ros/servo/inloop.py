@@ -27,7 +27,7 @@ import numpy as np
 from numba import njit
 
 from trum_ros.model.averaged.contact import reapply_inputs, rhs_averaged
-from trum_ros.model.averaged.rosenbrock import integrate_averaged
+from trum_ros.model.averaged.rosenbrock import STEP_FLOOR_S, integrate_averaged
 from trum_ros.model.averaged.samples import rebuild_samples
 from trum_ros.model.layout import P_LOAD_TZ, P_OMEGA, P_PHI, P_VA, P_VB, S_ANG
 
@@ -253,7 +253,7 @@ def run_trum(y, P, nodes, gauss_x, gauss_w, stepper_state, f0, aux0, stiff0, set
                         y[:] = states[row + written]
                         stepper_state[0] = times[row + written]
                         stepper_state[1] = next_dt
-                        return (STEP_TOO_SMALL if next_dt < 1e-9 else DIVERGED), done
+                        return (STEP_TOO_SMALL if next_dt < STEP_FLOOR_S else DIVERGED), done
                     row += written
                     if written:
                         t = times[row - 1]

@@ -27,8 +27,9 @@ import control
 import numpy as np
 
 from trum_ros.model.api import DivergenceError, LoadCommand
-from trum_ros.model.resolved.integrator import describe_divergence
-from trum_ros.model.system import DIVERGENCE_LIMITS
+from trum_ros.model.averaged.rosenbrock import STEP_FLOOR_S
+from trum_ros.model.divergence import divergence_message
+from trum_ros.model.layout import P_H_COM
 from trum_ros.servo import inloop
 from trum_ros.servo.controller import DriveMap, head_angle_rad
 from trum_ros.servo.disturbances import Disturbances, force_torque_Nm
@@ -142,7 +143,7 @@ class TrumActuator:
         a = st.params.averaged
         hold, delay = timing.hold_period_s, timing.computation_delay_s
         settings = np.array([delay, hold - delay, a.time_step_s, a.quiet_time_step_s, a.tolerance,
-                             DIVERGENCE_LIMITS[1], DIVERGENCE_LIMITS[2], a.output_rate_Hz, *st.system.output_constants,
+                             st._limits[1], st._limits[2], a.output_rate_Hz, *st.system.output_constants,
                              self.origin_rad, self.arm_length_m, float(a.rotor_steps_per_period)])
         state = np.array([st.t_s, st._next_dt, float(st._quiet), float(st._fresh), self.angle_rad, self.torque_Nm,
                           float(st._resolve)])
@@ -159,10 +160,12 @@ class TrumActuator:
         if done:
             self.drive = self.drive_map(float(loop.u[loop.samples - 1, -1]))
         if status == inloop.STEP_TOO_SMALL:
-            raise DivergenceError(f"averaged integration diverged at t = {st.t_s:.9g} s: the step fell below 1 ns; "
-                                  f"state {np.array2string(st.state[:16], precision=4)}")
+            raise DivergenceError(f"averaged integration stopped at t = {st.t_s:.9g} s: the step fell below its floor "
+                                  f"of {STEP_FLOOR_S:g} s (the compiled loop does not say which state drove it: "
+                                  f"run_sensed(..., compiled=False) names it)")
         if status == inloop.DIVERGED:
-            raise DivergenceError("averaged " + describe_divergence(st.system, st.t_s, st.state))
+            raise DivergenceError(divergence_message("averaged", st.t_s, st.state, st.system.packed[P_H_COM],
+                                                     st._limits))
 
 
 @dataclass

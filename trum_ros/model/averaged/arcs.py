@@ -4,8 +4,9 @@ Over one period the rotor is frozen (its pose and velocities are slow), so every
 node moves on a known ellipse: its height in the rotor frame is q0 + Re(C·e^{iψ}). The node
 touches the face on the arc where that height exceeds the face, found in closed form. Here:
 the ellipse, the arc's half-width (with a branch-free acos, so that loops over the nodes
-vectorise), and the cosines, sines and weights of the Gauss points over every arc or of
-equally spaced points over the whole period.
+vectorise), the arc's panels between the kinks of the contact physics (stick points, the
+end of the pressure), and the cosines, sines and weights of the Gauss points on every
+panel or of equally spaced points over the whole period.
 """
 
 from __future__ import annotations
@@ -124,22 +125,80 @@ def half_arc(q0z, amplitude, face):
     return math.acos((face - q0z) / amplitude)
 
 
+#: the most panels an arc is cut into (:func:`arc_panels`): at up to two stick points and
+#: up to two points where the layer's pressure falls to zero
+MAX_PANELS = 5
+
+
 @njit(nogil=True, error_model="numpy", inline="always")
-def fill_arcs(quad, half_arcs, gauss_x, gauss_w, mirrored):
-    """Cosines, sines and weights (``quad[0..2, g, j]``) of the Gauss points over every
-    node's arc, point by point over all nodes (the loop over the nodes vectorises; nodes
-    without an arc get unused values); mirrored offsets share one cos/sin (cos(−a) = cos a,
-    sin(−a) = −sin a exactly)."""
+def _wrapped(x):
+    """``x`` moved by whole turns into [−π, π]."""
+    return x - 2.0 * math.pi * math.floor(x / (2.0 * math.pi) + 0.5)
+
+
+@njit(nogil=True, error_model="numpy", inline="always")
+def _zeros_on_arc(a, b, d, half):
+    """The θ in (−half, half) where a + b·cos θ + d·sin θ changes sign (at most two; +inf:
+    none)."""
+    r = math.sqrt(b * b + d * d)
+    crosses = r > abs(a)
+    # with r·cos(θ − φ) = −a, φ = atan2(d, b): both angles by the branch-free acos
+    phi = math.copysign(branch_free_acos(min(max(b / r, -1.0), 1.0)), d) if r > 0.0 else 0.0
+    alpha = branch_free_acos(min(max(-a / r, -1.0), 1.0)) if r > 0.0 else 0.0
+    first, second = _wrapped(phi - alpha), _wrapped(phi + alpha)
+    first = first if crosses and -half < first < half else math.inf
+    second = second if crosses and -half < second < half else math.inf
+    return first, second
+
+
+@njit(nogil=True, inline="always")
+def _ordered(a, b):
+    return (a, b) if a <= b else (b, a)
+
+
+@njit(nogil=True, error_model="numpy", inline="always")
+def arc_panels(half, stick, press):
+    """The arc [−half, half] cut where the integrand has a kink, as :data:`MAX_PANELS`
+    panels (centre, half-width), in order of θ, empty ones (half-width 0) last.
+
+    The kinks: where the circumferential slip ``stick`` = (a, b, d) changes sign (the
+    friction turns over within the slip regularisation) and where the pressure ``press``
+    = (a, b, d) falls to zero (the layer stops pushing before the node leaves the face),
+    each a + b·cos θ + d·sin θ. Gauss points on the panels between them integrate a smooth
+    integrand: the sums follow the state smoothly instead of in steps as a kink crosses
+    a fixed point. ``half`` of a whole-period node: no panels (all empty)."""
+    if half == WHOLE_PERIOD or half == NO_CONTACT:
+        return (0.0, 0.0), (0.0, 0.0), (0.0, 0.0), (0.0, 0.0), (0.0, 0.0)
+    s1, s2 = _zeros_on_arc(stick[0], stick[1], stick[2], half)
+    p1, p2 = _zeros_on_arc(press[0], press[1], press[2], half)
+    # a sorting network of four (the absent ones, +inf, sort last)
+    s1, s2 = _ordered(s1, s2)
+    p1, p2 = _ordered(p1, p2)
+    e1, e3 = _ordered(s1, p1)
+    e2, e4 = _ordered(s2, p2)
+    e2, e3 = _ordered(e2, e3)
+    e1, e2, e3, e4 = min(e1, half), min(e2, half), min(e3, half), min(e4, half)
+    edges = (-half, e1, e2, e3, e4, half)
+    return (
+        (0.5 * (edges[0] + edges[1]), 0.5 * (edges[1] - edges[0])),
+        (0.5 * (edges[1] + edges[2]), 0.5 * (edges[2] - edges[1])),
+        (0.5 * (edges[2] + edges[3]), 0.5 * (edges[3] - edges[2])),
+        (0.5 * (edges[3] + edges[4]), 0.5 * (edges[4] - edges[3])),
+        (0.5 * (edges[4] + edges[5]), 0.5 * (edges[5] - edges[4])),
+    )
+
+
+@njit(nogil=True, error_model="numpy", inline="always")
+def fill_panels(quad, col, panels, gauss_x, gauss_w):
+    """Cosines, sines and weights (``quad[0..2, k·n + g, col]``) of the ``n`` Gauss points
+    on each of the :func:`arc_panels` ``panels`` of one node's arc."""
     n = gauss_x.shape[0]
-    for g in range((n + 1) // 2 if mirrored else n):
-        m = n - 1 - g
-        for j in range(half_arcs.shape[0]):
-            c, s = cos_sin(half_arcs[j] * gauss_x[g])
-            if mirrored:
-                quad[0, m, j], quad[1, m, j] = c, -s
-                quad[2, m, j] = half_arcs[j] * gauss_w[m] / (2.0 * math.pi)
-            quad[0, g, j], quad[1, g, j] = c, s
-            quad[2, g, j] = half_arcs[j] * gauss_w[g] / (2.0 * math.pi)
+    for k in range(MAX_PANELS):
+        mid, width = panels[k]
+        for g in range(n):
+            c, s = cos_sin(mid + width * gauss_x[g])
+            quad[0, k * n + g, col], quad[1, k * n + g, col] = c, s
+            quad[2, k * n + g, col] = width * gauss_w[g] / (2.0 * math.pi)
 
 
 @njit(nogil=True, error_model="numpy", inline="always")

@@ -23,14 +23,16 @@ import math
 import numpy as np
 from numba import njit
 
-from trum_ros.model.averaged.arcs import NO_CONTACT, WHOLE_PERIOD, fill_arcs, fill_period, half_arc, node_ellipse
-from trum_ros.model.averaged.flat_face import flat_face_means
+from trum_ros.model.averaged.arcs import (
+    MAX_PANELS, NO_CONTACT, WHOLE_PERIOD, arc_panels, fill_panels, fill_period, half_arc, node_ellipse,
+)
+from trum_ros.model.averaged.flat_face import flat_face_means, flat_motion
 from trum_ros.model.averaged.linearisation import linearise_node
 from trum_ros.model.contact_layer import node_contact
 from trum_ros.model.layout import (
     AA_CONTACTS, AA_ELASTIC, AA_FORCE, AA_FORCE_H1, AA_HOLD_TORQUE, AA_MOMENT, AA_MOMENT_H1,
-    AA_QMODAL, P_CONE, P_COUPLING, P_CURV, P_MODAL_C, P_MODAL_K, P_MODAL_M, P_OMEGA, P_PHI,
-    P_VA, P_VB, S_D_CONTACT, S_D_FRICTION, S_D_MODAL, S_E_DRIVE, S_PHASE, S_POS, S_VEL, S_XI,
+    AA_QMODAL, P_C_CONTACT, P_CONE, P_COUPLING, P_CURV, P_H_COM, P_K_CONTACT, P_MODAL_C, P_MODAL_K,
+    P_MODAL_M, P_OMEGA, P_PHI, P_VA, P_VB, S_D_CONTACT, S_D_FRICTION, S_D_MODAL, S_E_DRIVE, S_PHASE, S_POS, S_VEL, S_XI,
     S_XID,
 )
 from trum_ros.model.rotor_dynamics import rotor_pose, rotor_rates
@@ -57,6 +59,8 @@ def _general_arc(quad, col, count, q0x, q0y, q0z, Qx, Qy, amplitude, Ur, Ui, dA,
     gn0 = gn1 = gn2 = gl0 = gl1 = gl2 = 0.0
     for g in range(count):
         co, so, weight = quad[0, g, col], quad[1, g, col], quad[2, g, col]
+        if weight == 0.0:
+            continue  # a point of an empty panel
         qx = q0x + (Qx.real * co - Qx.imag * so)
         qy = q0y + (Qy.real * co - Qy.imag * so)
         qz = q0z + amplitude * co
@@ -119,22 +123,19 @@ def _contact_means(y, P, nodes, gauss_x, gauss_w, curved, stiff):
     Rm, w0, w1, w2 = rotor_pose(y)
     w = (w0, w1, w2)
     R00, R01, R02, R10, R11, R12, R20, R21, R22 = Rm
+    h, kc, cv = P[P_H_COM], P[P_K_CONTACT], P[P_C_CONTACT]
     n_nodes, n_gauss = nodes.shape[1], gauss_x.shape[0]
     n_full = 2 * n_gauss
-    # first every node's arc, then the quadrature points of all arcs at once (the costly
-    # cos/sin vectorise over the nodes), the whole period's in the last column
+    # first every node's arc and the whole period's points (in the last column); each arc's
+    # points on its panels with the node, below
     half_arcs = np.empty(n_nodes)
-    quad = np.empty((3, n_full, n_nodes + 1))
+    n_arc = MAX_PANELS * n_gauss
+    quad = np.empty((3, max(n_arc, n_full), n_nodes + 1))
     whole = False
     for j in range(n_nodes):
         q0x, q0y, q0z, C, Qzr, Qzi, face = node_ellipse(nodes, j, xar, xai, xbr, xbi, X0, X1, X2, Rm, P, curved)
         half_arcs[j] = half_arc(q0z, math.sqrt(Qzr * Qzr + Qzi * Qzi), face)
         whole = whole or half_arcs[j] == WHOLE_PERIOD
-    mirrored = True
-    for g in range(n_gauss):
-        if gauss_x[n_gauss - 1 - g] != -gauss_x[g]:
-            mirrored = False
-    fill_arcs(quad, half_arcs, gauss_x, gauss_w, mirrored)
     if whole:
         fill_period(quad, n_nodes, n_full)
 
@@ -156,7 +157,6 @@ def _contact_means(y, P, nodes, gauss_x, gauss_w, curved, stiff):
         # e^{iψ} at the highest point of the ellipse: θ counts from there on the arc and over
         # the whole period alike
         top = complex(Qzr / amplitude, -Qzi / amplitude) if amplitude > 0.0 else complex(1.0, 0.0)
-        col, count = (n_nodes, n_full) if half_arcs[j] == WHOLE_PERIOD else (j, n_gauss)
         dA = nodes[8, j]
         # On the arc, e^{iψ} = top·e^{iθ}: each coordinate is q0 + Re(Q'·e^{iθ}) with Q' = Q·top
         # (for the height, Q'z = |Qz|), each stator velocity −ω·Im(C'·e^{iθ}) with C' = C·top.
@@ -165,6 +165,18 @@ def _contact_means(y, P, nodes, gauss_x, gauss_w, curved, stiff):
         Ux, Uy, Uz = complex(Cxr, Cxi) * top, complex(Cyr, Cyi) * top, complex(Czr, Czi) * top
         Ur = (-omega * Ux.real, -omega * Uy.real, -omega * Uz.real)
         Ui = (-omega * Ux.imag, -omega * Uy.imag, -omega * Uz.imag)
+        if half_arcs[j] == WHOLE_PERIOD:
+            col, count = n_nodes, n_full
+        else:
+            # the arc's panels as the flat face's (on a curved face the kinks lie near them)
+            _, _, _, d0, dc, ds, t0, tc, ts = flat_motion(q0x, q0y, Qx.real, Qx.imag, Qy.real, Qy.imag, Ur, Ui, Rm,
+                                                          V, w, h)
+            ct, st = nodes[1, j], nodes[2, j]
+            panels = arc_panels(half_arcs[j], (-st * t0[0] + ct * t0[1], -st * tc[0] + ct * tc[1],
+                                               -st * ts[0] + ct * ts[1]),
+                                (kc * (q0z - face) + cv * d0, kc * amplitude + cv * dc, cv * ds))
+            fill_panels(quad, j, panels, gauss_x, gauss_w)
+            col, count = j, n_arc
         sums = _general_arc(quad, col, count, q0x, q0y, q0z, Qx, Qy, amplitude, Ur, Ui, dA, Rm, V, w, P, curved, linearise)
         force, moment, force_h1, moment_h1, energies, moments, normal, lever = sums
         ct, st, sn, cn = nodes[1, j], nodes[2, j], nodes[3, j], nodes[4, j]

@@ -15,7 +15,9 @@ import math
 import numpy as np
 from numba import njit
 
-from trum_ros.model.averaged.arcs import NO_CONTACT, WHOLE_PERIOD, branch_free_acos, cos_sin, node_ellipse_from_columns
+from trum_ros.model.averaged.arcs import (
+    MAX_PANELS, NO_CONTACT, WHOLE_PERIOD, arc_panels, branch_free_acos, cos_sin, node_ellipse_from_columns,
+)
 from trum_ros.model.averaged.linearisation import N_COORDS, STIFF_SLIP_LATERAL
 from trum_ros.model.layout import (
     P_C_CONTACT, P_H_COM, P_K_CONTACT, P_MU, P_OMEGA, P_SLIP_REG, S_POS, S_VEL, S_XI, S_XID,
@@ -57,6 +59,29 @@ def _weighted_force(n, t0, tc, ts, N, T, Tc, Ts):
             N * n[2] + T * t0[2] + Tc * tc[2] + Ts * ts[2])
 
 
+@njit(nogil=True, inline="always")
+def flat_motion(q0x, q0y, Qxr, Qxi, Qyr, Qyi, Ur, Ui, Rm, V, w, h):
+    """A node's lever and relative motion on the flat face, affine in (c, s) = (cos θ, sin θ)
+    over the period: the lever l = L0 + Lc·c + Ls·s, the normal approach v·n = d0 + dc·c +
+    ds·s and the tangential slip t0 + tc·c + ts·s of the relative velocity v = V + ω × l −
+    vs (stator frame; the node in the rotor frame q0 + Re(Q·e^{iθ}), its stator velocity
+    Ur·sin θ + Ui·cos θ). Returns (L0, Lc, Ls, d0, dc, ds, t0, tc, ts)."""
+    R00, R01, R02, R10, R11, R12, R20, R21, R22 = Rm
+    n = (-R02, -R12, -R22)
+    # lever l = R·(qx, qy, −h) = L0 + Lc·c + Ls·s
+    L0 = (R00 * q0x + R01 * q0y - h * R02, R10 * q0x + R11 * q0y - h * R12, R20 * q0x + R21 * q0y - h * R22)
+    Lc = (R00 * Qxr + R01 * Qyr, R10 * Qxr + R11 * Qyr, R20 * Qxr + R21 * Qyr)
+    Ls = (-(R00 * Qxi + R01 * Qyi), -(R10 * Qxi + R11 * Qyi), -(R20 * Qxi + R21 * Qyi))
+    # relative velocity v = V + ω × l − vs, split into normal approach and tangential slip
+    wL = _cross(w, L0)
+    d0, t0 = _normal_split((V[0] + wL[0], V[1] + wL[1], V[2] + wL[2]), n)
+    wL = _cross(w, Lc)
+    dc, tc = _normal_split((wL[0] - Ui[0], wL[1] - Ui[1], wL[2] - Ui[2]), n)
+    wL = _cross(w, Ls)
+    ds, ts = _normal_split((wL[0] - Ur[0], wL[1] - Ur[1], wL[2] - Ur[2]), n)
+    return L0, Lc, Ls, d0, dc, ds, t0, tc, ts
+
+
 #: rows of the flat face's per-node work array (:func:`flat_face_means`): a structure of arrays,
 #: one row per quantity and one column per node, so that the loops over the nodes vectorise.
 #: Set-up (affine in c = cos θ, s = sin θ): the height q0z + amplitude·c, the normal approach
@@ -77,7 +102,9 @@ _W_FORCE, _W_MOMENT, _W_ENERGY, _W_QA, _W_QB, _W_FH, _W_MH = 54, 57, 60, 64, 66,
 _W_NODE = 80
 #: the node's terms of the linearisation (:func:`_linearise_terms`)
 _W_STIFF, _N_TERMS = 90, 60
-_N_WORK = 150
+#: the arc's panels (:func:`~trum_ros.model.averaged.arcs.arc_panels`): centre and half-width of each
+_W_PANEL = 150
+_N_WORK = _W_PANEL + 2 * MAX_PANELS
 #: nodes per block of the work array (``work[b, row, l]`` holds node ``_LANES·b + l``): the
 #: rows of a block lie at fixed distances, so the vectoriser needs no runtime alias checks
 #: between them; the last block is padded with copies of the last node
@@ -309,6 +336,7 @@ def flat_face_means(y, P, nodes, gauss_x, gauss_w, stiff):
     for j in range(m, _LANES * m_blocks):
         _move_node(work, (m - 1) // _LANES, (m - 1) % _LANES, j // _LANES, j % _LANES)
     n_blocks = m_blocks
+    used = 0  # the panels that any node's arc has
     for b in range(n_blocks):
       for l in range(_LANES):
         q0x, q0y, q0z, C, Qzr, Qzi = node_ellipse_from_columns(
@@ -331,17 +359,14 @@ def flat_face_means(y, P, nodes, gauss_x, gauss_w, stiff):
         Qyr, Qyi = ar * tr - ai * ti, ar * ti + ai * tr
         Ur = (-omega * (Cxr * tr - Cxi * ti), -omega * (Cyr * tr - Cyi * ti), -omega * (Czr * tr - Czi * ti))
         Ui = (-omega * (Cxr * ti + Cxi * tr), -omega * (Cyr * ti + Cyi * tr), -omega * (Czr * ti + Czi * tr))
-        # lever l = R·(qx, qy, −h) = L0 + Lc·c + Ls·s
-        L0 = (R00 * q0x + R01 * q0y - h * R02, R10 * q0x + R11 * q0y - h * R12, R20 * q0x + R21 * q0y - h * R22)
-        Lc = (R00 * Qxr + R01 * Qyr, R10 * Qxr + R11 * Qyr, R20 * Qxr + R21 * Qyr)
-        Ls = (-(R00 * Qxi + R01 * Qyi), -(R10 * Qxi + R11 * Qyi), -(R20 * Qxi + R21 * Qyi))
-        # relative velocity v = V + ω × l − vs, split into normal approach and tangential slip
-        wL = _cross(w, L0)
-        d0, t0 = _normal_split((V0 + wL[0], V1 + wL[1], V2 + wL[2]), n)
-        wL = _cross(w, Lc)
-        dc, tc = _normal_split((wL[0] - Ui[0], wL[1] - Ui[1], wL[2] - Ui[2]), n)
-        wL = _cross(w, Ls)
-        ds, ts = _normal_split((wL[0] - Ur[0], wL[1] - Ur[1], wL[2] - Ur[2]), n)
+        L0, Lc, Ls, d0, dc, ds, t0, tc, ts = flat_motion(q0x, q0y, Qxr, Qxi, Qyr, Qyi, Ur, Ui, Rm, (V0, V1, V2), w, h)
+        # the panels of the arc: cut where the circumferential slip turns and the pressure ends
+        ct, st = work[b, _W_NODE + 1, l], work[b, _W_NODE + 2, l]
+        panels = arc_panels(work[b, _W_HALF, l], (-st * t0[0] + ct * t0[1], -st * tc[0] + ct * tc[1],
+                                                  -st * ts[0] + ct * ts[1]),
+                            (kc * (q0z + h) + cv * d0, kc * amplitude + cv * dc, cv * ds))
+        for k in range(MAX_PANELS):
+            work[b, _W_PANEL + 2 * k, l], work[b, _W_PANEL + 2 * k + 1, l] = panels[k]
         work[b, _W_D, l], work[b, _W_D + 1, l], work[b, _W_D + 2, l] = d0, dc, ds
         work[b, _W_TOP, l], work[b, _W_TOP + 1, l] = tr, ti
         for k in range(3):
@@ -350,23 +375,25 @@ def flat_face_means(y, P, nodes, gauss_x, gauss_w, stiff):
     whole = False
     for j in range(m):
         whole = whole or work[j // _LANES, _W_HALF, j % _LANES] == WHOLE_PERIOD
+        # counted here, not in the loop above: a reduction there keeps it from vectorising
+        for k in range(MAX_PANELS):
+            used = used if work[j // _LANES, _W_PANEL + 2 * k + 1, j % _LANES] == 0.0 else max(used, k + 1)
     for b in range(n_blocks):
         for k in range(_N_SUMS):
             for l in range(_LANES):
                 work[b, _W_SUMS + k, l] = 0.0
         for l in range(_LANES):
             work[b, _W_LAST, l] = 1.0
-    # the Gauss points of every arc, each point's cos/sin computed in place (as fill_arcs
-    # does; the mirrored points' values agree exactly: the series is odd/even); the nodes
-    # that touch over the whole period take weight 0 here
-    for g in range(n_gauss):
-        x, weight = gauss_x[g], gauss_w[g] / (2.0 * math.pi)
-        for b in range(n_blocks):
-            for l in range(_LANES):
-                half = work[b, _W_HALF, l]
-                c, s = cos_sin(half * x)
-                arc_weight = half * weight if half != WHOLE_PERIOD else 0.0
-                _flat_point(work, b, l, c, s, arc_weight, h, kc, cv, mu, reg2, linearise)
+    # the Gauss points on every panel of every arc, each point's cos/sin computed in place
+    # (as fill_panels does); the nodes that touch over the whole period have no panels
+    for k in range(used):
+        for g in range(n_gauss):
+            x, weight = gauss_x[g], gauss_w[g] / (2.0 * math.pi)
+            for b in range(n_blocks):
+                for l in range(_LANES):
+                    width = work[b, _W_PANEL + 2 * k + 1, l]
+                    c, s = cos_sin(work[b, _W_PANEL + 2 * k, l] + width * x)
+                    _flat_point(work, b, l, c, s, width * weight, h, kc, cv, mu, reg2, linearise)
     if whole:
         # the nodes that touch over the whole period: equally spaced points, the others
         # weight 0 (a rotor at rest on the teeth has every node here: one pass over all)

@@ -40,6 +40,8 @@ SPIN_RATE_FLOOR_RAD_S = 1e-2
 #: axial motion is left to the tolerance: on the teeth its mode is the ≈ 25 kHz contact
 #: mode that no step resolves, and it follows the spin rate quasi-statically
 QUIET_FRACTION = 1e-4
+#: the shortest step the control may take: below it the run stops as a step underflow
+STEP_FLOOR_S = 1e-9
 #: the state components of the rotor's lateral motion and tilt
 _LATERAL_MOTION = (S_POS, S_POS + 1, S_VEL, S_VEL + 1, S_ANG, S_ANG + 1, S_OMB, S_OMB + 1)
 
@@ -226,7 +228,8 @@ def integrate_averaged(y, P, nodes, gauss_x, gauss_w, t_s, t_end_s, dt, max_dt, 
     first stage) on return, and on entry too if ``fresh`` (the caller changed neither ``y``
     nor ``P`` since): consecutive chunks then evaluate once per step. Stops at
     ``t_end_s``, or when the output rows are full, or when the state becomes non-finite,
-    leaves the offset/tilt limits or needs a step below 1 ns (last row: that state).
+    leaves the offset/tilt limits or needs a step below :data:`STEP_FLOOR_S` (last row: that
+    state; after a step underflow its rates' row holds each state's error ratio instead).
     Returns (rows written, the next step to try, whether the state is sound, ``quiet``,
     ``resolve``).
     """
@@ -283,10 +286,12 @@ def integrate_averaged(y, P, nodes, gauss_x, gauss_w, t_s, t_end_s, dt, max_dt, 
         grow = 0.9 / math.sqrt(max(error, 1e-12))
         if error > 1.0:
             dt = h * max(grow, 0.2)
-            if dt < 1e-9:
+            if dt < STEP_FLOOR_S:
+                # the last row: the state, and in place of its rates each state's error ratio
                 out_t[row] = t_s
                 out_y[row, :] = y
-                out_f[row, :] = f0
+                for i in range(n_state):
+                    out_f[row, i] = abs(0.5 * h * (k1[i] + k2[i])) / scale[i]
                 out_aux[row, :] = aux
                 return row, dt, False, quiet, resolve
             continue

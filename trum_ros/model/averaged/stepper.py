@@ -25,11 +25,12 @@ from trum_ros.model import layout as L
 from trum_ros.model.api import DivergenceError, DriveCommand, LoadCommand
 from trum_ros.model.averaged.contact import reapply_inputs, rhs_averaged
 from trum_ros.model.averaged.linearisation import N_STIFF
-from trum_ros.model.averaged.rosenbrock import integrate_averaged
+from trum_ros.model.averaged.quadrature import choose_arc_points, gauss_rule
+from trum_ros.model.averaged.rosenbrock import STEP_FLOOR_S, integrate_averaged
 from trum_ros.model.averaged.samples import rebuild_samples
+from trum_ros.model.divergence import divergence_message, underflow_message
 from trum_ros.model.params import ModelParams
-from trum_ros.model.resolved.integrator import describe_divergence
-from trum_ros.model.system import DIVERGENCE_LIMITS, MotorSystem
+from trum_ros.model.system import MotorSystem
 from trum_ros.model.trajectory import Trajectory
 
 
@@ -57,8 +58,10 @@ class AveragedStepper:
     def __init__(self, params: ModelParams) -> None:
         self.params = params
         self.system = averaged_system(params)
-        x, w = np.polynomial.legendre.leggauss(params.averaged.arc_points)
-        self.gauss_x, self.gauss_w = np.ascontiguousarray(x), np.ascontiguousarray(w)
+        self._limits = self.system.limits
+        #: Gauss points per panel of each contact arc: the parameter's, or the model's choice
+        self.arc_points = params.averaged.arc_points or choose_arc_points(self.system)
+        self.gauss_x, self.gauss_w = gauss_rule(self.arc_points)
         self.reset()
 
     def reset(self) -> None:
@@ -131,14 +134,14 @@ class AveragedStepper:
                 self._next_dt, a.time_step_s, a.quiet_time_step_s, self._quiet, self._resolve,
                 float(a.rotor_steps_per_period), a.tolerance,
                 self._f0, self._aux0, self._stiff0, self._fresh,
-                times, states, rates, aux, DIVERGENCE_LIMITS[1], DIVERGENCE_LIMITS[2])
+                times, states, rates, aux, self._limits[1], self._limits[2])
             self._fresh = sound
             if not sound:
-                if self._next_dt < 1e-9:  # the step control gave up, within the bounds
-                    raise DivergenceError(f"averaged integration diverged at t = {times[written]:.9g} s: the step "
-                                          f"fell below 1 ns; state {np.array2string(states[written, :16], precision=4)}")
-                raise DivergenceError("averaged " + describe_divergence(self.system, float(times[written]),
-                                                                        states[written]))
+                if self._next_dt < STEP_FLOOR_S:
+                    raise DivergenceError(underflow_message(float(times[written]), self._next_dt, STEP_FLOOR_S,
+                                                            rates[written]))
+                raise DivergenceError(divergence_message("averaged", float(times[written]), states[written],
+                                                         self.system.packed[L.P_H_COM], self._limits))
             row += written
             t = float(times[written - 1]) if written else t
         self.state = y

@@ -16,14 +16,11 @@ import numpy as np
 
 from trum_ros.model import layout as L
 from trum_ros.model.api import DivergenceError
+from trum_ros.model.divergence import divergence_message
+from trum_ros.model.parameter import ParameterError
 from trum_ros.model.resolved.rk4 import empty_outputs, integrate_rk4
-from trum_ros.model.system import DIVERGENCE_LIMITS, MotorSystem
+from trum_ros.model.system import MotorSystem
 from trum_ros.model.trajectory import Trajectory
-
-_STATE_NAMES = (["xi_A", "xi_B", "dxi_A", "dxi_B", "x", "y", "z", "vx", "vy", "vz", "tilt_x", "tilt_y",
-                 "theta_z", "omega_bx", "omega_by", "omega_bz", "phase"]
-                + ["energy accumulator"] * (L.N_STATE - 17))
-
 
 @dataclass
 class ResolvedRun:
@@ -35,19 +32,43 @@ class ResolvedRun:
     wall_s: float
 
 
-def describe_divergence(system: MotorSystem, t_s: float, y: np.ndarray) -> str:
-    """"integration diverged at t = …: " and the state components that left their bounds
-    (:data:`~trum_ros.model.system.DIVERGENCE_LIMITS`) or are not finite."""
-    limits = {"xi_A": DIVERGENCE_LIMITS[0], "xi_B": DIVERGENCE_LIMITS[0], "x": DIVERGENCE_LIMITS[1],
-              "y": DIVERGENCE_LIMITS[1], "tilt_x": DIVERGENCE_LIMITS[2], "tilt_y": DIVERGENCE_LIMITS[2]}
-    bad = [f"{name} = {value!r}" for name, value in zip(_STATE_NAMES, y) if not math.isfinite(value)]
-    for i, name in enumerate(_STATE_NAMES[:16]):
-        if name in limits and abs(y[i]) > limits[name]:
-            bad.append(f"{name} = {y[i]:.6g} (limit ±{limits[name]:g})")
-    dz = y[L.S_POS + 2] - system.packed[L.P_H_COM]
-    if abs(dz) > DIVERGENCE_LIMITS[1]:
-        bad.append(f"axial offset z − z_touch = {dz:.6g} m (limit ±{DIVERGENCE_LIMITS[1]:g})")
-    return f"integration diverged at t = {t_s:.9g} s: " + (", ".join(bad) or "state out of bounds")
+#: |λ|·dt of the fastest linear rate that a fixed RK4 step still takes stably (its
+#: stability region reaches 2.8 along the imaginary axis and 2.78 along the real one)
+RK4_STABLE_RATE_STEP = 2.5
+
+
+def check_step_resolves(system: MotorSystem) -> None:
+    """Refuse a resolved run whose fixed RK4 step cannot take the motor's fastest rates.
+
+    The rates: the stator mode stiffened by the contact layer under every node, the rotor's
+    axial mode on the layer, the layer's damping rates on the rotor and on the mode, and the
+    rotor's modes on its spring.
+
+    Raises
+    ------
+    ParameterError
+        One line naming the rate, the step and the ``solver.steps_per_period`` that would do.
+    """
+    P, dt = system.packed, system.time_step_s
+    area = float(system.nodes.row("area").sum())
+    shape2 = float(np.max(system.nodes.row("R") ** 2)) if system.nodes.count else 0.0
+    k_layer, c_layer = P[L.P_K_CONTACT] * area, P[L.P_C_CONTACT] * area
+    rates = {
+        "the stator mode in contact": math.sqrt((P[L.P_MODAL_K] + k_layer * shape2) / P[L.P_MODAL_M]),
+        "the rotor's axial mode on the contact layer": math.sqrt(k_layer / P[L.P_MASS]),
+        "the contact layer's damping of the rotor": c_layer / P[L.P_MASS],
+        "the contact layer's damping of the stator mode": c_layer * shape2 / P[L.P_MODAL_M],
+        "the rotor's axial or radial mode on the spring": math.sqrt(max(P[L.P_KZ], P[L.P_KR]) / P[L.P_MASS]),
+        "the rotor's tilt mode on the spring": math.sqrt(P[L.P_KA] / P[L.P_I_TILT]),
+    }
+    name, rate = max(rates.items(), key=lambda item: item[1])
+    if rate * dt > RK4_STABLE_RATE_STEP:
+        needed = math.ceil(system.params.solver.steps_per_period * rate * dt / RK4_STABLE_RATE_STEP)
+        raise ParameterError(
+            f"the resolved model's step {dt:.3g} s (solver.steps_per_period = {system.params.solver.steps_per_period} "
+            f"at drive.frequency_Hz = {P[L.P_OMEGA] / (2 * math.pi):g}) cannot take {name} ({rate:.3g} 1/s, "
+            f"|rate|·step = {rate * dt:.3g} > {RK4_STABLE_RATE_STEP}): raise solver.steps_per_period to "
+            f"{needed} or more, or use --model averaged")
 
 
 def simulate_resolved(system: MotorSystem, duration_s: float, *, state: np.ndarray | None = None,
@@ -58,7 +79,7 @@ def simulate_resolved(system: MotorSystem, duration_s: float, *, state: np.ndarr
     Parameters
     ----------
     system : the motor (its drive and load may be changed between calls).
-    duration_s : simulated time; rounded to whole output samples.
+    duration_s : simulated time; whole output samples up to it (at least one).
     state : start state (default :meth:`MotorSystem.initial_state`); advanced in place.
     t0_s : time of ``state``.
     chunk_s : simulated time per kernel call (progress granularity).
@@ -68,13 +89,23 @@ def simulate_resolved(system: MotorSystem, duration_s: float, *, state: np.ndarr
     ------
     DivergenceError
         The state became non-finite or left the physical bounds; names time and state.
+    ParameterError
+        The step cannot take the motor's fastest rates (:func:`check_step_resolves`), or
+        ``duration_s`` is shorter than one output sample.
     """
     import time
 
     solver = system.params.solver
     dt = system.time_step_s
     decimation = solver.output_decimation
-    rows_total = max(1, int(round(duration_s / (dt * decimation))))
+    check_step_resolves(system)
+    limits = system.limits
+    # whole output samples, never past the duration asked for
+    rows_total = int(math.floor(duration_s / (dt * decimation) + 1e-6))
+    if rows_total == 0:
+        raise ParameterError(f"a resolved run of {duration_s:g} s is shorter than one output sample "
+                             f"(solver.output_decimation = {decimation} steps of {dt:.3g} s = {dt * decimation:.3g} s): "
+                             f"lower solver.output_decimation")
     rows_per_chunk = max(1, int(round(chunk_s / (dt * decimation))))
     y = system.initial_state() if state is None else state
     states, aux = empty_outputs(rows_total)
@@ -83,11 +114,11 @@ def simulate_resolved(system: MotorSystem, duration_s: float, *, state: np.ndarr
     while row < rows_total:
         stop = min(rows_total, row + rows_per_chunk)
         written = integrate_rk4(y, system.packed, system.nodes.table, dt, decimation,
-                                states[row:stop], aux[row:stop], DIVERGENCE_LIMITS)
+                                states[row:stop], aux[row:stop], limits)
         if written < stop - row:
             bad_row = row + written
-            raise DivergenceError(describe_divergence(system, t0_s + (bad_row + 1) * decimation * dt,
-                                                       states[bad_row]))
+            raise DivergenceError(divergence_message("resolved", t0_s + (bad_row + 1) * decimation * dt,
+                                                     states[bad_row], system.packed[L.P_H_COM], limits))
         row = stop
         if progress is not None:
             progress(row * decimation * dt, rows_total * decimation * dt)

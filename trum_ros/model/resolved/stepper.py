@@ -48,7 +48,7 @@ class ResolvedStepper:
         return self.system.time_step_s * self.params.solver.output_decimation
 
     def advance(self, duration_s: float) -> Trajectory:
-        """Integrate ``duration_s`` (rounded to whole output samples, at least one) and
+        """Integrate ``duration_s`` (whole output samples up to it, at least one) and
         return the samples of that chunk.
 
         Raises
@@ -58,6 +58,8 @@ class ResolvedStepper:
         """
         backup = self.state.copy()
         try:
+            # a streaming chunk takes at least one sample (the caller reads t_s after it)
+            duration_s = max(duration_s, self.sample_period_s)
             result = simulate_resolved(self.system, duration_s, state=self.state, t0_s=self.t_s,
                                        chunk_s=max(duration_s, 1e-3))
         except Exception:
