@@ -125,9 +125,9 @@ def half_arc(q0z, amplitude, face):
     return math.acos((face - q0z) / amplitude)
 
 
-#: the most panels an arc is cut into (:func:`arc_panels`): at up to two stick points and
-#: up to two points where the layer's pressure falls to zero
-MAX_PANELS = 5
+#: the most panels an arc is cut into (:func:`arc_panels`): at up to two zeros each of the
+#: circumferential and the radial slip and of the layer's pressure
+MAX_PANELS = 7
 
 
 @njit(nogil=True, error_model="numpy", inline="always")
@@ -156,35 +156,77 @@ def _ordered(a, b):
     return (a, b) if a <= b else (b, a)
 
 
-@njit(nogil=True, error_model="numpy", inline="always")
-def arc_panels(half, stick, press):
-    """The arc [−half, half] cut where the integrand has a kink, as :data:`MAX_PANELS`
-    panels (centre, half-width), in order of θ, empty ones (half-width 0) last.
-
-    The kinks: where the circumferential slip ``stick`` = (a, b, d) changes sign (the
-    friction turns over within the slip regularisation) and where the pressure ``press``
-    = (a, b, d) falls to zero (the layer stops pushing before the node leaves the face),
-    each a + b·cos θ + d·sin θ. Gauss points on the panels between them integrate a smooth
-    integrand: the sums follow the state smoothly instead of in steps as a kink crosses
-    a fixed point. ``half`` of a whole-period node: no panels (all empty)."""
-    if half == WHOLE_PERIOD or half == NO_CONTACT:
-        return (0.0, 0.0), (0.0, 0.0), (0.0, 0.0), (0.0, 0.0), (0.0, 0.0)
-    s1, s2 = _zeros_on_arc(stick[0], stick[1], stick[2], half)
-    p1, p2 = _zeros_on_arc(press[0], press[1], press[2], half)
-    # a sorting network of four (the absent ones, +inf, sort last)
-    s1, s2 = _ordered(s1, s2)
-    p1, p2 = _ordered(p1, p2)
-    e1, e3 = _ordered(s1, p1)
-    e2, e4 = _ordered(s2, p2)
+@njit(nogil=True, inline="always")
+def _sorted6(e0, e1, e2, e3, e4, e5):
+    """The six values in ascending order (a sorting network of twelve comparators)."""
+    e0, e5 = _ordered(e0, e5)
+    e1, e3 = _ordered(e1, e3)
+    e2, e4 = _ordered(e2, e4)
+    e0, e1 = _ordered(e0, e1)
     e2, e3 = _ordered(e2, e3)
-    e1, e2, e3, e4 = min(e1, half), min(e2, half), min(e3, half), min(e4, half)
-    edges = (-half, e1, e2, e3, e4, half)
+    e4, e5 = _ordered(e4, e5)
+    e0, e2 = _ordered(e0, e2)
+    e1, e4 = _ordered(e1, e4)
+    e3, e5 = _ordered(e3, e5)
+    e1, e2 = _ordered(e1, e2)
+    e3, e4 = _ordered(e3, e4)
+    e2, e3 = _ordered(e2, e3)
+    return e0, e1, e2, e3, e4, e5
+
+
+#: a turn of the friction's direction narrower than this fraction of the half-arc is cut
+#: (:func:`_sharp_turn`): on the default motor the radial slip's turns (0.13–0.18 of it)
+#: are, the circumferential slip's (0.9–2) are not; on the USR60-class motor both (0.13, 0.38)
+SHARP_TURN = 0.5
+
+
+@njit(nogil=True, error_model="numpy", inline="always")
+def _sharp_turn(zero, turning, other, reg, half):
+    """``zero`` if the slip component ``turning`` = (a, b, d), which changes sign there,
+    turns the friction's direction within less than :data:`SHARP_TURN` of the half-arc
+    ``half``, else +inf (no cut): the turn's width is |t|/|∂θ turning| with |t|² =
+    ``other``² + ``reg``² at the zero. A smooth turn needs no cut, which would only cost
+    points; a turn that sharpens past the threshold changes the sums by the uncut rule's
+    error on it (≈ 1e-4 of the node's friction at the chosen points)."""
+    c, s = cos_sin(zero) if zero != math.inf else (1.0, 0.0)
+    rate = abs(turning[2] * c - turning[1] * s)
+    o = other[0] + other[1] * c + other[2] * s
+    return zero if math.sqrt(o * o + reg * reg) < SHARP_TURN * half * rate else math.inf
+
+
+@njit(nogil=True, error_model="numpy", inline="always")
+def arc_panels(half, circumferential, radial, press, reg):
+    """The arc [−half, half] cut where the integrand has a kink or a sharp turn, as
+    :data:`MAX_PANELS` panels (centre, half-width), in order of θ, empty ones (half-width 0)
+    last.
+
+    The cuts, each at a sign change of some a + b·cos θ + d·sin θ (a 3-tuple (a, b, d)):
+    the zeros of the ``circumferential`` and of the ``radial`` slip where the friction's
+    direction turns sharply (:func:`_sharp_turn`; within the other
+    component and the slip regularisation ``reg``: a step in the limit), and the zeros of
+    the pressure ``press`` (the layer stops pushing before the node leaves the face: a
+    kink). Gauss points on the panels between them integrate a smooth integrand: the sums
+    follow the state smoothly instead of in steps as a kink crosses a fixed point.
+    ``half`` of a whole-period node: no panels (all empty)."""
+    if half == WHOLE_PERIOD or half == NO_CONTACT:
+        return (0.0, 0.0), (0.0, 0.0), (0.0, 0.0), (0.0, 0.0), (0.0, 0.0), (0.0, 0.0), (0.0, 0.0)
+    c1, c2 = _zeros_on_arc(circumferential[0], circumferential[1], circumferential[2], half)
+    r1, r2 = _zeros_on_arc(radial[0], radial[1], radial[2], half)
+    p1, p2 = _zeros_on_arc(press[0], press[1], press[2], half)
+    c1, c2 = _sharp_turn(c1, circumferential, radial, reg, half), _sharp_turn(c2, circumferential, radial, reg, half)
+    r1, r2 = _sharp_turn(r1, radial, circumferential, reg, half), _sharp_turn(r2, radial, circumferential, reg, half)
+    # the absent ones (+inf) sort last and end at the arc's end: empty panels
+    e = _sorted6(c1, c2, r1, r2, p1, p2)
+    edges = (-half, min(e[0], half), min(e[1], half), min(e[2], half), min(e[3], half), min(e[4], half),
+             min(e[5], half), half)
     return (
         (0.5 * (edges[0] + edges[1]), 0.5 * (edges[1] - edges[0])),
         (0.5 * (edges[1] + edges[2]), 0.5 * (edges[2] - edges[1])),
         (0.5 * (edges[2] + edges[3]), 0.5 * (edges[3] - edges[2])),
         (0.5 * (edges[3] + edges[4]), 0.5 * (edges[4] - edges[3])),
         (0.5 * (edges[4] + edges[5]), 0.5 * (edges[5] - edges[4])),
+        (0.5 * (edges[5] + edges[6]), 0.5 * (edges[6] - edges[5])),
+        (0.5 * (edges[6] + edges[7]), 0.5 * (edges[7] - edges[6])),
     )
 
 

@@ -32,7 +32,7 @@ from trum_ros.model.contact_layer import node_contact
 from trum_ros.model.layout import (
     AA_CONTACTS, AA_ELASTIC, AA_FORCE, AA_FORCE_H1, AA_HOLD_TORQUE, AA_MOMENT, AA_MOMENT_H1,
     AA_QMODAL, P_C_CONTACT, P_CONE, P_COUPLING, P_CURV, P_H_COM, P_K_CONTACT, P_MODAL_C, P_MODAL_K,
-    P_MODAL_M, P_OMEGA, P_PHI, P_VA, P_VB, S_D_CONTACT, S_D_FRICTION, S_D_MODAL, S_E_DRIVE, S_PHASE, S_POS, S_VEL, S_XI,
+    P_MODAL_M, P_OMEGA, P_PHI, P_SLIP_REG, P_VA, P_VB, S_D_CONTACT, S_D_FRICTION, S_D_MODAL, S_E_DRIVE, S_PHASE, S_POS, S_VEL, S_XI,
     S_XID,
 )
 from trum_ros.model.rotor_dynamics import rotor_pose, rotor_rates
@@ -172,9 +172,9 @@ def _contact_means(y, P, nodes, gauss_x, gauss_w, curved, stiff):
             _, _, _, d0, dc, ds, t0, tc, ts = flat_motion(q0x, q0y, Qx.real, Qx.imag, Qy.real, Qy.imag, Ur, Ui, Rm,
                                                           V, w, h)
             ct, st = nodes[1, j], nodes[2, j]
-            panels = arc_panels(half_arcs[j], (-st * t0[0] + ct * t0[1], -st * tc[0] + ct * tc[1],
-                                               -st * ts[0] + ct * ts[1]),
-                                (kc * (q0z - face) + cv * d0, kc * amplitude + cv * dc, cv * ds))
+            panels = arc_panels(half_arcs[j], (-st * t0[0] + ct * t0[1], -st * tc[0] + ct * tc[1], -st * ts[0] + ct * ts[1]),
+                                (ct * t0[0] + st * t0[1], ct * tc[0] + st * tc[1], ct * ts[0] + st * ts[1]),
+                                (kc * (q0z - face) + cv * d0, kc * amplitude + cv * dc, cv * ds), P[P_SLIP_REG])
             fill_panels(quad, j, panels, gauss_x, gauss_w)
             col, count = j, n_arc
         sums = _general_arc(quad, col, count, q0x, q0y, q0z, Qx, Qy, amplitude, Ur, Ui, dA, Rm, V, w, P, curved, linearise)

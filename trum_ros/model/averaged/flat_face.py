@@ -360,11 +360,11 @@ def flat_face_means(y, P, nodes, gauss_x, gauss_w, stiff):
         Ur = (-omega * (Cxr * tr - Cxi * ti), -omega * (Cyr * tr - Cyi * ti), -omega * (Czr * tr - Czi * ti))
         Ui = (-omega * (Cxr * ti + Cxi * tr), -omega * (Cyr * ti + Cyi * tr), -omega * (Czr * ti + Czi * tr))
         L0, Lc, Ls, d0, dc, ds, t0, tc, ts = flat_motion(q0x, q0y, Qxr, Qxi, Qyr, Qyi, Ur, Ui, Rm, (V0, V1, V2), w, h)
-        # the panels of the arc: cut where the circumferential slip turns and the pressure ends
+        # the panels of the arc: cut where the slip turns (circumferentially, radially) and the pressure ends
         ct, st = work[b, _W_NODE + 1, l], work[b, _W_NODE + 2, l]
-        panels = arc_panels(work[b, _W_HALF, l], (-st * t0[0] + ct * t0[1], -st * tc[0] + ct * tc[1],
-                                                  -st * ts[0] + ct * ts[1]),
-                            (kc * (q0z + h) + cv * d0, kc * amplitude + cv * dc, cv * ds))
+        panels = arc_panels(work[b, _W_HALF, l], (-st * t0[0] + ct * t0[1], -st * tc[0] + ct * tc[1], -st * ts[0] + ct * ts[1]),
+                            (ct * t0[0] + st * t0[1], ct * tc[0] + st * tc[1], ct * ts[0] + st * ts[1]),
+                            (kc * (q0z + h) + cv * d0, kc * amplitude + cv * dc, cv * ds), P[P_SLIP_REG])
         for k in range(MAX_PANELS):
             work[b, _W_PANEL + 2 * k, l], work[b, _W_PANEL + 2 * k + 1, l] = panels[k]
         work[b, _W_D, l], work[b, _W_D + 1, l], work[b, _W_D + 2, l] = d0, dc, ds
