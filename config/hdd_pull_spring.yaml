@@ -128,7 +128,7 @@ support:  # The rotor's support beside the spring: bearings on the shaft, the ar
   # damping ratio of the arm on a crash stop (on the axial inertia) [1]
   stop_damping_ratio: 0.3  # assumed: an elastomer bumper absorbs most of the impact; plausibly 0.1–1
 contact:  # Stator–rotor contact through the rotor's viscoelastic friction layer (5.63, 5.101).
-  # k_R: contact pressure per penetration (5.63) [N/m³]
+  # k_R: contact pressure per penetration (5.63; up to 1e17: at 1e18 the averaged model's step meets its 1 ns floor at the first contact) [N/m³]
   # plausible [5e+11, 2e+13] (log): E/t of polymer friction layers: E 0.1–2 GPa, t 0.1–0.2 mm
   stiffness_N_m3: 2000000000000.0  # assumed: E/t of a friction layer, E = 0.2 GPa, t = 0.1 mm
   # c_V: contact pressure per penetration rate (5.63; up to 1e8, a damping time c_V/k_R of 50 µs at the default k_R: stiffer damping makes the averaged model's step underflow) [Pa·s/m]

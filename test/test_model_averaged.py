@@ -96,16 +96,11 @@ def test_ripple_frequency_agrees(name):
     assert peaks[1].frequency_Hz == pytest.approx(peaks[0].frequency_Hz, rel=0.05)
 
 
-@pytest.mark.parametrize("name", [
-    _disagrees("thesis_case1", "averaged 0.74 nm against resolved 0.55 nm (1.35x; 1.11x with 16 arc points, "
-                              "1.06x with 48); 2.0x from 0.95 of no-load"),
-    _disagrees("thesis_case2", "averaged 3.20 nm against resolved 2.29 nm (1.40x); 2.3x from 0.95 of no-load"),
-    _disagrees("thesis_case3", _BAND_EDGE), _disagrees("thesis_case4", _BAND_EDGE)])
+@pytest.mark.parametrize("name", ["thesis_case1", "thesis_case2",
+                                  _disagrees("thesis_case3", _BAND_EDGE), _disagrees("thesis_case4", _BAND_EDGE)])
 def test_ripple_amplitude_agrees(name):
-    """Within 25 % on the stator with massless teeth; with the teeth's inertia the averaged
-    model's ripple is 1.35–2.3× the resolved one's at the default 6 arc points: the contact
-    quadrature (case 1: 1.35× at 6 points, 1.11× at 16, 1.06× at 48), which a quadrature
-    chosen by an error estimate would take out."""
+    """Within 25 % (with 6 points over each whole arc, the former fixed quadrature, the
+    averaged ripple was 1.35–1.40× the resolved one's)."""
     peaks = _ripple_peaks(name)
     assert peaks[0].frequency_Hz > 1.05 * RIPPLE_BAND_HZ[0]  # the spring mode, not a drift
     assert peaks[1].amplitude == pytest.approx(peaks[0].amplitude, rel=0.25)

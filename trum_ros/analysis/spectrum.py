@@ -18,8 +18,9 @@ class Peak:
     amplitude: float
 
 
-def amplitude_spectrum(signal: np.ndarray, sample_rate_Hz: float) -> tuple[np.ndarray, np.ndarray]:
-    """Single-sided amplitude spectrum with a Hann window, mean removed.
+def amplitude_spectrum(signal: np.ndarray, sample_rate_Hz: float, padding: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    """Single-sided amplitude spectrum with a Hann window, mean removed, on ``padding``
+    times the record's bins (zero-padded: the same resolution, sampled finer).
 
     A sinusoid of amplitude A on a bin reads A; between bins the Hann window's scalloping
     loses at most 15 %, which :func:`peak_in_band` recovers by interpolation.
@@ -27,24 +28,28 @@ def amplitude_spectrum(signal: np.ndarray, sample_rate_Hz: float) -> tuple[np.nd
     x = np.asarray(signal, dtype=float)
     x = x - x.mean()
     window = np.hanning(x.size)
-    spectrum = np.abs(np.fft.rfft(x * window)) * 2.0 / window.sum()
-    return np.fft.rfftfreq(x.size, 1.0 / sample_rate_Hz), spectrum
+    n = padding * x.size
+    spectrum = np.abs(np.fft.rfft(x * window, n)) * 2.0 / window.sum()
+    return np.fft.rfftfreq(n, 1.0 / sample_rate_Hz), spectrum
 
 
-def peak_in_band(signal: np.ndarray, sample_rate_Hz: float, band_Hz: tuple[float, float]) -> Peak:
-    """Largest line of ``signal`` within ``band_Hz``, refined by Hann-window interpolation.
+def peak_in_band(signal: np.ndarray, sample_rate_Hz: float, band_Hz: tuple[float, float], padding: int = 1) -> Peak:
+    """Largest line of ``signal`` within ``band_Hz``, refined by Hann-window interpolation,
+    or with ``padding`` > 1 read off the zero-padded spectrum (a decaying line, which the
+    interpolation of a steady sinusoid misplaces by up to a bin, measured 8 % on a 25 ms
+    record of a 330 Hz ring).
 
     Raises
     ------
     ValueError
         The band holds no frequency bin of this record.
     """
-    freq, spec = amplitude_spectrum(signal, sample_rate_Hz)
+    freq, spec = amplitude_spectrum(signal, sample_rate_Hz, padding)
     inside = np.flatnonzero((freq >= band_Hz[0]) & (freq <= band_Hz[1]))
     if inside.size == 0:
         raise ValueError(f"band {band_Hz} Hz holds no bin: record of {signal.size} samples at {sample_rate_Hz} Hz")
     k = int(inside[np.argmax(spec[inside])])
-    if 0 < k < spec.size - 1 and spec[k] > 0:
+    if padding == 1 and 0 < k < spec.size - 1 and spec[k] > 0:
         # Hann window: the ratio of neighbouring bins gives the offset d in bins.
         left, right = spec[k - 1], spec[k + 1]
         if right >= left:

@@ -141,7 +141,10 @@ def trajectory_vibration(traj: Trajectory) -> dict:
     f_drive = float(np.median(traj.drive_frequency_Hz))
     tip = detrend(traj.arm_tip_vibration_m, axis=0)
     pos = detrend(traj.position_m, axis=0)
-    ripple = [peak_in_band(tip[:, k], fs, RIPPLE_BAND_HZ) for k in range(3)]
+    # zero-padded: a ripple ringing over a few periods of the window, which the steady-sine
+    # interpolation misplaces by up to a bin (the cylinder's 312 Hz read 249 or 321 Hz for
+    # starts 1 % apart in a 7 ms window)
+    ripple = [peak_in_band(tip[:, k], fs, RIPPLE_BAND_HZ, padding=16) for k in range(3)]
     drive = [line_amplitude(tip[:, k], fs, f_drive) for k in range(3)]
     tilt = np.hypot(*(line_amplitude(traj.tilt_rad[:, k], fs, f_drive) for k in range(2)))
     return {"ripple_radial_nm": 1e9 * ripple[0].amplitude, "ripple_axial_nm": 1e9 * ripple[2].amplitude,

@@ -230,7 +230,9 @@ class SupportParams:
 class ContactParams:
     """Stator–rotor contact through the rotor's viscoelastic friction layer (5.63, 5.101)."""
 
-    stiffness_N_m3: float = param(2.0e12, 1e6, 1e18, description="k_R: contact pressure per penetration (5.63)",
+    stiffness_N_m3: float = param(2.0e12, 1e6, 1e17, description="k_R: contact pressure per penetration (5.63; "
+                                                                 "up to 1e17: at 1e18 the averaged model's step meets "
+                                                                 "its 1 ns floor at the first contact)",
                                   source="assumed: E/t of a friction layer, E = 0.2 GPa, t = 0.1 mm",
                                   plausible=Plausible(5e11, 2e13, "E/t of polymer friction layers: E 0.1–2 GPa, "
                                                                   "t 0.1–0.2 mm"))

@@ -96,9 +96,9 @@ class ServoParams:
         0.0, 0.0, 1.0, unit="1", read_only=True, description="sin φ at the smallest effort (phase mode)",
         source="assumed: the whole range of sin φ")
     acceleration_track_s2: float = param(
-        3.48e9, 1.0, 1e15, read_only=True,
+        2.735e9, 1.0, 1e15, read_only=True,
         description="A, the rotor's acceleration per unit effort at small effort (phase mode)",
-        source="measured in phase mode on the default motor by python -m trum_ros.servo.push_gain: 13 000 rad/s² "
+        source="measured in phase mode on the default motor by python -m trum_ros.servo.push_gain: 10 255 rad/s² "
                "per unit sin φ about sin φ = 0 (the rotor floats on the standing wave and the travelling part "
                "pushes it)")
     profile_acceleration_track_s2: float = param(
@@ -198,7 +198,7 @@ class ServoParams:
 #: model's plant has more lag at this loop's crossover than that double integrator (the
 #: friction's drag, ≈ 95 1/s at the hold point, and the floating rotor's height), so the loop
 #: runs below its design gain: its A is 1.45 times the measured one (``phase`` mode,
-#: 13 000 rad/s² per unit effort, :mod:`trum_ros.servo.push_gain`). Measured in-process
+#: 10 255 rad/s² per unit effort, :mod:`trum_ros.servo.push_gain`). Measured in-process
 #: with the delay: at the measured A a 10-track seek rings at ±20 tracks, at 1.45 times it
 #: settles on both springs (at 1.16 times, which the staircase quadrature's plant took, it
 #: does not settle within 0.1 track). The integral is never cleared (band

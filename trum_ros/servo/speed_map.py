@@ -158,8 +158,8 @@ def measure_speed_map(params: ModelParams, curve: Sequence[tuple[float, float]],
 #: ``python -m trum_ros.servo.speed_map``; another config's motor uses them unchanged at its
 #: own drive frequency (the servo's speed feedback covers the difference)
 MEASURED_SPEEDS = {
-    "amplitude": (2.1578e7, 8.9604e6, 1.447e6, 2.0088e5, 30024, 3972.3, 810.95, 192.44, 47.484, 7.5695),
-    "frequency": (2.1578e7, 1.0033e7, 5.5891e6, 3.8206e6, 2.5302e6, 1.5991e6, 1.0229e6, 5.8575e5, 6311.4, 1080.4,
+    "amplitude": (2.1846e7, 9.0804e6, 1.4998e6, 2.0075e5, 30024, 3972.3, 810.95, 192.44, 47.484, 7.5695),
+    "frequency": (2.1846e7, 1.0146e7, 5.6736e6, 3.8828e6, 2.5742e6, 1.6342e6, 1.0529e6, 6.1541e5, 6311.4, 1080.4,
                   247.63, 60.602, 9.6388),
 }
 
