@@ -138,17 +138,24 @@ def _wrapped(x):
 
 @njit(nogil=True, error_model="numpy", inline="always")
 def _zeros_on_arc(a, b, d, half):
-    """The θ in (−half, half) where a + b·cos θ + d·sin θ changes sign (at most two; +inf:
-    none)."""
+    """Where a + b·cos θ + d·sin θ changes sign in (−half, half): at most two zeros, each
+    as (θ, cos θ, sin θ) (θ = +inf: none), and |∂θ| there (the same at both).
+
+    With r·cos(θ − φ) = −a, φ = atan2(d, b): θ = φ ∓ α, α = acos(−a/r); the angles by the
+    branch-free acos, their cosines and sines by the angle-difference formulas."""
     r = math.sqrt(b * b + d * d)
-    crosses = r > abs(a)
-    # with r·cos(θ − φ) = −a, φ = atan2(d, b): both angles by the branch-free acos
-    phi = math.copysign(branch_free_acos(min(max(b / r, -1.0), 1.0)), d) if r > 0.0 else 0.0
-    alpha = branch_free_acos(min(max(-a / r, -1.0), 1.0)) if r > 0.0 else 0.0
+    inverse = 1.0 / r if r > 0.0 else 0.0
+    cp, sp = b * inverse, d * inverse
+    u = min(max(-a * inverse, -1.0), 1.0)
+    v = math.sqrt(1.0 - u * u)
+    phi = math.copysign(branch_free_acos(min(max(cp, -1.0), 1.0)), d)
+    alpha = branch_free_acos(u)
     first, second = _wrapped(phi - alpha), _wrapped(phi + alpha)
-    first = first if crosses and -half < first < half else math.inf
-    second = second if crosses and -half < second < half else math.inf
-    return first, second
+    crosses = r > abs(a)
+    # & rather than and: no short-circuit branches in a loop that should vectorise
+    first = first if crosses & (first > -half) & (first < half) else math.inf
+    second = second if crosses & (second > -half) & (second < half) else math.inf
+    return (first, cp * u + sp * v, sp * u - cp * v), (second, cp * u - sp * v, sp * u + cp * v), r * v
 
 
 @njit(nogil=True, inline="always")
@@ -181,17 +188,16 @@ SHARP_TURN = 0.5
 
 
 @njit(nogil=True, error_model="numpy", inline="always")
-def _sharp_turn(zero, turning, other, reg, half):
-    """``zero`` if the slip component ``turning`` = (a, b, d), which changes sign there,
-    turns the friction's direction within less than :data:`SHARP_TURN` of the half-arc
-    ``half``, else +inf (no cut): the turn's width is |t|/|∂θ turning| with |t|² =
-    ``other``² + ``reg``² at the zero. A smooth turn needs no cut, which would only cost
-    points; a turn that sharpens past the threshold changes the sums by the uncut rule's
-    error on it (≈ 1e-4 of the node's friction at the chosen points)."""
-    c, s = cos_sin(zero) if zero != math.inf else (1.0, 0.0)
-    rate = abs(turning[2] * c - turning[1] * s)
+def _sharp_turn(zero, rate, other, reg, half):
+    """The angle of ``zero`` = (θ, cos θ, sin θ), a sign change of one slip component whose
+    rate there is ``rate``, if it turns the friction's direction within less than
+    :data:`SHARP_TURN` of the half-arc ``half``, else +inf (no cut): the turn's width is
+    |t|/rate with |t|² = ``other``² + ``reg``² at the zero. A smooth turn needs no cut,
+    which would only cost points; a turn that sharpens past the threshold changes the sums
+    by the uncut rule's error on it (≈ 1e-4 of the node's friction at the chosen points)."""
+    theta, c, s = zero
     o = other[0] + other[1] * c + other[2] * s
-    return zero if math.sqrt(o * o + reg * reg) < SHARP_TURN * half * rate else math.inf
+    return theta if math.sqrt(o * o + reg * reg) < SHARP_TURN * half * rate else math.inf
 
 
 @njit(nogil=True, error_model="numpy", inline="always")
@@ -202,23 +208,23 @@ def arc_panels(half, circumferential, radial, press, reg):
 
     The cuts, each at a sign change of some a + b·cos θ + d·sin θ (a 3-tuple (a, b, d)):
     the zeros of the ``circumferential`` and of the ``radial`` slip where the friction's
-    direction turns sharply (:func:`_sharp_turn`; within the other
-    component and the slip regularisation ``reg``: a step in the limit), and the zeros of
-    the pressure ``press`` (the layer stops pushing before the node leaves the face: a
-    kink). Gauss points on the panels between them integrate a smooth integrand: the sums
-    follow the state smoothly instead of in steps as a kink crosses a fixed point.
-    ``half`` of a whole-period node: no panels (all empty)."""
-    if half == WHOLE_PERIOD or half == NO_CONTACT:
-        return (0.0, 0.0), (0.0, 0.0), (0.0, 0.0), (0.0, 0.0), (0.0, 0.0), (0.0, 0.0), (0.0, 0.0)
-    c1, c2 = _zeros_on_arc(circumferential[0], circumferential[1], circumferential[2], half)
-    r1, r2 = _zeros_on_arc(radial[0], radial[1], radial[2], half)
-    p1, p2 = _zeros_on_arc(press[0], press[1], press[2], half)
-    c1, c2 = _sharp_turn(c1, circumferential, radial, reg, half), _sharp_turn(c2, circumferential, radial, reg, half)
-    r1, r2 = _sharp_turn(r1, radial, circumferential, reg, half), _sharp_turn(r2, radial, circumferential, reg, half)
+    direction turns sharply (:func:`_sharp_turn`; within the other component and the slip
+    regularisation ``reg``: a step in the limit), and the zeros of the pressure ``press``
+    (the layer stops pushing before the node leaves the face: a kink). Gauss points on the
+    panels between them integrate a smooth integrand: the sums follow the state smoothly
+    instead of in steps as a kink crosses a fixed point. ``half`` of a whole-period node or
+    of one off the face: all panels empty. Selects only, so that a loop over the nodes
+    vectorises."""
+    arc = half if (half > 0.0) & (half < WHOLE_PERIOD) else 0.0
+    c1, c2, c_rate = _zeros_on_arc(circumferential[0], circumferential[1], circumferential[2], arc)
+    r1, r2, r_rate = _zeros_on_arc(radial[0], radial[1], radial[2], arc)
+    p1, p2, _ = _zeros_on_arc(press[0], press[1], press[2], arc)
     # the absent ones (+inf) sort last and end at the arc's end: empty panels
-    e = _sorted6(c1, c2, r1, r2, p1, p2)
-    edges = (-half, min(e[0], half), min(e[1], half), min(e[2], half), min(e[3], half), min(e[4], half),
-             min(e[5], half), half)
+    e = _sorted6(_sharp_turn(c1, c_rate, radial, reg, arc), _sharp_turn(c2, c_rate, radial, reg, arc),
+                 _sharp_turn(r1, r_rate, circumferential, reg, arc), _sharp_turn(r2, r_rate, circumferential, reg, arc),
+                 p1[0], p2[0])
+    edges = (-arc, min(e[0], arc), min(e[1], arc), min(e[2], arc), min(e[3], arc), min(e[4], arc),
+             min(e[5], arc), arc)
     return (
         (0.5 * (edges[0] + edges[1]), 0.5 * (edges[1] - edges[0])),
         (0.5 * (edges[1] + edges[2]), 0.5 * (edges[2] - edges[1])),

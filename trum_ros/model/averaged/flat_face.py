@@ -360,18 +360,27 @@ def flat_face_means(y, P, nodes, gauss_x, gauss_w, stiff):
         Ur = (-omega * (Cxr * tr - Cxi * ti), -omega * (Cyr * tr - Cyi * ti), -omega * (Czr * tr - Czi * ti))
         Ui = (-omega * (Cxr * ti + Cxi * tr), -omega * (Cyr * ti + Cyi * tr), -omega * (Czr * ti + Czi * tr))
         L0, Lc, Ls, d0, dc, ds, t0, tc, ts = flat_motion(q0x, q0y, Qxr, Qxi, Qyr, Qyi, Ur, Ui, Rm, (V0, V1, V2), w, h)
-        # the panels of the arc: cut where the slip turns (circumferentially, radially) and the pressure ends
-        ct, st = work[b, _W_NODE + 1, l], work[b, _W_NODE + 2, l]
-        panels = arc_panels(work[b, _W_HALF, l], (-st * t0[0] + ct * t0[1], -st * tc[0] + ct * tc[1], -st * ts[0] + ct * ts[1]),
-                            (ct * t0[0] + st * t0[1], ct * tc[0] + st * tc[1], ct * ts[0] + st * ts[1]),
-                            (kc * (q0z + h) + cv * d0, kc * amplitude + cv * dc, cv * ds), P[P_SLIP_REG])
-        for k in range(MAX_PANELS):
-            work[b, _W_PANEL + 2 * k, l], work[b, _W_PANEL + 2 * k + 1, l] = panels[k]
         work[b, _W_D, l], work[b, _W_D + 1, l], work[b, _W_D + 2, l] = d0, dc, ds
         work[b, _W_TOP, l], work[b, _W_TOP + 1, l] = tr, ti
         for k in range(3):
             work[b, _W_T0 + k, l], work[b, _W_TC + k, l], work[b, _W_TS + k, l] = t0[k], tc[k], ts[k]
             work[b, _W_L0 + k, l], work[b, _W_LC + k, l], work[b, _W_LS + k, l] = L0[k], Lc[k], Ls[k]
+    # the panels of every arc, in a loop of their own (inside the set-up's, that loop no
+    # longer vectorised): cut where the slip turns (circumferentially, radially) and the
+    # pressure ends
+    reg = P[P_SLIP_REG]
+    for b in range(n_blocks):
+        for l in range(_LANES):
+            ct, st = work[b, _W_NODE + 1, l], work[b, _W_NODE + 2, l]
+            tx0, ty0 = work[b, _W_T0, l], work[b, _W_T0 + 1, l]
+            txc, tyc = work[b, _W_TC, l], work[b, _W_TC + 1, l]
+            txs, tys = work[b, _W_TS, l], work[b, _W_TS + 1, l]
+            panels = arc_panels(work[b, _W_HALF, l], (-st * tx0 + ct * ty0, -st * txc + ct * tyc, -st * txs + ct * tys),
+                                (ct * tx0 + st * ty0, ct * txc + st * tyc, ct * txs + st * tys),
+                                (kc * (work[b, _W_Q0Z, l] + h) + cv * work[b, _W_D, l],
+                                 kc * work[b, _W_AMP, l] + cv * work[b, _W_D + 1, l], cv * work[b, _W_D + 2, l]), reg)
+            for k in range(MAX_PANELS):
+                work[b, _W_PANEL + 2 * k, l], work[b, _W_PANEL + 2 * k + 1, l] = panels[k]
     whole = False
     for j in range(m):
         whole = whole or work[j // _LANES, _W_HALF, j % _LANES] == WHOLE_PERIOD
