@@ -38,8 +38,9 @@ _SPEED_FRACTIONS = (0.0, 0.2, 0.4, 0.6, -0.2)
 _SETTLE_POINTS = 4
 #: the settled wave: relative change of the envelopes per iteration, and the most iterations
 _WAVE_TOLERANCE, _MAX_ITERATIONS = 1e-4, 40
-#: bisections of the height that carries the preload (to 2⁻²⁴ of the wave's rise)
-_HEIGHT_BISECTIONS = 24
+#: the height that carries the preload: its force to this fraction of the preload, in at
+#: most so many steps
+_FORCE_TOLERANCE, _HEIGHT_ITERATIONS = 1e-6, 60
 
 
 @lru_cache(maxsize=None)
@@ -78,14 +79,34 @@ def _set_envelopes(y: np.ndarray, XA: complex, XB: complex) -> None:
 def _carry_preload(P: np.ndarray, nodes: np.ndarray, y: np.ndarray, rule: tuple[np.ndarray, np.ndarray],
                    low_m: float, high_m: float) -> np.ndarray:
     """``y`` at the height in [``low_m``, ``high_m``] where the axial contact force carries
-    the preload (bisection: the force falls as the rotor rises); returns the averages there."""
-    for _ in range(_HEIGHT_BISECTIONS):
-        y[L.S_POS + 2] = 0.5 * (low_m + high_m)
-        if _means(P, nodes, y, rule)[L.AA_FORCE + 2] > P[L.P_PRELOAD]:
-            low_m = y[L.S_POS + 2]
+    the preload (the force falls as the rotor rises): regula falsi, Illinois variant, to
+    :data:`_FORCE_TOLERANCE` of the preload, bisecting where the force is flat (the rotor
+    off the face); returns the averages there."""
+    preload = P[L.P_PRELOAD]
+
+    def excess(z: float) -> tuple[float, np.ndarray]:
+        y[L.S_POS + 2] = z
+        aux = _means(P, nodes, y, rule)
+        return aux[L.AA_FORCE + 2] - preload, aux
+
+    f_low, aux = excess(low_m)
+    f_high, aux = excess(high_m)
+    side = 0
+    for _ in range(_HEIGHT_ITERATIONS):
+        flat = f_low == f_high
+        z = 0.5 * (low_m + high_m) if flat else (low_m * f_high - high_m * f_low) / (f_high - f_low)
+        f, aux = excess(z)
+        if abs(f) <= _FORCE_TOLERANCE * preload:
+            break
+        if (f > 0.0) == (f_low > 0.0):
+            low_m, f_low = z, f
+            f_high = 0.5 * f_high if side == -1 and not flat else f_high
+            side = -1
         else:
-            high_m = y[L.S_POS + 2]
-    return _means(P, nodes, y, rule)
+            high_m, f_high = z, f
+            f_low = 0.5 * f_low if side == 1 and not flat else f_low
+            side = 1
+    return aux
 
 
 def _settle(P: np.ndarray, nodes: np.ndarray, y: np.ndarray, rule: tuple[np.ndarray, np.ndarray],
