@@ -4,8 +4,8 @@ Over one period the rotor is frozen (its pose and velocities are slow), so every
 node moves on a known ellipse: its height in the rotor frame is q0 + Re(C·e^{iψ}). The node
 touches the face on the arc where that height exceeds the face, found in closed form. Here:
 the ellipse, the arc's half-width (with a branch-free acos, so that loops over the nodes
-vectorise), the arc's panels between the kinks of the contact physics (stick points, the
-end of the pressure), and the cosines, sines and weights of the Gauss points on every
+vectorise), the arc's panels between the kinks and sharp turns of the contact physics (where
+a slip component turns the friction sharply, where the pressure ends), and the cosines, sines and weights of the Gauss points on every
 panel or of equally spaced points over the whole period.
 """
 
@@ -201,14 +201,14 @@ def _sharp_turn(zero, rate, other, reg, half):
 
 
 @njit(nogil=True, error_model="numpy", inline="always")
-def arc_panels(half, circumferential, radial, press, reg):
-    """The arc [−half, half] cut where the integrand has a kink or a sharp turn, as
-    :data:`MAX_PANELS` panels (centre, half-width), in order of θ, empty ones (half-width 0)
-    last.
+def arc_panels(half, ct, st, slip_x, slip_y, press, reg):
+    """The arc [−half, half] of the node at angle θ_node (``ct``, ``st`` = cos, sin) cut
+    where the integrand has a kink or a sharp turn, as :data:`MAX_PANELS` panels (centre,
+    half-width), in order of θ, empty ones (half-width 0) last.
 
     The cuts, each at a sign change of some a + b·cos θ + d·sin θ (a 3-tuple (a, b, d)):
-    the zeros of the ``circumferential`` and of the ``radial`` slip where the friction's
-    direction turns sharply (:func:`_sharp_turn`; within the other component and the slip
+    the zeros of the circumferential and of the radial slip (the node's components of the
+    stator-frame slip ``slip_x``, ``slip_y``) where the friction's direction turns sharply (:func:`_sharp_turn`; within the other component and the slip
     regularisation ``reg``: a step in the limit), and the zeros of the pressure ``press``
     (the layer stops pushing before the node leaves the face: a kink). Gauss points on the
     panels between them integrate a smooth integrand: the sums follow the state smoothly
@@ -216,6 +216,8 @@ def arc_panels(half, circumferential, radial, press, reg):
     of one off the face: all panels empty. Selects only, so that a loop over the nodes
     vectorises."""
     arc = half if (half > 0.0) & (half < WHOLE_PERIOD) else 0.0
+    circumferential = (ct * slip_y[0] - st * slip_x[0], ct * slip_y[1] - st * slip_x[1], ct * slip_y[2] - st * slip_x[2])
+    radial = (ct * slip_x[0] + st * slip_y[0], ct * slip_x[1] + st * slip_y[1], ct * slip_x[2] + st * slip_y[2])
     c1, c2, c_rate = _zeros_on_arc(circumferential[0], circumferential[1], circumferential[2], arc)
     r1, r2, r_rate = _zeros_on_arc(radial[0], radial[1], radial[2], arc)
     p1, p2, _ = _zeros_on_arc(press[0], press[1], press[2], arc)

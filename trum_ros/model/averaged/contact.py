@@ -171,9 +171,7 @@ def _contact_means(y, P, nodes, gauss_x, gauss_w, curved, stiff):
             # the arc's panels as the flat face's (on a curved face the kinks lie near them)
             _, _, _, d0, dc, ds, t0, tc, ts = flat_motion(q0x, q0y, Qx.real, Qx.imag, Qy.real, Qy.imag, Ur, Ui, Rm,
                                                           V, w, h)
-            ct, st = nodes[1, j], nodes[2, j]
-            panels = arc_panels(half_arcs[j], (-st * t0[0] + ct * t0[1], -st * tc[0] + ct * tc[1], -st * ts[0] + ct * ts[1]),
-                                (ct * t0[0] + st * t0[1], ct * tc[0] + st * tc[1], ct * ts[0] + st * ts[1]),
+            panels = arc_panels(half_arcs[j], nodes[1, j], nodes[2, j], (t0[0], tc[0], ts[0]), (t0[1], tc[1], ts[1]),
                                 (kc * (q0z - face) + cv * d0, kc * amplitude + cv * dc, cv * ds), P[P_SLIP_REG])
             fill_panels(quad, j, panels, gauss_x, gauss_w)
             col, count = j, n_arc

@@ -371,12 +371,9 @@ def flat_face_means(y, P, nodes, gauss_x, gauss_w, stiff):
     reg = P[P_SLIP_REG]
     for b in range(n_blocks):
         for l in range(_LANES):
-            ct, st = work[b, _W_NODE + 1, l], work[b, _W_NODE + 2, l]
-            tx0, ty0 = work[b, _W_T0, l], work[b, _W_T0 + 1, l]
-            txc, tyc = work[b, _W_TC, l], work[b, _W_TC + 1, l]
-            txs, tys = work[b, _W_TS, l], work[b, _W_TS + 1, l]
-            panels = arc_panels(work[b, _W_HALF, l], (-st * tx0 + ct * ty0, -st * txc + ct * tyc, -st * txs + ct * tys),
-                                (ct * tx0 + st * ty0, ct * txc + st * tyc, ct * txs + st * tys),
+            panels = arc_panels(work[b, _W_HALF, l], work[b, _W_NODE + 1, l], work[b, _W_NODE + 2, l],
+                                (work[b, _W_T0, l], work[b, _W_TC, l], work[b, _W_TS, l]),
+                                (work[b, _W_T0 + 1, l], work[b, _W_TC + 1, l], work[b, _W_TS + 1, l]),
                                 (kc * (work[b, _W_Q0Z, l] + h) + cv * work[b, _W_D, l],
                                  kc * work[b, _W_AMP, l] + cv * work[b, _W_D + 1, l], cv * work[b, _W_D + 2, l]), reg)
             for k in range(MAX_PANELS):

@@ -76,6 +76,16 @@ def _set_envelopes(y: np.ndarray, XA: complex, XB: complex) -> None:
     y[L.S_XI], y[L.S_XID], y[L.S_XI + 1], y[L.S_XID + 1] = XA.real, XA.imag, XB.real, XB.imag
 
 
+def _drive(P: np.ndarray) -> tuple[complex, complex, complex]:
+    """The modal drive forces Y·V_A, Y·V_B and the modes' dynamic stiffness D = k − m·ω² +
+    i·c·ω at the drive frequency: the free steady wave is (Y·V)/D."""
+    omega = P[L.P_OMEGA]
+    dynamic = complex(P[L.P_MODAL_K] - P[L.P_MODAL_M] * omega ** 2, P[L.P_MODAL_C] * omega)
+    FA = P[L.P_COUPLING] * P[L.P_VA]
+    FB = P[L.P_COUPLING] * P[L.P_VB] * complex(math.cos(P[L.P_PHI]), math.sin(P[L.P_PHI]))
+    return FA, FB, dynamic
+
+
 def _carry_preload(P: np.ndarray, nodes: np.ndarray, y: np.ndarray, rule: tuple[np.ndarray, np.ndarray],
                    low_m: float, high_m: float) -> np.ndarray:
     """``y`` at the height in [``low_m``, ``high_m``] where the axial contact force carries
@@ -114,10 +124,7 @@ def _settle(P: np.ndarray, nodes: np.ndarray, y: np.ndarray, rule: tuple[np.ndar
     """``y`` with its spin held: the steady wave under the contact, X = (Y·V + Q)/D (fixed
     point, relaxed by ½), each iterate at the height where the contact carries the preload
     (within ``rise_m`` of the last). Returns the averages there."""
-    omega = P[L.P_OMEGA]
-    dynamic = complex(P[L.P_MODAL_K] - P[L.P_MODAL_M] * omega ** 2, P[L.P_MODAL_C] * omega)
-    FA = P[L.P_COUPLING] * P[L.P_VA]
-    FB = P[L.P_COUPLING] * P[L.P_VB] * complex(math.cos(P[L.P_PHI]), math.sin(P[L.P_PHI]))
+    FA, FB, dynamic = _drive(P)
     for _ in range(_MAX_ITERATIONS):
         z = y[L.S_POS + 2]
         aux = _carry_preload(P, nodes, y, rule, z - rise_m, z + rise_m)
@@ -138,14 +145,11 @@ def probe_states(system: MotorSystem) -> list[np.ndarray]:
     preload (:func:`_settle`), under the system's drive (:func:`_probed_drive`)."""
     P, nodes = _probed_drive(system), system.nodes.table
     y = system.initial_state()
-    omega = P[L.P_OMEGA]
-    dynamic = complex(P[L.P_MODAL_K] - P[L.P_MODAL_M] * omega ** 2, P[L.P_MODAL_C] * omega)
-    XA = P[L.P_COUPLING] * P[L.P_VA] / dynamic
-    XB = P[L.P_COUPLING] * P[L.P_VB] * complex(math.cos(P[L.P_PHI]), math.sin(P[L.P_PHI])) / dynamic
-    _set_envelopes(y, XA, XB)
-    amplitude = max(abs(XA), abs(XB))
+    FA, FB, dynamic = _drive(P)
+    _set_envelopes(y, FA / dynamic, FB / dynamic)
+    amplitude = max(abs(FA), abs(FB)) / abs(dynamic)
     rise = np.abs(system.nodes.row("R")).max() * amplitude
-    crest = omega * amplitude * np.abs(system.nodes.row("lever_t")).max() / system.nodes.row("r").mean()
+    crest = P[L.P_OMEGA] * amplitude * np.abs(system.nodes.row("lever_t")).max() / system.nodes.row("r").mean()
     rule = gauss_rule(_SETTLE_POINTS)
     # from the free wave's height (between the rotor sunk as at rest and lifted clear of the
     # crests) to the loaded stall
