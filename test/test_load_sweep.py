@@ -77,20 +77,22 @@ def test_resolved_model_runs_at_the_load_limits(load, drive_on):
     assert np.max(np.abs(tilt)) < DIVERGENCE_LIMITS[2]
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "on the stator with the teeth's inertia the rotor spins up as stated (2110 rad/s at 1 s) but "
-    "does not wobble: its tilt stays below 2e-7 rad through 2 s (4200 rad/s); not yet explained"))
 def test_past_the_friction_capacity_the_rotor_wobbles_off_its_seat():
     """What the limits keep out: 3 mN·m (twice μ·F·r_in) with the drive off spins the default
     rotor up at ≈ 2100 rad/s² (torque less the sliding friction μ·F·r ≈ 1.73 mN·m, over
-    600 g·mm²) until the friction's tilt moment wobbles it past the tilt bound; the error
-    names the bound, not a step or a speed."""
-    stepper = averaged_stepper("hdd_pull_spring")
-    stepper.reset()
+    600 g·mm²; measured 2140 over the first 10 ms). The sliding rotor's tilt mode is unstable
+    (test_model_instability: ≈ 610 /s at 120 rad/s; ≈ 540 /s here), so a 1 nrad tilt grows
+    until the friction's tilt moment wobbles the rotor past the tilt bound (measured: 0.25 s);
+    the error names the bound, not a step or a speed. The seed stands for a real rotor's
+    tilt: the perfect motor's tilt is round-off, below the ≈ 1e-11 rad the averaged step
+    resolves (docs/numerics.md), and stays there for over a second."""
+    stepper = AveragedStepper(load_params(CONFIG_DIR / "hdd_pull_spring.yaml", ["imperfection.initial_tilt_x_rad=1e-9"]))
     stepper.set_drive(DriveCommand.off(stepper.params.drive.frequency_Hz))
     stepper.set_load(LoadCommand(3e-3))
-    early = stepper.advance(0.1).angular_velocity_rad_s[-1, 2]
-    assert early / 0.1 == pytest.approx((3e-3 - 1.73e-3) / 6e-7, rel=0.05)
+    early = stepper.advance(0.01).angular_velocity_rad_s[-1, 2]
+    assert early / 0.01 == pytest.approx((3e-3 - 1.73e-3) / 6e-7, rel=0.05)
+    grown = stepper.advance(0.01).tilt_rad[-1]
+    assert np.hypot(*grown) > 1e-5  # from 1e-9 in 20 ms: the unstable tilt mode (measured 4.5e-5)
     with pytest.raises(DivergenceError, match=r"averaged integration diverged .*tilt_[xy] = \S+ rad \(limit ±0.05 rad\)"):
         for _ in range(100):
             stepper.advance(0.01)
