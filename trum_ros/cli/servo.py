@@ -16,7 +16,7 @@ from trum_ros.cli.arguments import float_list, nonnegative_float, nonnegative_in
 from trum_ros.cli.examples import Example, render_epilog
 from trum_ros.model.parameter import ParameterError
 from trum_ros.servo.controller import ServoParams
-from trum_ros.servo.benchmark_run import PLANTS
+from trum_ros.servo.benchmark_run import MODELS, PLANTS
 from trum_ros.servo.disturbances import SOURCES
 from trum_ros.servo.loop import BENCHMARK_SEEKS, SCRIPT_TIMING, TIMINGS
 from trum_ros.servo.plugins import BUILTINS
@@ -46,6 +46,11 @@ EXAMPLES = (
             replace={"--revolutions": "2"}),
     Example("trum servo --plant trum --controller trum-pi --revolutions 20",
             "an LTI controller on the TRUM: the compiled loop", replace={"--revolutions": "2"}),
+    Example("trum servo --plant trum --model resolved --seeks 1,10 --revolutions 2 \\\n"
+            "    --set solver.steps_per_period=144 --set contact.nodes_per_tooth=2",
+            "the same loop on the resolved model, converged (≈ 40 s)",
+            quick=("--set", "solver.steps_per_period=36", "--set", "contact.nodes_per_tooth=1",
+                   "--set", "contact.nodes_radial=1")),
     Example("trum servo --plant trum --seeks 10 --disturbance-gain rro=0,noise=2 --seed 7",
             "no runout, twice the sensor noise", quick=("--revolutions", "2")),
     Example("trum servo --plant vcm-nss --controller nss-pid --disturbances none", "the loop undisturbed",
@@ -113,6 +118,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "220 sectors at 7200 rpm, 254 nm tracks)")
     sensed.add_argument("--plant", choices=PLANTS, default=None,
                         help="run the sensed loop on the TRUM model or on the NSS benchmark's VCM")
+    sensed.add_argument("--model", choices=MODELS, default="averaged",
+                        help="--plant trum: the averaged model (default) or the resolved one, its check (each "
+                             "sample through Python, ≈ 1000× slower: a 37 ms script takes ≈ 40 s)")
     sensed.add_argument("--controller", default=None, metavar="NAME|MODULE:ATTR",
                         help=f"built-in ({', '.join(BUILTINS)}; default ptos on trum, nss-pid on vcm-nss), "
                              "a name in the trum_ros.controllers entry-point group, or an importable controller, "
@@ -253,8 +261,8 @@ def _sensed_setup(args, params, sp: ServoParams):
     if revolutions < 2:
         raise ParameterError("--plant needs --revolutions of 2 or more (the RPE is a mean over revolutions)")
     setup = BenchmarkSetup(
-        plant=args.plant, controller=args.controller, disturbances=args.disturbances == "nss", timing=timing,
-        disturbance_params=NssDisturbanceParams(**{f"{k}_gain": v for k, v in args.disturbance_gain.items()}),
+        plant=args.plant, model=args.model, controller=args.controller, disturbances=args.disturbances == "nss",
+        timing=timing, disturbance_params=NssDisturbanceParams(**{f"{k}_gain": v for k, v in args.disturbance_gain.items()}),
         vcm=dataclass_overrides(VcmParams, dataclasses.asdict(VcmParams()), args.vcm_overrides, "--vcm-set"),
         servo_params=sp, motor=params,
         seeks=args.seeks, dwell_s=args.dwell,
@@ -279,7 +287,8 @@ def _run_sensed(args, params, sp: ServoParams) -> int:
         print(json.dumps(result.summary, indent=2, allow_nan=False))
         return 0
     print(format_summary(result.summary))
-    print(f"{result.record.t_s[-1] * 1e3:.1f} ms simulated ({args.plant}, sensed PES, in-process) in "
+    plant = f"{args.plant}, {args.model} model" if args.plant == "trum" else args.plant
+    print(f"{result.record.t_s[-1] * 1e3:.1f} ms simulated ({plant}, sensed PES, in-process) in "
           f"{time.perf_counter() - started:.1f} s wall")
     return 0
 

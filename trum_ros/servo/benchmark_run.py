@@ -1,8 +1,8 @@
 """One sensed benchmark run, end to end: a plant, a controller, the disturbances, the script
 and the NSS figures (what ``trum servo --plant`` runs).
 
-The plant is the TRUM model (``trum``: the averaged model with the motor's parameters, u the
-effort) or the NSS benchmark's VCM (``vcm-nss``, u the coil current); the default
+The plant is the TRUM model (``trum``: the averaged model, or the resolved one, with the motor's
+parameters, u the effort) or the NSS benchmark's VCM (``vcm-nss``, u the coil current); the default
 controller is the one designed for it (``ptos`` and ``nss-pid``); the disturbances are the
 NSS benchmark's (:mod:`trum_ros.servo.disturbances`) or none.
 """
@@ -28,6 +28,9 @@ from trum_ros.servo.sensed_loop import (SETTLE_S, SensedMetrics, SensedRecord, T
 from trum_ros.servo.vcm_plant import VcmParams, vcm_plant
 
 PLANTS = ("trum", "vcm-nss")
+#: the TRUM plant's integrators: the averaged model (the compiled loop takes it) and the
+#: resolved one (each servo sample through Python; ≈ 1000× slower), its check
+MODELS = ("averaged", "resolved")
 #: the controller each plant gets unless one is named
 DEFAULT_CONTROLLER = {"trum": "ptos", "vcm-nss": "nss-pid"}
 #: time on track 0 before the first seek, per plant: the TRUM's seek script starts at once
@@ -41,6 +44,7 @@ class BenchmarkSetup:
     """Everything a sensed run is made of."""
 
     plant: str = "vcm-nss"
+    model: str = "averaged"
     controller: str | None = None
     disturbances: bool = True
     timing: SectorTiming = field(default_factory=SectorTiming)
@@ -80,15 +84,18 @@ def sample_aligned(motor: ModelParams, sample_rate_Hz: float) -> ModelParams:
 
 def make_actuator(setup: BenchmarkSetup):
     """The plant of ``setup`` at rest: a :class:`VcmActuator` or a :class:`TrumActuator`
-    (the averaged model, the servo parameters' drive mode)."""
+    (the setup's model, the servo parameters' drive mode)."""
     if setup.plant == "vcm-nss":
         return VcmActuator(vcm_plant(setup.vcm, setup.timing))
+    if setup.model not in MODELS:
+        raise ParameterError(f"model {setup.model!r} is not one of {', '.join(MODELS)}")
     from trum_ros.model.averaged import AveragedStepper
+    from trum_ros.model.resolved import ResolvedStepper
 
     motor = sample_aligned(setup_motor(setup), setup.timing.sample_rate_Hz)
     drive_map = DriveMap(setup.servo_params, motor.drive.frequency_Hz)
-    return TrumActuator(AveragedStepper(motor), drive_map, setup.timing, setup.vcm.force_constant_N_A,
-                        motor.rotor.arm_length_m)
+    stepper = (AveragedStepper if setup.model == "averaged" else ResolvedStepper)(motor)
+    return TrumActuator(stepper, drive_map, setup.timing, setup.vcm.force_constant_N_A, motor.rotor.arm_length_m)
 
 
 @dataclass
