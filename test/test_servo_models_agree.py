@@ -1,20 +1,21 @@
 """The sensed servo loop closed around the resolved model and around the averaged one: the
-same controller (PTOS), script (1- and 10-track seeks, two revolutions of following) and NSS
-disturbances (seed 1) give the same settling times and PES, on the default motor and on
-thesis case 4 (cylinder spring, bias).
+same controller (PTOS), script (1- and 10-track seeks 2.5 ms apart, two revolutions of
+following) and NSS disturbances (seed 1) give the same settling times and PES, on the
+default motor and on thesis case 4 (cylinder spring, bias).
 
 The resolved model runs 144 steps per drive period with 2 contact nodes per tooth. At its
-default 36 steps the seeks are not converged (default motor, 10-track seek: settle 1.212,
-1.136, 1.136 ms to write and 1.212, 1.136, 1.098 ms to read, overshoot 1.16, 1.09, 1.06
-track at 36, 72 and 144 steps); at 144 steps 2 nodes per tooth give the 8 nodes' figures to
-the last digit, on both configs. Measured, averaged / resolved, default motor: 1 track
-0.379 / 0.379 ms to write, 0.341 / 0.341 ms to read; 10 tracks 1.098 / 1.136 and 1.061 /
-1.098 ms; PES 3σ 0.0789 / 0.0794 track, true error 0.0656 / 0.0663. Case 4: 0.341 / 0.379,
-0.341 / 0.341, 1.098 / 1.136, 1.061 / 1.098 ms; 0.0790 / 0.0795 and 0.0657 / 0.0664 track.
-Settling times are whole samples (37.9 µs), so they are compared to 5 % or one sample,
-whichever is larger: where they differ the averaged model settles one sample earlier. What
-the test does not compare: the 10-track overshoot, 0.93 and 0.89 (averaged) against 1.06 and
-1.07 track (resolved), the one figure in which the two models differ (docs/servo.md).
+default 36 steps the seeks are not converged (default motor, 5 ms dwell, 10-track seek:
+settle 1.212, 1.136, 1.136 ms to write and 1.212, 1.136, 1.098 ms to read, overshoot 1.16,
+1.09, 1.06 track at 36, 72 and 144 steps); at 144 steps 2 nodes per tooth give the 8
+nodes' figures to the last digit, on both configs. Measured here, averaged / resolved,
+default motor: 1 track 0.379 / 0.379 ms to write, 0.341 / 0.341 ms to read; 10 tracks
+1.098 / 1.136 and 1.098 / 1.136 ms; PES 3σ 0.0810 / 0.0817 track, true error 0.0669 /
+0.0677. Case 4: 0.379 / 0.379, 0.341 / 0.341, 1.136 / 1.136, 1.098 / 1.136 ms; 0.0812 /
+0.0818 and 0.0670 / 0.0678 track. Settling times are whole samples (37.9 µs), so they are
+compared to 5 % or one sample, whichever is larger: where they differ the averaged model
+settles one sample earlier. What the test does not compare: the 10-track overshoot, 0.97
+against 1.09 track (default motor) and 1.17 against 1.15 (case 4), which differs by up to
+17 % and with either sign (docs/servo.md).
 """
 
 import functools
@@ -34,7 +35,7 @@ RESOLVED = ("solver.steps_per_period=144", "contact.nodes_per_tooth=2")
 @functools.lru_cache(maxsize=None)
 def _metrics(config: str, model: str):
     overrides = list(SERVO_MOTOR_OVERRIDES) + (list(RESOLVED) if model == "resolved" else [])
-    setup = BenchmarkSetup(plant="trum", model=model, seeks=(1.0, 10.0), revolutions=2,
+    setup = BenchmarkSetup(plant="trum", model=model, seeks=(1.0, 10.0), dwell_s=2.5e-3, revolutions=2,
                            motor=load_params(CONFIG_DIR / f"{config}.yaml", overrides))
     run = prepare_benchmark(setup)
     record = run_sensed(make_actuator(setup), run.controller, setup.timing, run.disturbances, run.targets)
@@ -50,6 +51,6 @@ def test_the_servo_settles_and_follows_alike_on_both_models(config):
             a_s, r_s = getattr(a, name), getattr(r, name)
             assert np.isfinite(a_s) and np.isfinite(r_s), (a.distance_track, name)
             assert abs(a_s - r_s) <= max(0.05 * r_s, sample_s * (1 + 1e-9)), (a.distance_track, name, a_s, r_s)
-    # measured 0.6 % (PES) and 1.1 % (true error); the issue's bound is 10 %
+    # measured 0.7–0.9 % (PES) and 1.2 % (true error); the issue's bound is 10 %
     assert averaged.following.pes_3sigma_track == pytest.approx(resolved.following.pes_3sigma_track, rel=0.03)
     assert averaged.true_error_3sigma_track == pytest.approx(resolved.true_error_3sigma_track, rel=0.03)

@@ -36,9 +36,11 @@ EXAMPLES = (
     Example("trum bench averaged --set averaged.output_rate_Hz=20000", "samples up to 10 kHz, no drive line",
             quick=("--averaged-ms", "5", *_QUICK_AVERAGED)),
     Example("trum bench servo", "the compiled servo loop on the VCM (1000 revolutions) and the TRUM (20)",
-            quick=("--vcm-revolutions", "2", "--trum-revolutions", "1", "--python-revolutions", "0")),
+            quick=("--vcm-revolutions", "2", "--trum-revolutions", "1", "--python-revolutions", "0",
+                   "--node-seconds", "1")),
     Example("trum bench servo --trum-revolutions 1000 --json", "the issue's 8.33 s on the TRUM, as JSON",
-            replace={"--trum-revolutions": "1"}, quick=("--vcm-revolutions", "2", "--python-revolutions", "0")),
+            replace={"--trum-revolutions": "1"},
+            quick=("--vcm-revolutions", "2", "--python-revolutions", "0", "--node-seconds", "1")),
 )
 EPILOG = render_epilog(EXAMPLES)
 
