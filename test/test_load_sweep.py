@@ -86,7 +86,8 @@ def test_past_the_friction_capacity_the_rotor_wobbles_off_its_seat():
     the error names the bound, not a step or a speed. The seed stands for a real rotor's
     tilt: the perfect motor's tilt is round-off, below the ≈ 1e-11 rad the averaged step
     resolves (docs/numerics.md), and stays there for over a second."""
-    stepper = AveragedStepper(load_params(CONFIG_DIR / "hdd_pull_spring.yaml", ["imperfection.initial_tilt_x_rad=1e-9"]))
+    seeded = load_params(CONFIG_DIR / "hdd_pull_spring.yaml", ["imperfection.initial_tilt_x_rad=1e-9"])
+    stepper = AveragedStepper(seeded)
     stepper.set_drive(DriveCommand.off(stepper.params.drive.frequency_Hz))
     stepper.set_load(LoadCommand(3e-3))
     early = stepper.advance(0.01).angular_velocity_rad_s[-1, 2]

@@ -262,7 +262,8 @@ def _sensed_setup(args, params, sp: ServoParams):
         raise ParameterError("--plant needs --revolutions of 2 or more (the RPE is a mean over revolutions)")
     setup = BenchmarkSetup(
         plant=args.plant, model=args.model, controller=args.controller, disturbances=args.disturbances == "nss",
-        timing=timing, disturbance_params=NssDisturbanceParams(**{f"{k}_gain": v for k, v in args.disturbance_gain.items()}),
+        timing=timing,
+        disturbance_params=NssDisturbanceParams(**{f"{k}_gain": v for k, v in args.disturbance_gain.items()}),
         vcm=dataclass_overrides(VcmParams, dataclasses.asdict(VcmParams()), args.vcm_overrides, "--vcm-set"),
         servo_params=sp, motor=params,
         seeks=args.seeks, dwell_s=args.dwell,
