@@ -186,7 +186,7 @@ solver:  # Numerics of the resolved integrator.
   steady_window_fraction: 0.5  # assumed: the second half
 averaged:  # Numerics of the averaged (real-time) integrator.
   # largest step of the step-size control while the rotor moves laterally, axially or in tilt [s]
-  time_step_s: 0.0002  # measured: see docs/numerics.md
+  time_step_s: 0.0001  # measured: see docs/numerics.md
   # largest step while the rotor's lateral offset and tilt are still [s]
   quiet_time_step_s: 0.001  # measured: see docs/numerics.md
   # steps per period of the rotor's fastest lateral or tilt mode (on its spring and the contact layer) while the rotor moves laterally or in tilt: a step that does not resolve a lightly damped mode damps it, and would suppress a growing tilt [1]

@@ -232,19 +232,13 @@ def test_long_steps_only_while_the_rotor_is_laterally_still():
         assert _steps_s(imperfection).max() <= a.time_step_s * (1 + 1e-9), imperfection
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "on the stator with the teeth's inertia the default steps miss both bounds: at 30 ms speed "
-    "-74.533 against -74.560 rad/s (3.6e-4) and θz 2.0e-4 rad (4 µm at the tip) off; the drift "
-    "comes between 20 ms (1.8e-5 rad) and 30 ms, as the spin-up slows, and tolerance 1e-3 (9.2e-5) "
-    "or a 0.25 ms quiet step (1.1e-4) alone do not cure it: the averaged.* defaults need "
-    "re-measuring (docs/numerics.md)"))
 def test_long_steps_and_the_samples_between_them_follow_a_fine_reference():
     """Start-up from rest on the perfect motor in 1 ms chunks, as the sim node runs it,
     against a largest step of 20 µs at a hundred times tighter tolerance: speed within
     1e-4, and θz at every output sample within 5e-5 rad (1 µm at the arm tip; measured
-    3.3e-5, 1.3e-5 with the ripple step throughout). Spinning up at ≈ 3000 rad/s², a long
-    step that only watched the spin rate drifts 1.2e-4 rad in 30 ms, and samples
-    interpolated linearly between 0.76 ms steps would be 1.4e-4 rad off mid-step."""
+    4.3e-5 and 1.4e-5 rad). Spinning up at ≈ 3000 rad/s², long steps that watched only the
+    spin angle drifted 3.2e-4 and 1.9e-4 rad in 30 ms (0.4–0.65 ms steps from 17 ms on),
+    and 0.2 ms ripple steps 1.0e-4 and 6.8e-5 rad (docs/numerics.md)."""
     runs = [simulate_averaged(params("hdd_pull_spring", *extra), 0.03, chunk_s=1e-3)[0] for extra in
             ((), ("averaged.time_step_s=2e-5", "averaged.quiet_time_step_s=2e-5", "averaged.tolerance=1e-4"))]
     default, fine = runs

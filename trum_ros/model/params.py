@@ -336,7 +336,7 @@ class SolverParams:
 class AveragedParams:
     """Numerics of the averaged (real-time) integrator."""
 
-    time_step_s: float = param(200e-6, 1e-7, 1e-3,
+    time_step_s: float = param(100e-6, 1e-7, 1e-3,
                                description="largest step of the step-size control while the rotor moves "
                                            "laterally, axially or in tilt",
                                source="measured: see docs/numerics.md")
