@@ -82,8 +82,8 @@ def test_amplitude_mode_holds_the_rotor_still_on_the_track_with_the_drive_off():
 @pytest.mark.parametrize("mode, config, settle_s", [
     ("amplitude", "hdd_pull_spring.yaml", (10e-3, 40e-3)),
     ("amplitude", "thesis_case3.yaml", (10e-3, 40e-3)),
-    # phase mode on the smooth quadrature's plant: 74 and 36 ms (its 1-track seek on the
-    # default motor hunts at ±0.2 track, see docs/servo.md)
+    # phase mode: 36 ms on both (with a 0.01 rad/s spin-rate error floor the default motor
+    # hunted at ±0.2 track, docs/servo.md)
     ("phase", "hdd_pull_spring.yaml", (20e-3, 100e-3)),
     ("phase", "thesis_case3.yaml", (20e-3, 100e-3))])
 def test_realtime_gains_settle_a_ten_track_seek_with_the_one_period_delay(mode, config, settle_s):

@@ -9,9 +9,9 @@ settle 1.212, 1.136, 1.136 ms to write and 1.212, 1.136, 1.098 ms to read, overs
 1.09, 1.06 track at 36, 72 and 144 steps); at 144 steps 2 nodes per tooth give the 8
 nodes' figures to the last digit, on both configs. Measured here, averaged / resolved,
 default motor: 1 track 0.379 / 0.379 ms to write, 0.341 / 0.341 ms to read; 10 tracks
-1.098 / 1.136 and 1.098 / 1.136 ms; PES 3σ 0.0810 / 0.0817 track, true error 0.0669 /
+1.098 / 1.136 and 1.098 / 1.136 ms; PES 3σ 0.0811 / 0.0817 track, true error 0.0670 /
 0.0677. Case 4: 0.379 / 0.379, 0.341 / 0.341, 1.136 / 1.136, 1.098 / 1.136 ms; 0.0812 /
-0.0818 and 0.0670 / 0.0678 track. Settling times are whole samples (37.9 µs), so they are
+0.0818 and 0.0671 / 0.0678 track. Settling times are whole samples (37.9 µs), so they are
 compared to 5 % or one sample, whichever is larger: where they differ the averaged model
 settles one sample earlier. What the test does not compare: the 10-track overshoot, 0.97
 against 1.09 track (default motor) and 1.17 against 1.15 (case 4), which differs by up to

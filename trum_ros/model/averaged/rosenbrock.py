@@ -28,8 +28,9 @@ _GAMMA = 1.0 - 1.0 / math.sqrt(2.0)
 #: the spin rate's error scale is ``tolerance`` times its size plus this: a servo positions
 #: the arm to 10⁻⁷ rad, and a rotor held by friction or crawling at a few mrad/s must not
 #: wander by the 1 % of 100 rad/s a fixed scale allowed (measured: 0.2 track, 15 nm, of
-#: chatter at rest with 40 µs chunks)
-SPIN_RATE_FLOOR_RAD_S = 1e-2
+#: chatter at rest with 40 µs chunks); at 0.01 rad/s the realtime phase-mode servo (2 ms
+#: chunks) still hunted at ±0.2 track where the converged run settles in 36 ms
+SPIN_RATE_FLOOR_RAD_S = 1e-3
 #: a step longer than the ripple step (``averaged.time_step_s``) is taken only while the
 #: rotor spins steadily (:func:`integrate_averaged`) and is laterally still: the error of
 #: its lateral offset and tilt within this fraction
