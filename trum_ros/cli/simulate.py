@@ -54,7 +54,8 @@ def _decimation(rate_Hz: float, sample_rate_Hz: float) -> int:
 
 #: what the summary's efficiency is (``--json`` carries it with the value)
 EFFICIENCY_DEFINITION = ("shaft power / electrical input power over the steady window, while motoring (input "
-                         "power positive, shaft power not negative: 0 running free; null otherwise); shaft power = the work per second against the torques about "
+                         "power positive, shaft power not negative: 0 running free; null otherwise); shaft "
+                         "power = the work per second against the torques about "
                          "the spin axis (load.torque_z_Nm and, at a prescribed spin, the holding torque); the "
                          "lateral forces' and tilting torques' work is not output")
 

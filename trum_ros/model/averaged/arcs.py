@@ -5,8 +5,9 @@ node moves on a known ellipse: its height in the rotor frame is q0 + Re(C·e^{i�
 touches the face on the arc where that height exceeds the face, found in closed form. Here:
 the ellipse, the arc's half-width (with a branch-free acos, so that loops over the nodes
 vectorise), the arc's panels between the kinks and sharp turns of the contact physics (where
-a slip component turns the friction sharply, where the pressure ends), and the cosines, sines and weights of the Gauss points on every
-panel or of equally spaced points over the whole period.
+a slip component turns the friction sharply, where the pressure ends), and the cosines,
+sines and weights of the Gauss points on every panel or of equally spaced points over the
+whole period.
 """
 
 from __future__ import annotations
@@ -208,15 +209,17 @@ def arc_panels(half, ct, st, slip_x, slip_y, press, reg):
 
     The cuts, each at a sign change of some a + b·cos θ + d·sin θ (a 3-tuple (a, b, d)):
     the zeros of the circumferential and of the radial slip (the node's components of the
-    stator-frame slip ``slip_x``, ``slip_y``) where the friction's direction turns sharply (:func:`_sharp_turn`; within the other component and the slip
-    regularisation ``reg``: a step in the limit), and the zeros of the pressure ``press``
+    stator-frame slip ``slip_x``, ``slip_y``) where the friction's direction turns sharply
+    (:func:`_sharp_turn`; within the other component and the slip regularisation ``reg``: a
+    step in the limit), and the zeros of the pressure ``press``
     (the layer stops pushing before the node leaves the face: a kink). Gauss points on the
     panels between them integrate a smooth integrand: the sums follow the state smoothly
     instead of in steps as a kink crosses a fixed point. ``half`` of a whole-period node or
     of one off the face: all panels empty. Selects only, so that a loop over the nodes
     vectorises."""
     arc = half if (half > 0.0) & (half < WHOLE_PERIOD) else 0.0
-    circumferential = (ct * slip_y[0] - st * slip_x[0], ct * slip_y[1] - st * slip_x[1], ct * slip_y[2] - st * slip_x[2])
+    circumferential = (ct * slip_y[0] - st * slip_x[0], ct * slip_y[1] - st * slip_x[1],
+                       ct * slip_y[2] - st * slip_x[2])
     radial = (ct * slip_x[0] + st * slip_y[0], ct * slip_x[1] + st * slip_y[1], ct * slip_x[2] + st * slip_y[2])
     c1, c2, c_rate = _zeros_on_arc(circumferential[0], circumferential[1], circumferential[2], arc)
     r1, r2, r_rate = _zeros_on_arc(radial[0], radial[1], radial[2], arc)

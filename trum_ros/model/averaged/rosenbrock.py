@@ -41,10 +41,6 @@ SPIN_RATE_FLOOR_RAD_S = 1e-3
 #: axial motion is left to the tolerance: on the teeth its mode is the ≈ 25 kHz contact
 #: mode that no step resolves, and it follows the spin rate quasi-statically
 QUIET_FRACTION = 1e-4
-#: a long step is a steady spin's: its change of the spin rate within this fraction of the
-#: spin rate's error scale (a spin-up that only the angle's estimate watched drifted
-#: 3.2e-4 of its speed in 30 ms at 0.4-0.65 ms steps)
-SPIN_CHANGE_FRACTION = 1.0
 #: the shortest step the control may take: below it the run stops as a step underflow
 STEP_FLOOR_S = 1e-9
 #: the state components of the rotor's lateral motion and tilt
@@ -286,7 +282,10 @@ def integrate_averaged(y, P, nodes, gauss_x, gauss_w, t_s, t_end_s, dt, max_dt, 
         lateral = 0.0
         for i in _LATERAL_MOTION:
             lateral = max(lateral, abs(0.5 * h * (k1[i] + k2[i])) / (scale[i] * QUIET_FRACTION))
-        spin_change = abs(h * (1.5 * k1[S_OMB + 2] + 0.5 * k2[S_OMB + 2])) / (SPIN_CHANGE_FRACTION * scale[S_OMB + 2])
+        # ... and is a steady spin's: it changes the spin rate by less than the rate's error
+        # scale (a spin-up that only the angle's estimate watched drifted 3.2e-4 of its speed
+        # in 30 ms at 0.4–0.65 ms steps)
+        spin_change = abs(h * (1.5 * k1[S_OMB + 2] + 0.5 * k2[S_OMB + 2])) / scale[S_OMB + 2]
         motion = max(lateral, abs(0.5 * h * (k1[S_ANG + 2] + k2[S_ANG + 2])) / travel, spin_change)
         # proportional control for an order-1 estimate: h ∝ error^(−1/2)
         grow = 0.9 / math.sqrt(max(error, 1e-12))
