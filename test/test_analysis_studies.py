@@ -12,7 +12,8 @@ import pytest
 
 from conftest import params, warm_start
 from trum_ros.analysis.speed_torque import no_load_speed_rad_s
-from trum_ros.analysis.studies import speed_torque_study, thesis_cases_study, vibration_metrics, with_values
+from trum_ros.analysis.studies import (mode_frequency_Hz, retuned, speed_torque_study, thesis_cases_study,
+                                      vibration_metrics, with_values)
 from trum_ros.analysis.sweep import InProcessRunner
 from trum_ros.model.params import ModelParams
 from trum_ros.model.stator import build_stator
@@ -132,3 +133,14 @@ def test_bias_torque_raises_the_ripple_only_once_it_outweighs_the_initial_tilt()
     case3 = rows[("case3", "perfect")]["ripple_radial_nm"]
     opposite = ripple("thesis_case1", -2e-4)
     assert case3 < tilt_only["thesis_case1"] < opposite < dominating["thesis_case1"] / 3
+
+
+def test_a_retuned_geometry_keeps_the_base_ratio_of_drive_to_mode_frequency():
+    """Taller teeth add modal mass and lower the (0,4) mode; retuning moves the drive with it."""
+    base = params("hdd_pull_spring")
+    taller = with_values(base, {"teeth.height_m": 1.1e-3})
+    tuned = retuned(base, taller)
+    assert mode_frequency_Hz(taller) < mode_frequency_Hz(base)
+    assert tuned.drive.frequency_Hz / mode_frequency_Hz(tuned) == pytest.approx(
+        base.drive.frequency_Hz / mode_frequency_Hz(base), rel=1e-12)
+    assert tuned.teeth.height_m == taller.teeth.height_m

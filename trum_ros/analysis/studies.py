@@ -29,6 +29,7 @@ from trum_ros.analysis.speed_torque import no_load_speed_rad_s
 from trum_ros.analysis.sweep import DaskRunner, InProcessRunner, Progress, held_spin_point
 from trum_ros.model.params import ModelParams, ParameterError, params_from_dict, params_to_dict
 from trum_ros.model.runs import run_model
+from trum_ros.model.stator import build_stator
 from trum_ros.model.trajectory import Trajectory
 
 Runner = InProcessRunner | DaskRunner
@@ -37,7 +38,7 @@ ProgressFactory = Callable[[str], Progress | None]
 #: Shortcuts of the speed–torque study: parameter key and default values (section 7.3).
 SPEED_TORQUE_PARAMETERS: dict[str, tuple[str, tuple[float, ...]]] = {
     "preload": ("spring.preload_N", (0.5, 1.0, 1.5, 2.0, 2.5, 3.0)),
-    "tooth-height": ("teeth.height_m", (0.4e-3, 0.6e-3, 0.85e-3, 1.1e-3, 1.4e-3)),
+    "tooth-height": ("teeth.height_m", (0.4e-3, 0.5e-3, 0.635e-3, 0.85e-3, 1.1e-3)),
     "tooth-span": ("teeth.span_fraction", (0.3, 0.5, 0.7, 0.9)),
 }
 
@@ -81,16 +82,34 @@ def _no_load_task(params: ModelParams, guess_rad_s: float, *, model: str, tolera
                                model=model)
 
 
+def mode_frequency_Hz(params: ModelParams) -> float:
+    """The free stator's (0,4) frequency of ``params`` (teeth included)."""
+    return build_stator(params.stator, params.teeth).frequency_Hz
+
+
+def retuned(base: ModelParams, variant: ModelParams) -> ModelParams:
+    """``variant`` driven at ``base``'s ratio of drive frequency to (0,4) frequency.
+
+    Teeth of another height or span move the stator's mode (their mass enters the mass
+    matrix); a motor designer drives each design the same distance from its own resonance,
+    so this compares geometries rather than detunings.
+    """
+    ratio = base.drive.frequency_Hz / mode_frequency_Hz(base)
+    return with_values(variant, {"drive.frequency_Hz": ratio * mode_frequency_Hz(variant)})
+
+
 def speed_torque_study(params: ModelParams, key: str, values: Sequence[float], runner: Runner, *,
                        model: str = "resolved", speeds: int = 6, guess_rad_s: float | Sequence[float] = -100.0,
-                       tolerance_rad_s: float = 0.05, progress: ProgressFactory = lambda label: None) -> dict:
+                       tolerance_rad_s: float = 0.05, retune: bool = False,
+                       progress: ProgressFactory = lambda label: None) -> dict:
     """Speed–, efficiency– and power–torque curves for each value of one parameter.
 
     Phase 1 finds each value's no-load speed (a sequential root search per value, values
     in parallel); phase 2 evaluates held-spin points on ``speeds`` evenly spaced speeds
     from 0 (stall) to the no-load speed, all in parallel. ``guess_rad_s`` starts each
     no-load search (one value for all, or one per value); its sign is the spin direction;
-    ``tolerance_rad_s`` ends it.
+    ``tolerance_rad_s`` ends it. With ``retune`` every value is driven at ``params``'s
+    ratio of drive to (0,4) frequency (:func:`retuned`), else at its drive frequency.
 
     Returns
     -------
@@ -98,9 +117,12 @@ def speed_torque_study(params: ModelParams, key: str, values: Sequence[float], r
     ``torque_Nm``, ``input_power_W``, ``output_power_W``, ``efficiency``,
     ``stator_amplitude_m``) and ``summary`` (one dict per value: ``no_load_speed_rad_s``,
     ``stall_torque_Nm``, ``max_output_power_W``, ``max_efficiency``,
-    ``torque_at_max_efficiency_Nm``, ``stall_input_power_W``).
+    ``torque_at_max_efficiency_Nm``, ``stall_input_power_W``, ``mode_frequency_Hz``,
+    ``drive_frequency_Hz``).
     """
     variants = [with_values(params, {key: v}) for v in values]
+    if retune:
+        variants = [retuned(params, v) for v in variants]
     guesses = [guess_rad_s] * len(values) if isinstance(guess_rad_s, (int, float)) else list(guess_rad_s)
     no_load = runner.map(functools.partial(_no_load_task, model=model, tolerance_rad_s=tolerance_rad_s),
                          list(zip(variants, guesses)), progress("no-load speeds"))
@@ -114,8 +136,10 @@ def speed_torque_study(params: ModelParams, key: str, values: Sequence[float], r
         summary.append({"value": float(value), "no_load_speed_rad_s": float(no_load[k]),
                         "stall_torque_Nm": curve[0]["torque_Nm"], "stall_input_power_W": curve[0]["input_power_W"],
                         "max_output_power_W": max(p["output_power_W"] for p in curve),
-                        "max_efficiency": best["efficiency"], "torque_at_max_efficiency_Nm": best["torque_Nm"]})
-    return {"key": key, "model": model, "points": points, "summary": summary}
+                        "max_efficiency": best["efficiency"], "torque_at_max_efficiency_Nm": best["torque_Nm"],
+                        "mode_frequency_Hz": mode_frequency_Hz(variants[k]),
+                        "drive_frequency_Hz": variants[k].drive.frequency_Hz})
+    return {"key": key, "model": model, "retune": retune, "points": points, "summary": summary}
 
 
 # --- vibration of one run (Tables 6.2–6.7) ----------------------------------------------

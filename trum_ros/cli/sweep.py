@@ -34,8 +34,8 @@ TEST_SCHEDULER = "{scheduler}"
 EXAMPLES = (
     Example("trum sweep speed-torque --vary preload --out runs/preload",
             quick=("--workers", "0", "--values", "1.0", "--speeds", "2", *_FEW_NODES)),
-    Example("trum sweep speed-torque --vary teeth.height_m --values 0.5e-3,0.85e-3,1.2e-3 --workers 4 "
-            "--out runs/height", replace={"--values": "0.85e-3", "--workers": "1"},
+    Example("trum sweep speed-torque --vary teeth.height_m --values 0.5e-3,0.85e-3,1.2e-3 --retune "
+            "--workers 4 --out runs/height", replace={"--values": "0.85e-3", "--workers": "1"},
             quick=("--speeds", "2", *_FEW_NODES)),
     Example("trum sweep cases --scatter-rms 10e-9 --out runs/cases", quick=("--workers", "0", *_SHORT_RUNS, *_FEW_NODES)),
     Example("trum sweep monte-carlo --samples 64 --seed 1 --scheduler tcp://10.0.0.5:8786 --out runs/mc",
@@ -82,6 +82,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     st.add_argument("--speeds", type=nonnegative_int, default=6, metavar="N", help="speeds per curve, stall to no load (default 6)")
     st.add_argument("--guess", type=finite_float, default=-100.0, metavar="RAD_S",
                     help="start of the no-load speed search; its sign is the spin direction (default -100)")
+    st.add_argument("--retune", action="store_true",
+                    help="drive every value at the base config's ratio of drive to (0,4) frequency: the teeth's "
+                         "height and span move the stator's mode, so a fixed drive frequency detunes the others")
     vib = parser.add_argument_group("cases, monte-carlo and uncertainty")
     vib.add_argument("--duration", type=positive_float, default=None, metavar="SECONDS",
                      help="run length (default 0.03 for cases, 0.02 for monte-carlo; uncertainty: the drive-on "
@@ -123,6 +126,8 @@ def command_line(args: argparse.Namespace) -> str:
         parts += ["--vary", args.vary, "--speeds", str(args.speeds), "--guess", repr(args.guess)]
         if args.values:
             parts += ["--values", args.values]
+        if args.retune:
+            parts.append("--retune")
     else:
         parts += ["--settle", repr(args.settle), "--initial-spin", repr(args.initial_spin)]
         if args.duration is not None:
@@ -217,7 +222,8 @@ def _speed_torque(args: argparse.Namespace, runner, base: ModelParams) -> tuple[
 
     key, values = _swept(args, base)
     result = studies.speed_torque_study(base, key, values, runner, model=args.model, speeds=args.speeds,
-                                        guess_rad_s=args.guess, progress=_progress(args.quiet))
+                                        guess_rad_s=args.guess, retune=args.retune,
+                                        progress=_progress(args.quiet))
     report.write_csv(args.out / "points.csv", result["points"])
     report.write_csv(args.out / "summary.csv", result["summary"])
     curves = {f"{v:g}": [p for p in result["points"] if p["value"] == v] for v in values}
