@@ -31,6 +31,10 @@ _GAMMA = 1.0 - 1.0 / math.sqrt(2.0)
 #: chatter at rest with 40 µs chunks); at 0.01 rad/s the realtime phase-mode servo (2 ms
 #: chunks) still hunted at ±0.2 track where the converged run settles in 36 ms
 SPIN_RATE_FLOOR_RAD_S = 1e-3
+#: each wave envelope's error scale is ``tolerance`` times its size plus this: on a fixed
+#: micron a 3 V wave (≈ 5 nm, the servo's slow seeks) takes steps whose error is larger than
+#: the wave, and a rotor braked by it travels 2 % too far in 2 ms (0.26 % on this scale)
+ENVELOPE_FLOOR_M = 1e-9
 #: a step longer than the ripple step (``averaged.time_step_s``) is taken only while the
 #: rotor spins steadily (:func:`integrate_averaged`) and is laterally still: the error of
 #: its lateral offset and tilt within this fraction
@@ -188,10 +192,11 @@ def _solve_w(r, out, y, P, stiff, gh, A, pivots, b):
 @njit(nogil=True, inline="always")
 def _error_scales(P, tolerance, scale):
     """Absolute error allowed per step for each state component: ``tolerance`` times the
-    component's natural scale (a µm of wave amplitude and of lateral offset, 0.1 µm of
-    contact penetration, 10 µrad of tilt, velocities as those scales at 10 kHz, 100 rad/s
-    of spin, which :func:`integrate_averaged` makes relative: ``tolerance`` times the spin
-    rate plus :data:`SPIN_RATE_FLOOR_RAD_S`). The estimate is the first-order solution's error, far above the second-order
+    component's natural scale (a µm of lateral offset, 0.1 µm of contact penetration,
+    10 µrad of tilt, velocities as those scales at 10 kHz). :func:`integrate_averaged`
+    sets the relative ones at each step: ``tolerance`` times the spin rate plus
+    :data:`SPIN_RATE_FLOOR_RAD_S`, and times each wave envelope's size plus
+    :data:`ENVELOPE_FLOOR_M` (for both its components). The estimate is the first-order solution's error, far above the second-order
     one's on smooth motion: the control shortens the step where the contact changes
     character (start-up, lift-off, touch-down), the largest step keeps the accuracy. The drive phase is exact, the energy accumulators only ride along, and the spin
     angle is the integral of the controlled spin rate: the first-order solution's error in
@@ -199,8 +204,6 @@ def _error_scales(P, tolerance, scale):
     rate = 2.0 * math.pi * 1e4
     for i in range(scale.shape[0]):
         scale[i] = math.inf
-    for mode in range(2):
-        scale[S_XI + mode] = scale[S_XID + mode] = tolerance * 1e-6
     for i, size in enumerate((1e-6, 1e-6, 1e-7)):
         scale[S_POS + i] = tolerance * size
         scale[S_VEL + i] = tolerance * size * rate
@@ -267,6 +270,9 @@ def integrate_averaged(y, P, nodes, gauss_x, gauss_w, t_s, t_end_s, dt, max_dt, 
             f1[i] -= 2.0 * k1[i]
         _solve_w(f1, k2, y, P, stiff, _GAMMA * h, A, pivots, b)
         scale[S_OMB + 2] = tolerance * (abs(y[S_OMB + 2]) + SPIN_RATE_FLOOR_RAD_S)
+        for mode in range(2):
+            size = math.hypot(y[S_XI + mode], y[S_XID + mode])
+            scale[S_XI + mode] = scale[S_XID + mode] = tolerance * (size + ENVELOPE_FLOOR_M)
         error = 0.0
         for i in range(n_state):
             e = abs(0.5 * h * (k1[i] + k2[i])) / scale[i]
