@@ -129,7 +129,8 @@ def monte_carlo_table(result: dict) -> str:
     for output, stats in result["statistics"].items():
         ranks = sorted(result["ranking"][output].items(), key=lambda kv: -abs(kv[1]))[:3]
         ranked = ", ".join(f"{key.split('.')[-1]} {rho:+.2f}" for key, rho in ranks)
-        rows.append([OUTPUT_LABELS.get(output, output), _g(stats["median"]), _g(stats["p05"]), _g(stats["p95"]), _g(stats["max"]), ranked])
+        rows.append([OUTPUT_LABELS.get(output, output), _g(stats["median"]), _g(stats["p05"]), _g(stats["p95"]),
+                     _g(stats["max"]), ranked])
     return _table(header, rows)
 
 

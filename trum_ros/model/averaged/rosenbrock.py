@@ -196,11 +196,13 @@ def _error_scales(P, tolerance, scale):
     10 µrad of tilt, velocities as those scales at 10 kHz). :func:`integrate_averaged`
     sets the relative ones at each step: ``tolerance`` times the spin rate plus
     :data:`SPIN_RATE_FLOOR_RAD_S`, and times each wave envelope's size plus
-    :data:`ENVELOPE_FLOOR_M` (for both its components). The estimate is the first-order solution's error, far above the second-order
-    one's on smooth motion: the control shortens the step where the contact changes
-    character (start-up, lift-off, touch-down), the largest step keeps the accuracy. The drive phase is exact, the energy accumulators only ride along, and the spin
-    angle is the integral of the controlled spin rate: the first-order solution's error in
-    it, ½h²·dω/dt, says nothing about the second-order one's."""
+    :data:`ENVELOPE_FLOOR_M` (for both its components). The estimate is the first-order
+    solution's error, far above the second-order one's on smooth motion: the control
+    shortens the step where the contact changes character (start-up, lift-off,
+    touch-down), the largest step keeps the accuracy. The drive phase is exact, the energy
+    accumulators only ride along, and the spin angle is the integral of the controlled spin
+    rate: the first-order solution's error in it, ½h²·dω/dt, says nothing about the
+    second-order one's."""
     rate = 2.0 * math.pi * 1e4
     for i in range(scale.shape[0]):
         scale[i] = math.inf
