@@ -193,10 +193,8 @@ def _solve_w(r, out, y, P, stiff, gh, A, pivots, b):
 def _error_scales(P, tolerance, scale):
     """Absolute error allowed per step for each state component: ``tolerance`` times the
     component's natural scale (a µm of lateral offset, 0.1 µm of contact penetration,
-    10 µrad of tilt, velocities as those scales at 10 kHz). :func:`integrate_averaged`
-    sets the relative ones at each step: ``tolerance`` times the spin rate plus
-    :data:`SPIN_RATE_FLOOR_RAD_S`, and times each wave envelope's size plus
-    :data:`ENVELOPE_FLOOR_M` (for both its components). The estimate is the first-order
+    10 µrad of tilt, velocities as those scales at 10 kHz); the spin rate's and the wave
+    envelopes' follow the state (:func:`_relative_scales`). The estimate is the first-order
     solution's error, far above the second-order one's on smooth motion: the control
     shortens the step where the contact changes character (start-up, lift-off,
     touch-down), the largest step keeps the accuracy. The drive phase is exact, the energy
@@ -212,6 +210,17 @@ def _error_scales(P, tolerance, scale):
     for i, size in enumerate((1e-5, 1e-5)):
         scale[S_ANG + i] = tolerance * size
         scale[S_OMB + i] = tolerance * size * rate
+
+
+@njit(nogil=True, inline="always")
+def _relative_scales(y, tolerance, scale):
+    """The error scales that follow the state ``y``, set before each step: ``tolerance``
+    times the spin rate plus :data:`SPIN_RATE_FLOOR_RAD_S`, and times each wave envelope's
+    size plus :data:`ENVELOPE_FLOOR_M` (for both its components)."""
+    scale[S_OMB + 2] = tolerance * (abs(y[S_OMB + 2]) + SPIN_RATE_FLOOR_RAD_S)
+    for mode in range(2):
+        size = math.hypot(y[S_XI + mode], y[S_XID + mode])
+        scale[S_XI + mode] = scale[S_XID + mode] = tolerance * (size + ENVELOPE_FLOOR_M)
 
 
 @njit(cache=True, nogil=True)
@@ -271,10 +280,7 @@ def integrate_averaged(y, P, nodes, gauss_x, gauss_w, t_s, t_end_s, dt, max_dt, 
         for i in range(n_state):
             f1[i] -= 2.0 * k1[i]
         _solve_w(f1, k2, y, P, stiff, _GAMMA * h, A, pivots, b)
-        scale[S_OMB + 2] = tolerance * (abs(y[S_OMB + 2]) + SPIN_RATE_FLOOR_RAD_S)
-        for mode in range(2):
-            size = math.hypot(y[S_XI + mode], y[S_XID + mode])
-            scale[S_XI + mode] = scale[S_XID + mode] = tolerance * (size + ENVELOPE_FLOOR_M)
+        _relative_scales(y, tolerance, scale)
         error = 0.0
         for i in range(n_state):
             e = abs(0.5 * h * (k1[i] + k2[i])) / scale[i]
@@ -286,7 +292,7 @@ def integrate_averaged(y, P, nodes, gauss_x, gauss_w, t_s, t_end_s, dt, max_dt, 
         # tolerance of the angle it travels (the spin rate's own estimate, ½h²·d²ω/dt²,
         # lets a steady acceleration through: measured 1.2·10⁻⁴ rad of drift after a 30 ms
         # start-up at 1 ms steps)
-        travel = tolerance * (abs(y[S_OMB + 2]) + SPIN_RATE_FLOOR_RAD_S) * h
+        travel = scale[S_OMB + 2] * h
         lateral = 0.0
         for i in _LATERAL_MOTION:
             lateral = max(lateral, abs(0.5 * h * (k1[i] + k2[i])) / (scale[i] * QUIET_FRACTION))
