@@ -53,3 +53,16 @@ def test_chunks_reuse_the_compiled_kernels(model):
     stepper.reset()
     stepper.advance(5e-5)
     assert {kernel: len(kernel.signatures) for kernel in KERNELS[model]} == compiled
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_the_model_clock_keeps_the_callers_over_many_short_chunks(model):
+    """A servo advances the model by hold periods that are no whole number of output
+    samples: however many chunks, the model's clock stays within half a sample of the
+    time asked for (ending each chunk on the sample below, the resolved stepper would
+    lose 1.8 % of a servo's time at 144 steps per period and 7.9 % at 36)."""
+    stepper = stepper_class(model)(params())
+    hold_s = 1.0 / 52800.0
+    for k in range(1, 41):
+        stepper.advance(hold_s)
+        assert abs(stepper.t_s - k * hold_s) <= 0.5 * stepper.sample_period_s * (1.0 + 1e-9), k

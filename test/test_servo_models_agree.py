@@ -3,19 +3,14 @@ same controller (PTOS), script (1- and 10-track seeks 2.5 ms apart, two revoluti
 following) and NSS disturbances (seed 1) give the same settling times and PES, on the
 default motor and on thesis case 4 (cylinder spring, bias).
 
-The resolved model runs 144 steps per drive period with 2 contact nodes per tooth. At its
-default 36 steps the seeks are not converged (default motor, 5 ms dwell, 10-track seek:
-settle 1.212, 1.136, 1.136 ms to write and 1.212, 1.136, 1.098 ms to read, overshoot 1.16,
-1.09, 1.06 track at 36, 72 and 144 steps); at 144 steps 2 nodes per tooth give the 8
-nodes' figures to the last digit, on both configs. Measured here, averaged / resolved,
-default motor: 1 track 0.379 / 0.379 ms to write, 0.341 / 0.341 ms to read; 10 tracks
-1.098 / 1.136 and 1.098 / 1.136 ms; PES 3σ 0.0811 / 0.0817 track, true error 0.0670 /
-0.0677. Case 4: 0.379 / 0.379, 0.341 / 0.341, 1.136 / 1.136, 1.098 / 1.136 ms; 0.0812 /
-0.0818 and 0.0671 / 0.0678 track. Settling times are whole samples (37.9 µs), so they are
-compared to 5 % or one sample, whichever is larger: where they differ the averaged model
-settles one sample earlier. What the test does not compare: the 10-track overshoot, 0.97
-against 1.09 track (default motor) and 1.17 against 1.15 (case 4), which differs by up to
-17 % and with either sign (docs/servo.md).
+The resolved model runs 144 steps per drive period with 2 contact nodes per tooth (the
+figures of 8). Measured here, averaged / resolved, default motor: 1 track 0.379 / 0.379 ms
+to write, 0.341 / 0.341 ms to read; 10 tracks 1.098 / 1.098 ms both ways, overshoot 0.959 /
+0.975 track; PES 3σ 0.0811 / 0.0812 track, true error 0.0670 / 0.0671. Case 4: 0.379 /
+0.341 and 0.341 / 0.341 ms; 1.136 / 1.098 and 1.098 / 1.098 ms, overshoot 1.159 / 1.089;
+0.0812 / 0.0813 and 0.0671 / 0.0672 track. Settling times are whole samples (37.9 µs), so
+they are compared to 5 % or one sample, whichever is larger; the overshoot to 12 % (case
+4 differs by 6 %, and the sign of that difference changes with the script, docs/servo.md).
 """
 
 import functools
@@ -51,6 +46,8 @@ def test_the_servo_settles_and_follows_alike_on_both_models(config):
             a_s, r_s = getattr(a, name), getattr(r, name)
             assert np.isfinite(a_s) and np.isfinite(r_s), (a.distance_track, name)
             assert abs(a_s - r_s) <= max(0.05 * r_s, sample_s * (1 + 1e-9)), (a.distance_track, name, a_s, r_s)
-    # measured 0.7–0.9 % (PES) and 1.2 % (true error); the issue's bound is 10 %
-    assert averaged.following.pes_3sigma_track == pytest.approx(resolved.following.pes_3sigma_track, rel=0.03)
-    assert averaged.true_error_3sigma_track == pytest.approx(resolved.true_error_3sigma_track, rel=0.03)
+    ten_a, ten_r = averaged.seeks[1].overshoot_track, resolved.seeks[1].overshoot_track
+    assert ten_a == pytest.approx(ten_r, rel=0.12), (ten_a, ten_r)
+    # measured 0.1–0.15 % (PES and true error); the issue's bound is 10 %
+    assert averaged.following.pes_3sigma_track == pytest.approx(resolved.following.pes_3sigma_track, rel=0.01)
+    assert averaged.true_error_3sigma_track == pytest.approx(resolved.true_error_3sigma_track, rel=0.01)

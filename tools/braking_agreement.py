@@ -1,16 +1,18 @@
 #!/usr/bin/env python3
-"""The averaged and the resolved model braking a rotor under a weak wave (a benchmark of
-agreement, not a test: it prints numbers).
+"""The averaged and the resolved model under a weak wave, braking a rotor or starting it
+from rest (a benchmark of agreement, not a test: it prints numbers).
 
 A rotor spinning at ``--spin`` rad/s, faster than the wave of ``--volts`` per phase can
-drive it, slows towards that wave's steady speed, as in the braking half of a servo seek.
-Prints the spin rate and the rotor angle of both models every ``--every`` seconds, and
-their differences at the end. The resolved model runs at 144 steps per drive period and 2
-contact nodes per tooth (converged for a seek, docs/servo.md).
+drive it, slows towards that wave's steady speed, as in the braking half of a servo seek;
+from rest (``--spin 0``) it starts as in a seek's first samples. Prints the spin rate and
+the rotor angle of both models every ``--every`` seconds (each model advanced in chunks of
+that length), and their differences at the end. The resolved model runs at 144 steps per
+drive period and 2 contact nodes per tooth (converged for a seek, docs/servo.md).
 
-Example::
+Examples::
 
     tools/braking_agreement.py --spin -1 --volts 3 --duration 2e-3
+    tools/braking_agreement.py --spin 0 --volts 8.6 --duration 1.5e-4 --every 2.5e-5
 """
 
 from __future__ import annotations

@@ -120,7 +120,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="run the sensed loop on the TRUM model or on the NSS benchmark's VCM")
     sensed.add_argument("--model", choices=MODELS, default="averaged",
                         help="--plant trum: the averaged model (default) or the resolved one, its check (each "
-                             "sample through Python, ≈ 1000× slower: a 37 ms script takes ≈ 40 s)")
+                             "sample through Python, ≈ 800× slower than real time: a 37 ms script takes ≈ 30 s)")
     sensed.add_argument("--controller", default=None, metavar="NAME|MODULE:ATTR",
                         help=f"built-in ({', '.join(BUILTINS)}; default ptos on trum, nss-pid on vcm-nss), "
                              "a name in the trum_ros.controllers entry-point group, or an importable controller, "

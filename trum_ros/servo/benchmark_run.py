@@ -29,7 +29,7 @@ from trum_ros.servo.vcm_plant import VcmParams, vcm_plant
 
 PLANTS = ("trum", "vcm-nss")
 #: the TRUM plant's integrators: the averaged model (the compiled loop takes it) and the
-#: resolved one (each servo sample through Python; ≈ 1000× slower), its check
+#: resolved one (each servo sample through Python; ≈ 800× slower than real time), its check
 MODELS = ("averaged", "resolved")
 #: the controller each plant gets unless one is named
 DEFAULT_CONTROLLER = {"trum": "ptos", "vcm-nss": "nss-pid"}

@@ -33,6 +33,9 @@ class ResolvedStepper:
         self.state = self.system.initial_state()
         self.t_s = 0.0
         self.system.reset_outputs()
+        # the time asked for but not integrated (negative: integrated ahead): a chunk ends on
+        # an output sample, and what it leaves of one is carried to the next chunk
+        self._behind_s = 0.0
 
     def set_drive(self, drive: DriveCommand) -> None:
         """The drive from the next chunk on."""
@@ -48,8 +51,13 @@ class ResolvedStepper:
         return self.system.time_step_s * self.params.solver.output_decimation
 
     def advance(self, duration_s: float) -> Trajectory:
-        """Integrate ``duration_s`` (whole output samples up to it, at least one) and
-        return the samples of that chunk.
+        """Integrate ``duration_s`` and return the samples of that chunk.
+
+        A chunk is whole output samples, at least one: those nearest to the time asked for
+        by every chunk since the reset, so that the model's clock stays within half a
+        sample of its caller's: ending each chunk on the sample below, a servo's chunks
+        (18.9 µs holds split at a 10 µs delay) would lose 1.8 % of their time at 144 steps
+        per period and 7.9 % at 36, and its 10-track seek would overshoot 13–24 % more.
 
         Raises
         ------
@@ -57,14 +65,17 @@ class ResolvedStepper:
             The state left its bounds; the stepper keeps the last good state.
         """
         backup = self.state.copy()
+        sample_s = self.sample_period_s
+        asked_s = duration_s + self._behind_s
+        # a streaming chunk takes at least one sample (the caller reads t_s after it)
+        chunk_s = max(1, round(asked_s / sample_s)) * sample_s
         try:
-            # a streaming chunk takes at least one sample (the caller reads t_s after it)
-            duration_s = max(duration_s, self.sample_period_s)
-            result = simulate_resolved(self.system, duration_s, state=self.state, t0_s=self.t_s,
-                                       chunk_s=max(duration_s, 1e-3))
+            result = simulate_resolved(self.system, chunk_s, state=self.state, t0_s=self.t_s,
+                                       chunk_s=max(chunk_s, 1e-3))
         except Exception:
             self.state = backup
             raise
+        self._behind_s = asked_s - chunk_s
         self.t_s = float(result.trajectory.t_s[-1])
         self.last_wall_s = result.wall_s  # of the integration alone, as AveragedStepper's
         return result.trajectory
