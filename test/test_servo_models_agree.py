@@ -9,7 +9,7 @@ to write, 0.341 / 0.341 ms to read; 10 tracks 1.098 / 1.098 ms both ways, oversh
 0.975 track; PES 3σ 0.0811 / 0.0812 track, true error 0.0670 / 0.0671. Case 4: 0.379 /
 0.341 and 0.341 / 0.341 ms; 1.136 / 1.098 and 1.098 / 1.098 ms, overshoot 1.159 / 1.089;
 0.0812 / 0.0813 and 0.0671 / 0.0672 track. Settling times are whole samples (37.9 µs), so
-they are compared to 5 % or one sample, whichever is larger; the overshoot to 12 % (case
+they are compared to 5 % or one sample, whichever is larger; the overshoot to 10 % (case
 4 differs by 6 %, and the sign of that difference changes with the script, docs/servo.md).
 """
 
@@ -47,7 +47,7 @@ def test_the_servo_settles_and_follows_alike_on_both_models(config):
             assert np.isfinite(a_s) and np.isfinite(r_s), (a.distance_track, name)
             assert abs(a_s - r_s) <= max(0.05 * r_s, sample_s * (1 + 1e-9)), (a.distance_track, name, a_s, r_s)
     ten_a, ten_r = averaged.seeks[1].overshoot_track, resolved.seeks[1].overshoot_track
-    assert ten_a == pytest.approx(ten_r, rel=0.12), (ten_a, ten_r)
+    assert ten_a == pytest.approx(ten_r, rel=0.10), (ten_a, ten_r)
     # measured 0.1–0.15 % (PES and true error); the issue's bound is 10 %
     assert averaged.following.pes_3sigma_track == pytest.approx(resolved.following.pes_3sigma_track, rel=0.01)
     assert averaged.true_error_3sigma_track == pytest.approx(resolved.true_error_3sigma_track, rel=0.01)
