@@ -181,4 +181,7 @@ def test_realtime_servo_and_sim_settle_a_ten_track_seek_like_the_in_process_loop
     settle_periods = round(seek["settle_write_s"] / sp.sample_period_s)
     # a seek in less than half the ideal time would be missing dynamics, not a lucky timing
     assert expected.settle_write_s / 2 <= settle_periods * sp.sample_period_s < timing["dwell_s"]
-    assert realtime["interval_mean_s"] == pytest.approx(sp.sample_period_s, rel=0.25)  # stamps: sim time
+    # the stamps are sim time on the period's grid: never closer than a period; a servo
+    # that misses states spaces them wider (on the busy 2-core CI host it once took two of
+    # three, 3.0 ms apart, and still settled), but it must take at least every other one
+    assert sp.sample_period_s * (1 - 1e-6) <= realtime["interval_mean_s"] <= 2 * sp.sample_period_s
