@@ -147,10 +147,10 @@ def test_load_step_and_switch_off_agree():
     p = params()
     coulomb = p.contact.friction_coefficient * p.spring.preload_N * p.teeth.inner_radius_m / p.rotor.inertia_axial_kg_m2
     for tr in (resolved[2], averaged[2]):
-        # switched off, the stator rings down (Q/πf ≈ 0.3 ms) to a small friction-excited
-        # vibration at its contact-loaded natural frequency (~124 kHz, the rotor still
-        # sliding over the teeth), which the averaged model, its envelopes referred to the
-        # drive phase, renders only roughly (1e-8 m resolved, 1e-7 m averaged) ...
+        # switched off, the stator rings down (Q/πf ≈ 0.3 ms); 1.5 ms later it is near the
+        # threshold of the friction-pumped wave (test below), which on this coarse mesh
+        # the resolved model falls below (≈ 6 nm and dying) and the averaged one, like
+        # the resolved model on the full mesh, climbs back into (≈ 40 nm) ...
         residual = np.hypot(*tr.window(tr.t_s[0] + 1.5e-3).modal_m.T).max()
         assert residual < 0.15 * np.hypot(*resolved[1].modal_m[-50:].T).max()
         # ... and the rotor coasts down on the still teeth, braked by Coulomb friction
@@ -158,6 +158,58 @@ def test_load_step_and_switch_off_agree():
         deceleration = abs(np.polyfit(tail.t_s, tail.angular_velocity_rad_s[:, 2], 1)[0])
         assert 0.9 * coulomb < deceleration < 1.1 * coulomb * p.teeth.outer_radius_m / p.teeth.inner_radius_m
 
+
+
+def _slide(stepper_class, *overrides: str):
+    """The last 5 ms of 10 ms with the drive off, after 2 ms of it on from −70 rad/s (the
+    resolved model on its full mesh); with ``drive.amplitude_*_V=0`` the rotor, seated in
+    the contact layer, slides from the start."""
+    p = params("hdd_pull_spring", "solver.initial_spin_rad_s=-70", *overrides)
+    stepper = stepper_class(p)
+    stepper.advance(2e-3)
+    stepper.set_drive(DriveCommand.off(p.drive.frequency_Hz, p.drive.phase_rad))
+    tr = stepper.advance(10e-3)
+    return tr.window(tr.t_s[0] + 5e-3)
+
+
+def _line_Hz(tr, signal):
+    """The strongest line of ``signal`` (the mean taken off, Hann window), Hz."""
+    x = signal - signal.mean()
+    spectrum = np.abs(np.fft.rfft(x * np.hanning(x.size)))
+    return float(np.fft.rfftfreq(x.size, 1.0 / tr.sample_rate_Hz)[np.argmax(spectrum)])
+
+
+def test_the_sliding_rotor_pumps_the_same_travelling_wave_in_both_models():
+    """Switched off at speed, the rotor sliding over the teeth keeps a travelling wave in the
+    stator at its contact-loaded frequency (the motor run backwards: friction at the crests
+    pumps it) and bounces on it axially, until it has nearly stopped. The pump needs
+    the wave above the rotor's sink into the contact layer (contact over arcs, not the whole
+    period): seated and sliding from the start, with the stator still, no wave arises."""
+    resolved, averaged = _slide(ResolvedStepper), _slide(AveragedStepper)
+    amplitude = {}
+    for name, tr in (("resolved", resolved), ("averaged", averaged)):
+        modal = tr.modal_m - tr.modal_m.mean(axis=0)
+        amplitude[name] = np.sqrt(2.0 * np.mean(modal**2, axis=0))
+        # the stator's Q/πf ≈ 0.3 ms ring-down would leave < 1e-12 m after 7 ms
+        assert amplitude[name].min() > 20e-9, name
+        # a travelling wave: A and B equal and in quadrature
+        assert amplitude[name][1] == pytest.approx(amplitude[name][0], rel=0.02), name
+        assert abs(np.corrcoef(modal.T)[0, 1]) < 0.05, name
+        # stiffened by the contact: above the free (0,4) frequency, 121.4 kHz
+        assert 122e3 < _line_Hz(tr, tr.modal_m[:, 0]) < 128e3, name
+    # measured: 43.65/43.67 nm resolved, 43.68/43.68 averaged; both at 124.6 kHz; the rotor's
+    # bounce 36.9 against 41.1 nm RMS at 16.6 against 15.8 kHz
+    assert amplitude["averaged"] == pytest.approx(amplitude["resolved"], rel=0.05)
+    assert _line_Hz(averaged, averaged.modal_m[:, 0]) == pytest.approx(_line_Hz(resolved, resolved.modal_m[:, 0]),
+                                                                       rel=0.005)
+    bounce = [tr.position_m[:, 2] for tr in (resolved, averaged)]
+    assert np.std(bounce[1]) == pytest.approx(np.std(bounce[0]), rel=0.25)
+    assert _line_Hz(averaged, bounce[1]) == pytest.approx(_line_Hz(resolved, bounce[0]), rel=0.1)
+    assert averaged.angular_velocity_rad_s[-1, 2] == pytest.approx(resolved.angular_velocity_rad_s[-1, 2], rel=0.01)
+    for stepper_class in (ResolvedStepper, AveragedStepper):
+        seated = _slide(stepper_class, "drive.amplitude_A_V=0", "drive.amplitude_B_V=0")
+        assert np.abs(seated.modal_m).max() < 1e-12, stepper_class.__name__
+        assert seated.angular_velocity_rad_s[-1, 2] < -30.0  # it was sliding all along
 
 def test_drive_line_amplitude_at_the_arm_tip_agrees():
     overrides = ("teeth.height_error_rms_m=10e-9", "teeth.height_error_seed=7", warm_start())
