@@ -13,6 +13,7 @@ from trum_ros.model.averaged import AveragedStepper
 from trum_ros.model.parameter import ParameterError
 from trum_ros.model.params import ModelParams, load_params
 from trum_ros.servo.controller import DriveMap
+from trum_ros.servo import inloop
 from trum_ros.servo.disturbances import Disturbances, NssDisturbanceParams
 from trum_ros.servo.plugins import (ControllerContext, LtiController, load_controller, nss_pid,
                                     sensed_servo_params, trum_pi)
@@ -121,3 +122,27 @@ def test_a_hold_of_many_steps_grows_the_step_rows_and_stays_the_same():
     d = Disturbances.nss(NssDisturbanceParams(), TIMING, targets.size, 3)
     slow = run_sensed(actuator, controller, TIMING, d, targets, compiled=False)
     _assert_same(run_sensed(actuator, controller, TIMING, d, targets), slow)
+
+
+@pytest.mark.parametrize("holds", [1, 2, 3])
+def test_a_state_space_over_a_whole_sample_is_its_holds_one_by_one(holds):
+    """over_holds and filter_over_sample (the compiled loop's one product per sample) against
+    the steps one hold at a time: the plant's values differ per hold, the filter's one is held."""
+    rng = np.random.default_rng(holds)
+    a, b, c, d = 0.5 * rng.normal(size=(5, 5)), rng.normal(size=5), rng.normal(size=5), 0.7
+    x, values = rng.normal(size=5), rng.normal(size=holds)
+    a_h, g = inloop.over_holds(a, b, holds)
+    stepped, outputs = x.copy(), []
+    for v in values:
+        stepped = a @ stepped + b * v
+    np.testing.assert_allclose(a_h @ x + g.T @ values, stepped, rtol=1e-12)
+    rows, columns, entries, gain, output_rows, output_values = inloop.filter_over_sample(a, b, c, d, holds)
+    a_dense = np.zeros_like(a)
+    for i in range(5):
+        a_dense[i, columns[rows[i]:rows[i + 1]]] = entries[rows[i]:rows[i + 1]]
+    stepped = x.copy()
+    for _ in range(holds):
+        outputs.append(c @ stepped + d * values[0])
+        stepped = a @ stepped + b * values[0]
+    np.testing.assert_allclose(output_rows @ x + output_values * values[0], outputs, rtol=1e-12)
+    np.testing.assert_allclose(a_dense @ x + gain * values[0], stepped, rtol=1e-12)

@@ -55,10 +55,36 @@ class LtiMatrices:
     filter_x: np.ndarray
 
     def args(self) -> tuple:
-        """The kernels' controller arguments (each A as :func:`sparse_rows`: the notch
-        filters' state space is block triangular, 24 of 64 entries)."""
-        return (*sparse_rows(self.a), self.b, self.c, self.d, self.x, self.has_filter, *sparse_rows(self.filter_a),
-                self.filter_b, self.filter_c, self.filter_d, self.filter_x)
+        """The kernels' controller arguments: each A as :func:`sparse_rows` (the notch
+        filters' state space is block triangular, 24 of 64 entries) and the filter over a
+        whole sample (:func:`filter_over_sample`)."""
+        return (*sparse_rows(self.a), self.b, self.c, self.d, self.x, self.has_filter,
+                *filter_over_sample(self.filter_a, self.filter_b, self.filter_c, self.filter_d), self.filter_x)
+
+
+def filter_over_sample(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: float, holds: int = 2) -> tuple:
+    """A filter at Ts/``holds`` stepped ``holds`` times on one held value v, as one step:
+    out_j = C_j·x + D_j·v (C_j = C·Aʲ, D_j = D + Σᵢ₍ᵢ<ⱼ₎ C_i·B), x⁺ = Aᴴ·x + (Σⱼ G[j])·v
+    (:func:`over_holds`). Returns (Aᴴ as :func:`sparse_rows`, Σⱼ G[j], the C_j as rows, the
+    D_j); Aᴴ stays block triangular (40 of 64 entries for the notches). The outputs depend
+    on x only, not on each other, so a sample's chain of products is one long, not ``holds``."""
+    a_h, g = over_holds(a, b, holds)
+    rows = [c]
+    for _ in range(holds - 1):
+        rows.append(rows[-1] @ a)
+    values = np.array([d + sum(row @ b for row in rows[:j]) for j in range(holds)])
+    return (*sparse_rows(a_h), np.ascontiguousarray(g.sum(axis=0)), np.ascontiguousarray(np.reshape(rows, (holds, -1))),
+            values)
+
+
+def over_holds(a: np.ndarray, b: np.ndarray, holds: int) -> tuple[np.ndarray, np.ndarray]:
+    """The state space x⁺ = A·x + B·v over ``holds`` steps, the value vⱼ in the j-th: (Aᴴ,
+    G) with x⁺ = Aᴴ·x + Σⱼ G[j]·vⱼ, G[j] = Aᴴ⁻¹⁻ʲ·B. A's structural zeros stay exact zeros
+    in Aᴴ (each product in them has a zero factor)."""
+    powers = [np.eye(a.shape[0])]
+    for _ in range(holds):
+        powers.append(a @ powers[-1])
+    return powers[holds], np.array([powers[holds - 1 - j] @ b for j in range(holds)]).reshape(holds, -1)
 
 
 def sparse_rows(matrix: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -95,13 +121,18 @@ def _advance(a_rows, a_columns, a_values, b, x, scratch, value):
 
 
 @njit(nogil=True, inline="always")
-def _control(pes, ar, ac, av, b, c, d, x, has_filter, far, fac, fav, fb, fc, fd, fx, scratch, fscratch, u):
-    """The controller's outputs for one sample into ``u`` (one value per output; without
-    the filter the one value is held over every output)."""
+def _control(pes, ar, ac, av, b, c, d, x, has_filter, far, fac, fav, fg, fc, fd, fx, scratch, fscratch, u):
+    """The controller's outputs for one sample into ``u`` (one value per output, the filter
+    over the sample as :func:`filter_over_sample` gives it; without the filter the one
+    value is held over every output)."""
     value = _lti_step(ar, ac, av, b, c, d, x, scratch, -pes)
     if has_filter:
         for j in range(u.shape[0]):
-            u[j] = _lti_step(far, fac, fav, fb, fc, fd, fx, fscratch, value)
+            out = fd[j] * value
+            for i in range(fx.shape[0]):
+                out += fc[j, i] * fx[i]
+            u[j] = out
+        _advance(far, fac, fav, fg, fx, fscratch, value)
     else:
         for j in range(u.shape[0]):
             u[j] = value
@@ -118,13 +149,15 @@ def _sense(position_m, target_track, runout_m, flutter_m, noise_m, pitch_m, quan
 
 
 @njit(cache=True, nogil=True)
-def run_vcm(a_rows, a_columns, a_values, plant_b, plant_c, plant_x, ar, ac, av, b, c, d, x, has_filter, far, fac,
-            fav, fb, fc, fd, fx, targets, runout_m, flutter_m, noise_m, force_A, pitch_m, quantum_track, open_loop,
+def run_vcm(a_rows, a_columns, a_values, plant_g, plant_c, plant_x, ar, ac, av, b, c, d, x, has_filter, far, fac,
+            fav, fg, fc, fd, fx, targets, runout_m, flutter_m, noise_m, force_A, pitch_m, quantum_track, open_loop,
             pes_out, error_out, u_out):
-    """The loop on the VCM's sampled plant (its A as compressed rows, :func:`sparse_rows`;
-    state ``plant_x``, advanced in place) over every target; writes the sensed PES, the
-    true error and u (given, if ``open_loop``). The plant's modes are 2×2 blocks: a dense
-    A would be five times the work."""
+    """The loop on the VCM's sampled plant over every target, a whole sample at a time:
+    x⁺ = Aᴴ·x + Σⱼ Gⱼ·(uⱼ + fⱼ) over the sample's H holds (:func:`over_holds`:
+    Aᴴ as compressed rows, :func:`sparse_rows`; state ``plant_x``, advanced in place);
+    writes the sensed PES, the true error and u (given, if ``open_loop``). The head is read
+    only at the sample instants, so one product per sample does what one per hold did. The
+    plant's modes are 2×2 blocks, and so are Aᴴ's: a dense Aᴴ would be five times the work."""
     n_plant = plant_x.shape[0]
     scratch, fscratch = np.empty(x.shape[0]), np.empty(fx.shape[0])
     plant_next = np.empty(n_plant)
@@ -135,10 +168,17 @@ def run_vcm(a_rows, a_columns, a_values, plant_b, plant_c, plant_x, ar, ac, av, 
         pes_out[k], error_out[k] = _sense(position, targets[k], runout_m[k], flutter_m[k], noise_m[k], pitch_m,
                                           quantum_track)
         if not open_loop:
-            _control(pes_out[k], ar, ac, av, b, c, d, x, has_filter, far, fac, fav, fb, fc, fd, fx, scratch, fscratch,
+            _control(pes_out[k], ar, ac, av, b, c, d, x, has_filter, far, fac, fav, fg, fc, fd, fx, scratch, fscratch,
                      u_out[k])
-        for j in range(u_out.shape[1]):
-            _advance(a_rows, a_columns, a_values, plant_b, plant_x, plant_next, u_out[k, j] + force_A[k, j])
+        for i in range(n_plant):
+            s = 0.0
+            for m in range(a_rows[i], a_rows[i + 1]):
+                s += a_values[m] * plant_x[a_columns[m]]
+            for j in range(plant_g.shape[0]):
+                s += plant_g[j, i] * (u_out[k, j] + force_A[k, j])
+            plant_next[i] = s
+        for i in range(n_plant):
+            plant_x[i] = plant_next[i]
 
 
 @njit(nogil=True, inline="always")
@@ -181,7 +221,7 @@ def _grow(rows):
 
 @njit(cache=True, nogil=True)
 def run_trum(y, P, nodes, gauss_x, gauss_w, stepper_state, f0, aux0, stiff0, settings, drive_params, speed_table,
-             base_torque_Nm, torque_Nm, ar, ac, av, b, c, d, x, has_filter, far, fac, fav, fb, fc, fd, fx, targets,
+             base_torque_Nm, torque_Nm, ar, ac, av, b, c, d, x, has_filter, far, fac, fav, fg, fc, fd, fx, targets,
              runout_m, flutter_m, noise_m, pitch_m, quantum_track, open_loop, pes_out, error_out, u_out):
     """The loop on the TRUM's averaged model over every target, each output value's hold
     as :class:`~trum_ros.servo.sensed_loop.TrumActuator` advances it.
@@ -211,7 +251,7 @@ def run_trum(y, P, nodes, gauss_x, gauss_w, stepper_state, f0, aux0, stiff0, set
         pes_out[k], error_out[k] = _sense((angle - origin) * head_arm, targets[k], runout_m[k], flutter_m[k],
                                           noise_m[k], pitch_m, quantum_track)
         if not open_loop:
-            _control(pes_out[k], ar, ac, av, b, c, d, x, has_filter, far, fac, fav, fb, fc, fd, fx, scratch, fscratch,
+            _control(pes_out[k], ar, ac, av, b, c, d, x, has_filter, far, fac, fav, fg, fc, fd, fx, scratch, fscratch,
                      u_out[k])
         for j in range(u_out.shape[1]):
             if torque_Nm[k, j] != torque_now:  # a new load (AveragedStepper.set_load)
@@ -287,9 +327,9 @@ def drive_tables(drive_map) -> tuple[np.ndarray, np.ndarray]:
 
 
 @njit(cache=True, nogil=True)
-def run_controller(pes, ar, ac, av, b, c, d, x, has_filter, far, fac, fav, fb, fc, fd, fx, u_out):
+def run_controller(pes, ar, ac, av, b, c, d, x, has_filter, far, fac, fav, fg, fc, fd, fx, u_out):
     """The controller alone over given sensed PES samples (its cost, for ``trum bench servo``)."""
     scratch, fscratch = np.empty(x.shape[0]), np.empty(fx.shape[0])
     for k in range(pes.shape[0]):
-        _control(pes[k], ar, ac, av, b, c, d, x, has_filter, far, fac, fav, fb, fc, fd, fx, scratch, fscratch,
+        _control(pes[k], ar, ac, av, b, c, d, x, has_filter, far, fac, fav, fg, fc, fd, fx, scratch, fscratch,
                  u_out[k])

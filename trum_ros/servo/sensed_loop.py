@@ -69,11 +69,12 @@ class VcmActuator:
     def run_compiled(self, loop: SensedLoop, lti: inloop.LtiMatrices, open_loop: bool = False) -> None:
         """Every remaining sample of ``loop`` in the compiled loop (:func:`~trum_ros.servo.inloop.run_vcm`)
         with the LTI controller ``lti``; with ``open_loop`` the loop's u is replayed instead."""
-        b, c = (np.ascontiguousarray(m, dtype=float) for m in (self.b, self.c))
         force = np.ascontiguousarray(loop.disturbances.force_A[loop.samples:loop.targets.size])
+        a_sample, g = inloop.over_holds(self.a, self.b, force.shape[1])
         targets, runout, flutter, noise, pitch, quantum = loop.remaining_inputs()
-        inloop.run_vcm(*inloop.sparse_rows(self.a), b, c, self.x, *lti.args(), targets, runout, flutter, noise, force,
-                       pitch, quantum, open_loop, *loop.remaining_outputs())
+        inloop.run_vcm(*inloop.sparse_rows(a_sample), g, np.ascontiguousarray(self.c, dtype=float), self.x,
+                       *lti.args(), targets, runout, flutter, noise, force, pitch, quantum, open_loop,
+                       *loop.remaining_outputs())
         loop.samples = loop.targets.size
 
 
