@@ -430,7 +430,9 @@ def test_flat_face_moments_match_the_point_by_point_sums(name, press_m):
     scale = np.abs(stiff_ref.copy())
     scale[:n * n] = np.outer(diagonal, diagonal).ravel()
     scale[STIFF_MODAL_SLIP + 1] = np.sqrt(stiff_ref[STIFF_MODAL_SLIP] * stiff_ref[STIFF_MODAL_SLIP + 2])
-    assert np.all(np.abs(stiff - stiff_ref) <= 1e-10 * scale)
+    # + the 1e-300 cone's own terms (≈ 1e-312 where the flat face has exact zeros: its
+    # lateral normal stiffness, which one sector's turned sums keep)
+    assert np.all(np.abs(stiff - stiff_ref) <= 1e-10 * scale + 1e-290)
 
 
 @pytest.mark.parametrize("press_m, tilt_rad", [(-1e-4, 0.0), (1e-6, 3e-4)])

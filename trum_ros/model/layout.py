@@ -67,7 +67,8 @@ P_NODE_BLOCK = 37  # nodes per block of equal radius, rise and levers, angle inc
 P_STOP_HALF = 38   # half the arm's stroke between its crash stops (0: free rotation)
 P_STOP_K = 39      # crash-stop stiffness, N·m/rad
 P_STOP_C = 40      # crash-stop damping, N·m·s/rad
-N_PARAMS = 41
+P_SYMMETRY = 41    # m of the contact's m-fold rotational symmetry (1: none); teeth.rotational_symmetry
+N_PARAMS = 42
 
 # --- auxiliary outputs of one right-hand-side evaluation --------------------------------
 A_FORCE = 0        # contact force on the rotor, stator frame (3)

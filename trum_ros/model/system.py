@@ -15,7 +15,7 @@ from trum_ros.model.params import ModelParams
 from trum_ros.model.outputs import output_columns, split_quasi_static
 from trum_ros.model.spring import SpringModel, build_spring, with_bearing
 from trum_ros.model.stator import StatorModel, build_stator
-from trum_ros.model.teeth import ContactNodes, build_nodes, node_block_length
+from trum_ros.model.teeth import ContactNodes, build_nodes, node_block_length, rotational_symmetry
 from trum_ros.model.trajectory import Trajectory
 
 #: The run stops when the state leaves these bounds: |ξ|, lateral or axial offset, tilt
@@ -44,6 +44,7 @@ class MotorSystem:
                                  divergence_limits(params.stator.outer_radius_m))
         packed = pack(params, stator, spring)
         packed[L.P_NODE_BLOCK] = node_block_length(nodes.table, stator.n)
+        packed[L.P_SYMMETRY] = rotational_symmetry(nodes.table, stator.n, params.teeth.count)
         return cls(params, stator, spring, nodes, packed)
 
     @property

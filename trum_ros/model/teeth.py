@@ -100,3 +100,35 @@ def node_block_length(table: np.ndarray, n: int) -> int:
     if np.all(np.diff(angles, axis=1) > 0) and np.all(span * max(n, 1) < math.pi / 2) and np.all(span < math.pi / 2):
         return length
     return 0
+
+
+def rotational_symmetry(table: np.ndarray, n: int, teeth: int) -> int:
+    """m of the contact's m-fold rotational symmetry about the axis (m ≥ 3; 1: none).
+
+    Turned by 2π/m, with m a common divisor of the tooth count and of the nodal diameters
+    ``n``, the teeth and the (0, n) mode shapes map onto themselves: the table's nodes
+    ``k·count/m + j`` are node j's turned by 2πk/m, every other row the same (within
+    rounding; height errors or unequal teeth break it). A rotor centred on the axis and
+    untilted then meets the same contact on each of the m sectors, turned: one sector's
+    nodes give the whole contact (:func:`~trum_ros.model.averaged.contact.rhs_averaged`).
+    m = 2 turns lateral tensors into themselves and is left out.
+    """
+    m = math.gcd(teeth, max(n, 0))
+    count = table.shape[1]
+    if m < 3 or count % m:
+        return 1
+    sector = count // m
+    first = table[:, :sector]
+    cos_row, sin_row = NODE_ROWS.index("cos_theta"), NODE_ROWS.index("sin_theta")
+    for k in range(1, m):
+        turn = 2 * math.pi * k / m
+        expected = first.copy()
+        expected[cos_row] = math.cos(turn) * first[cos_row] - math.sin(turn) * first[sin_row]
+        expected[sin_row] = math.sin(turn) * first[cos_row] + math.cos(turn) * first[sin_row]
+        part = table[:, k * sector:(k + 1) * sector]
+        # each row to 1e-12 of its largest value (the angles' sines and cosines of sums
+        # differ by rounding; a height error of any size breaks it)
+        tolerance = 1e-12 * np.abs(first).max(axis=1, keepdims=True)
+        if not np.all(np.abs(part - expected) <= tolerance):
+            return 1
+    return m

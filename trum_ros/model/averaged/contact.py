@@ -27,11 +27,11 @@ from trum_ros.model.averaged.arcs import (
     MAX_PANELS, NO_CONTACT, WHOLE_PERIOD, arc_panels, fill_panels, fill_period, half_arc, node_ellipse,
 )
 from trum_ros.model.averaged.flat_face import flat_face_means, flat_motion
-from trum_ros.model.averaged.linearisation import linearise_node
+from trum_ros.model.averaged.linearisation import linearise_node, turn_linearisation
 from trum_ros.model.contact_layer import node_contact
 from trum_ros.model.layout import (
     AA_CONTACTS, AA_ELASTIC, AA_FORCE, AA_FORCE_H1, AA_HOLD_TORQUE, AA_MOMENT, AA_MOMENT_H1,
-    AA_QMODAL, P_C_CONTACT, P_CONE, P_COUPLING, P_CURV, P_H_COM, P_K_CONTACT, P_MODAL_C, P_MODAL_K,
+    AA_QMODAL, P_C_CONTACT, P_CONE, P_SYMMETRY, S_ANG, S_OMB, P_COUPLING, P_CURV, P_H_COM, P_K_CONTACT, P_MODAL_C, P_MODAL_K,
     P_MODAL_M, P_OMEGA, P_PHI, P_SLIP_REG, P_VA, P_VB, S_D_CONTACT, S_D_FRICTION, S_D_MODAL, S_E_DRIVE, S_PHASE, S_POS, S_VEL, S_XI,
     S_XID,
 )
@@ -109,8 +109,8 @@ def _general_arc(quad, col, count, q0x, q0y, q0z, Qx, Qy, amplitude, Ur, Ui, dA,
 
 
 @njit(nogil=True, error_model="numpy", inline="always")
-def _contact_means(y, P, nodes, gauss_x, gauss_w, curved, stiff):
-    """Period means and first harmonics of the contact of every node, by quadrature over its
+def _contact_means(y, P, nodes, count, gauss_x, gauss_w, curved, stiff):
+    """Period means and first harmonics of the contact of the first ``count`` nodes, by quadrature over its
     contact arc, point by point (:func:`_general_arc`; :func:`flat_face_means` is the flat
     face's by moments). ``curved`` is a constant at each call site. A non-empty ``stiff`` asks for everything: the contact's
     linearisation into it (see :data:`~trum_ros.model.averaged.linearisation.N_STIFF`) and the first harmonics of the rotor force
@@ -124,7 +124,7 @@ def _contact_means(y, P, nodes, gauss_x, gauss_w, curved, stiff):
     w = (w0, w1, w2)
     R00, R01, R02, R10, R11, R12, R20, R21, R22 = Rm
     h, kc, cv = P[P_H_COM], P[P_K_CONTACT], P[P_C_CONTACT]
-    n_nodes, n_gauss = nodes.shape[1], gauss_x.shape[0]
+    n_nodes, n_gauss = count, gauss_x.shape[0]
     n_full = 2 * n_gauss
     # first every node's arc and the whole period's points (in the last column); each arc's
     # points on its panels with the node, below
@@ -217,6 +217,19 @@ def _contact_means(y, P, nodes, gauss_x, gauss_w, curved, stiff):
     return (F0, F1, F2, M0, M1, M2, QA, QB, FH0, FH1, FH2, MH0, MH1, MH2, contacts, elastic, d_fric, d_visc)
 
 
+@njit(nogil=True, inline="always")
+def symmetric_sectors(y, P):
+    """m when the contact is m-fold symmetric (``P_SYMMETRY``) and the rotor centred,
+    untilted and laterally still (then one sector's nodes give the whole contact); else 1.
+    The rotor stays so by symmetry: its lateral and tilt rates are then exactly 0."""
+    m = int(P[P_SYMMETRY])
+    if m > 1:
+        for i in (S_POS, S_POS + 1, S_VEL, S_VEL + 1, S_ANG, S_ANG + 1, S_OMB, S_OMB + 1):
+            if y[i] != 0.0:
+                return 1
+    return m
+
+
 # fastmath "contract" only: a·b + c may fuse into one FMA (one rounding fewer); no reordering
 # of sums, so the perfect motor's symmetric cancellations stay at rounding level (~1e-14 N).
 @njit(cache=True, nogil=True, error_model="numpy", fastmath={"contract"})
@@ -224,11 +237,21 @@ def rhs_averaged(y, P, nodes, gauss_x, gauss_w, dy, aux, stiff):
     """Evaluate the averaged model's dy/dt into ``dy`` and its period averages into ``aux``;
     if ``stiff`` is not empty, also the contact's linearisation into it and the first
     harmonics of the rotor force and moment into ``aux`` (else those are 0)."""
+    m = symmetric_sectors(y, P)
+    count = nodes.shape[1] // m
     if P[P_CONE] != 0.0 or P[P_CURV] != 0.0:
-        sums = _contact_means(y, P, nodes, gauss_x, gauss_w, True, stiff)
+        sums = _contact_means(y, P, nodes, count, gauss_x, gauss_w, True, stiff)
     else:
-        sums = flat_face_means(y, P, nodes, gauss_x, gauss_w, stiff)
+        sums = flat_face_means(y, P, nodes, count, gauss_x, gauss_w, stiff)
     F0, F1, F2, M0, M1, M2, QA, QB, FH0, FH1, FH2, MH0, MH1, MH2, contacts, elastic, d_fric, d_visc = sums
+    if m > 1:
+        # one sector of m: its sums turned through the m sectors (lateral vectors cancel)
+        F0 = F1 = M0 = M1 = 0.0
+        FH0 = FH1 = MH0 = MH1 = 0j
+        F2, M2, QA, QB, FH2, MH2 = m * F2, m * M2, m * QA, m * QB, m * FH2, m * MH2
+        contacts, elastic, d_fric, d_visc = m * contacts, m * elastic, m * d_fric, m * d_visc
+        if stiff.shape[0] > 0:
+            turn_linearisation(stiff, m)
     aux[AA_FORCE] = F0
     aux[AA_FORCE + 1] = F1
     aux[AA_FORCE + 2] = F2

@@ -265,8 +265,9 @@ def _row3(work, row, b, l):
 
 
 @njit(nogil=True, error_model="numpy", inline="always")
-def flat_face_means(y, P, nodes, gauss_x, gauss_w, stiff):
-    """The contact means of :func:`~trum_ros.model.averaged.contact.rhs_averaged` on the flat face.
+def flat_face_means(y, P, nodes, count, gauss_x, gauss_w, stiff):
+    """The contact means of :func:`~trum_ros.model.averaged.contact.rhs_averaged` on the flat
+    face, over the table's first ``count`` nodes.
 
     The normal n = R·(0, 0, −1) is the same at every point, and the lever l, the relative
     velocity v, the normal approach v·n and the tangential slip t = v − (v·n)·n are affine
@@ -297,7 +298,7 @@ def flat_face_means(y, P, nodes, gauss_x, gauss_w, stiff):
     reg2 = P[P_SLIP_REG] ** 2
     n = (-R02, -R12, -R22)
     face = -h
-    n_nodes, n_gauss = nodes.shape[1], gauss_x.shape[0]
+    n_nodes, n_gauss = count, gauss_x.shape[0]
     n_full = 2 * n_gauss
     linearise = stiff.shape[0] > 0
     n_blocks = (n_nodes + _LANES - 1) // _LANES

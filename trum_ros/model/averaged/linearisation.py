@@ -4,6 +4,7 @@ in the ``stiff`` vector, one node's terms (point-by-point path) and the symmetri
 
 from __future__ import annotations
 
+import numpy as np
 from numba import njit
 
 
@@ -58,6 +59,44 @@ def linearise_node(stiff, top, s0, sc, ss, scc, scs, sss, slip, n0, n1, n2, l0, 
     stiff[STIFF_MODAL_SLIP] += slip * (aAx * aAx + aAy * aAy + aAz * aAz - gA * gA)
     stiff[STIFF_MODAL_SLIP + 1] += slip * (aAx * aBx + aAy * aBy + aAz * aBz - gA * gB)
     stiff[STIFF_MODAL_SLIP + 2] += slip * (aBx * aBx + aBy * aBy + aBz * aBz - gB * gB)
+
+
+@njit(nogil=True, error_model="numpy", inline="always")
+def turn_linearisation(stiff, m):
+    """One sector's linearisation (see :data:`N_STIFF`) turned through the m ≥ 3 sectors of
+    an m-fold symmetric contact and summed, in place: Σₖ Tₖ·K·Tₖᵀ with Tₖ turning the
+    rotor's (x, y) and (θx, θy) by 2πk/m. The modal coordinates, z and θz do not turn
+    (m divides the nodal diameters): their entries are m times the sector's; entries
+    between one turning and one non-turning coordinate cancel; each 2×2 block between
+    two turning pairs keeps m times its part that turning leaves alone, a·I + b·J
+    (a = mean of the diagonal, b = half the difference of the off-diagonal entries, J = the
+    quarter turn)."""
+    full = np.zeros((N_COORDS, N_COORDS))
+    for a in range(N_COORDS):
+        for b in range(a, N_COORDS):
+            full[a, b] = full[b, a] = stiff[a * N_COORDS + b]
+    turned = np.empty((N_COORDS, N_COORDS))
+    pairs = (0, 3)  # (x, y) and (θx, θy): first index of each turning pair
+    for a in range(N_COORDS):
+        for b in range(N_COORDS):
+            turns_a = a < 2 or a == 3 or a == 4
+            turns_b = b < 2 or b == 3 or b == 4
+            if turns_a != turns_b:
+                turned[a, b] = 0.0
+            elif not turns_a:
+                turned[a, b] = m * full[a, b]
+    for p in pairs:
+        for q in pairs:
+            mean = 0.5 * (full[p, q] + full[p + 1, q + 1])
+            odd = 0.5 * (full[p, q + 1] - full[p + 1, q])
+            turned[p, q] = turned[p + 1, q + 1] = m * mean
+            turned[p, q + 1] = m * odd
+            turned[p + 1, q] = -m * odd
+    for a in range(N_COORDS):
+        for b in range(a, N_COORDS):
+            stiff[a * N_COORDS + b] = turned[a, b]
+    for i in range(STIFF_SLIP_LATERAL, N_STIFF):
+        stiff[i] *= m
 
 
 @njit(nogil=True, inline="always")
