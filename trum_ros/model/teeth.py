@@ -113,7 +113,7 @@ def rotational_symmetry(table: np.ndarray, n: int, teeth: int) -> int:
     nodes give the whole contact (:func:`~trum_ros.model.averaged.contact.rhs_averaged`).
     m = 2 turns lateral tensors into themselves and is left out.
     """
-    m = math.gcd(teeth, max(n, 0))
+    m = math.gcd(teeth, n)
     count = table.shape[1]
     if m < 3 or count % m:
         return 1

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numba import njit
@@ -54,12 +55,17 @@ class LtiMatrices:
     filter_d: float
     filter_x: np.ndarray
 
+    @cached_property
+    def _args(self) -> tuple:
+        return (*sparse_rows(self.a), self.b, self.c, self.d, self.x, self.has_filter,
+                *filter_over_sample(self.filter_a, self.filter_b, self.filter_c, self.filter_d), self.filter_x)
+
     def args(self) -> tuple:
         """The kernels' controller arguments: each A as :func:`sparse_rows` (the notch
         filters' state space is block triangular, 24 of 64 entries) and the filter over a
-        whole sample (:func:`filter_over_sample`)."""
-        return (*sparse_rows(self.a), self.b, self.c, self.d, self.x, self.has_filter,
-                *filter_over_sample(self.filter_a, self.filter_b, self.filter_c, self.filter_d), self.filter_x)
+        whole sample (:func:`filter_over_sample`). Made once (≈ 40 µs; the sim node's loop
+        asks every control period); the states are the controller's own arrays."""
+        return self._args
 
 
 def filter_over_sample(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: float, holds: int = 2) -> tuple:

@@ -31,9 +31,9 @@ from trum_ros.model.averaged.linearisation import linearise_node, turn_linearisa
 from trum_ros.model.contact_layer import node_contact
 from trum_ros.model.layout import (
     AA_CONTACTS, AA_ELASTIC, AA_FORCE, AA_FORCE_H1, AA_HOLD_TORQUE, AA_MOMENT, AA_MOMENT_H1,
-    AA_QMODAL, P_C_CONTACT, P_CONE, P_SYMMETRY, S_ANG, S_OMB, P_COUPLING, P_CURV, P_H_COM, P_K_CONTACT, P_MODAL_C, P_MODAL_K,
-    P_MODAL_M, P_OMEGA, P_PHI, P_SLIP_REG, P_VA, P_VB, S_D_CONTACT, S_D_FRICTION, S_D_MODAL, S_E_DRIVE, S_PHASE, S_POS, S_VEL, S_XI,
-    S_XID,
+    AA_QMODAL, P_C_CONTACT, P_CONE, P_COUPLING, P_CURV, P_H_COM, P_K_CONTACT, P_MODAL_C, P_MODAL_K,
+    P_MODAL_M, P_OMEGA, P_PHI, P_SLIP_REG, P_SYMMETRY, P_VA, P_VB, S_ANG, S_D_CONTACT, S_D_FRICTION,
+    S_D_MODAL, S_E_DRIVE, S_OMB, S_PHASE, S_POS, S_VEL, S_XI, S_XID,
 )
 from trum_ros.model.rotor_dynamics import rotor_pose, rotor_rates
 

@@ -4,7 +4,6 @@ in the ``stiff`` vector, one node's terms (point-by-point path) and the symmetri
 
 from __future__ import annotations
 
-import numpy as np
 from numba import njit
 
 
@@ -71,32 +70,29 @@ def turn_linearisation(stiff, m):
     two turning pairs keeps m times its part that turning leaves alone, a·I + b·J
     (a = mean of the diagonal, b = half the difference of the off-diagonal entries, J = the
     quarter turn)."""
-    full = np.zeros((N_COORDS, N_COORDS))
     for a in range(N_COORDS):
         for b in range(a, N_COORDS):
-            full[a, b] = full[b, a] = stiff[a * N_COORDS + b]
-    turned = np.empty((N_COORDS, N_COORDS))
-    pairs = (0, 3)  # (x, y) and (θx, θy): first index of each turning pair
-    for a in range(N_COORDS):
-        for b in range(N_COORDS):
-            turns_a = a < 2 or a == 3 or a == 4
-            turns_b = b < 2 or b == 3 or b == 4
-            if turns_a != turns_b:
-                turned[a, b] = 0.0
-            elif not turns_a:
-                turned[a, b] = m * full[a, b]
-    for p in pairs:
-        for q in pairs:
-            mean = 0.5 * (full[p, q] + full[p + 1, q + 1])
-            odd = 0.5 * (full[p, q + 1] - full[p + 1, q])
-            turned[p, q] = turned[p + 1, q + 1] = m * mean
-            turned[p, q + 1] = m * odd
-            turned[p + 1, q] = -m * odd
-    for a in range(N_COORDS):
-        for b in range(a, N_COORDS):
-            stiff[a * N_COORDS + b] = turned[a, b]
+            if _turns(a) != _turns(b):
+                stiff[a * N_COORDS + b] = 0.0
+            elif not _turns(a):
+                stiff[a * N_COORDS + b] *= m
+    # the (x, y)–(x, y), (x, y)–(θx, θy) and (θx, θy)–(θx, θy) blocks (upper triangle)
+    for p, q in ((0, 0), (0, 3), (3, 3)):
+        mean = 0.5 * (stiff[p * N_COORDS + q] + stiff[(p + 1) * N_COORDS + q + 1])
+        odd = 0.5 * (stiff[p * N_COORDS + q + 1] - stiff[min(p + 1, q) * N_COORDS + max(p + 1, q)])
+        stiff[p * N_COORDS + q] = stiff[(p + 1) * N_COORDS + q + 1] = m * mean
+        stiff[p * N_COORDS + q + 1] = m * odd
+        if p != q:
+            stiff[(p + 1) * N_COORDS + q] = -m * odd
     for i in range(STIFF_SLIP_LATERAL, N_STIFF):
         stiff[i] *= m
+
+
+@njit(nogil=True, inline="always")
+def _turns(coordinate):
+    """Whether a rigid-body coordinate (x, y, z, θx, θy, θz, then the envelopes) turns with
+    the rotor about the axis: x, y, θx, θy."""
+    return coordinate < 2 or coordinate == 3 or coordinate == 4
 
 
 @njit(nogil=True, inline="always")
